@@ -1,0 +1,1 @@
+def generate(*a, **k): raise NotImplementedError

@@ -1,0 +1,147 @@
+"""The two grids of the method: the background grid and the CFD surface grid.
+
+Both are ij-indexed: axis 0 is i (the first parameter direction), axis 1 is j.
+Points are ``(ni, nj, 3) float64`` everywhere in nurbsgrid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from . import _validate
+
+if TYPE_CHECKING:
+    from .quality import Quality
+
+__all__ = ["Surface", "BackgroundGrid", "SearchStats", "SurfaceGrid"]
+
+
+@runtime_checkable
+class Surface(Protocol):
+    """An exact surface, evaluated at native parameters.
+
+    ``evaluate(uv)`` takes ``(..., 2)`` native (u, v) and returns ``(..., 3)`` points.
+    An evaluator may also have ``distance(points) -> (...,)``, the distance of each
+    point to the surface, which :func:`nurbsgrid.quality` uses when given.
+    """
+
+    def evaluate(self, uv: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True, eq=False)
+class BackgroundGrid:
+    """A structured grid of points sampled on a surface.
+
+    Parameters
+    ----------
+    points : (ni, nj, 3) float
+        The background surface grid.
+    uv : (ni, nj, 2) float, optional
+        The native surface parameters of each sample (needed for ``exact=True``).
+    surface : Surface, optional
+        The exact surface, evaluated at native parameters.
+    name : str
+        A name for the grid, carried to the CFD grid made on it.
+    periodic : bool
+        True when the last i-line is the first one again (a face closed by a seam).
+    """
+
+    points: np.ndarray
+    uv: np.ndarray | None = None
+    surface: Surface | None = None
+    name: str = "block"
+    periodic: bool = False
+
+    def __post_init__(self) -> None:
+        points = _validate.grid_array("points", self.points, 3)
+        object.__setattr__(self, "points", points)
+        if self.uv is not None:
+            uv = _validate.grid_array("uv", self.uv, 2)
+            if uv.shape[:2] != points.shape[:2]:
+                raise _validate.InputError(
+                    f"uv has shape {uv.shape[:2]} but points have {points.shape[:2]}"
+                )
+            object.__setattr__(self, "uv", uv)
+        if self.surface is not None and not callable(getattr(self.surface, "evaluate", None)):
+            raise _validate.InputError(
+                f"surface must have an evaluate(uv) method; got {type(self.surface).__name__}"
+            )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(ni, nj)."""
+        return self.points.shape[0], self.points.shape[1]
+
+
+@dataclass(frozen=True)
+class SearchStats:
+    """How hard the backward mapping worked, per grid point.
+
+    Attributes
+    ----------
+    patches : float
+        Mean number of background patches tested per grid point.
+    newton : float
+        Mean Newton-Raphson iterations per grid point.
+    failures : int
+        Grid points that no patch contains (off the surface).
+    points : int
+        Grid points located.
+    """
+
+    patches: float
+    newton: float
+    failures: int
+    points: int
+
+    def __str__(self) -> str:
+        return (
+            f"{self.points} points: {self.patches:.2f} patches searched and "
+            f"{self.newton:.2f} Newton iterations per point, {self.failures} failures"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class SurfaceGrid:
+    """A structured CFD surface grid.
+
+    Attributes
+    ----------
+    points : (nl, nm, 3) float
+        The grid points in physical space.
+    uv : (nl, nm, 2) float
+        The grid in the parameter space it was made in.
+    name : str
+        The block name (written to multi-block formats).
+    stats : SearchStats
+        The backward mapping's work.
+    native_uv : (nl, nm, 2) float or None
+        Native surface parameters of each point, where the background had them.
+    surface : Surface or None
+        The exact surface the grid lies on, where known.
+    """
+
+    points: np.ndarray
+    uv: np.ndarray | None = None
+    name: str = "block"
+    stats: SearchStats | None = None
+    native_uv: np.ndarray | None = None
+    surface: Any = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _validate.grid_array("points", self.points, 3))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(nl, nm)."""
+        return self.points.shape[0], self.points.shape[1]
+
+    def quality(self) -> Quality:
+        """Grid metrics; the distance to the surface is included when it is known."""
+        from .quality import quality
+
+        surface = self.surface if callable(getattr(self.surface, "distance", None)) else None
+        return quality(self.points, surface=surface)

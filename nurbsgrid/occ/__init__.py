@@ -1,0 +1,1 @@
+"""Everything that touches OpenCASCADE (OCP) or cadquery; nothing outside imports OCP."""

@@ -1,0 +1,1 @@
+def parameterize(*a, **k): raise NotImplementedError
