@@ -1,1 +1,146 @@
-def parameterize(*a, **k): raise NotImplementedError
+"""Forward mapping: the background grid to a parameter space (section 2 of the paper).
+
+Four spaces, each built line by line and normalized so that every line runs 0 to 1:
+
+- ``"uniform"`` (UPS, eq. 1): the grid indices.
+- ``"arclength"`` (APS, eqs. 2-3): cumulative chord length.
+- ``"centripetal"`` (CPS, eqs. 4-5): cumulative square root of chord length.
+- ``"foley"`` (FPS, eq. 6): chord length corrected by the turning angle at both
+  ends of each segment.
+
+U is normalized on every i-line separately (``U[:, j]`` runs 0 to 1 for each j) and V
+on every j-line (``V[i, :]`` for each i). A line whose points all coincide (a pole)
+has no length: it gets the uniform parameterization.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from . import _validate
+from .errors import FoldedParameterSpaceError
+
+__all__ = ["SPACES", "parameterize", "line_parameter", "check_unfolded"]
+
+Space = Literal["uniform", "arclength", "centripetal", "foley"]
+SPACES: tuple[str, ...] = ("uniform", "arclength", "centripetal", "foley")
+
+
+def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.ndarray, np.ndarray]:
+    """Map a background grid to a parameter space.
+
+    Parameters
+    ----------
+    points : (ni, nj, 3) float
+        The background surface grid, ij-indexed.
+    method : {"uniform", "arclength", "centripetal", "foley"}
+        The parameter space.
+
+    Returns
+    -------
+    U, V : (ni, nj) float64
+        ``U[:, j]`` runs from 0 to 1 along every i-line, ``V[i, :]`` along every
+        j-line; both are non-decreasing (strictly increasing where the points differ).
+    """
+    _validate.option("method", method, SPACES)
+    points = _validate.grid_array("points", points, 3)
+    U = line_parameter(points, method, axis=0)
+    V = line_parameter(points, method, axis=1)
+    return U, V
+
+
+def line_parameter(points: np.ndarray, method: Space, axis: int = 0) -> np.ndarray:
+    """Normalized parameter along ``axis`` of every line of a point array.
+
+    Parameters
+    ----------
+    points : (n, ..., 3) float (with the line along ``axis``)
+        Points; the last axis holds the coordinates.
+    method : {"uniform", "arclength", "centripetal", "foley"}
+    axis : int
+        The axis along which each line runs.
+
+    Returns
+    -------
+    (n, ...) float64
+        0 at the first point of every line and 1 at the last.
+    """
+    p = np.moveaxis(np.asarray(points, dtype=np.float64), axis, 0)
+    n = p.shape[0]
+    e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, ...) segment lengths
+    if method == "uniform":
+        d = np.ones_like(e)
+    elif method == "arclength":
+        d = e
+    elif method == "centripetal":
+        d = np.sqrt(e)
+    elif method == "foley":
+        d = _foley_increments(p, e)
+    else:  # pragma: no cover - validated by callers
+        raise ValueError(method)
+    t = np.zeros((n,) + e.shape[1:])
+    np.cumsum(d, axis=0, out=t[1:])
+    total = t[-1]
+    pole = ~(total > 0)
+    uniform = np.linspace(0.0, 1.0, n).reshape((n,) + (1,) * (t.ndim - 1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(pole, uniform, t / np.where(pole, 1.0, total))
+    t[-1] = 1.0  # exactly, whatever the rounding of the sum
+    return np.moveaxis(t, 0, axis)
+
+
+def _foley_increments(p: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Increments of eq. 6 along axis 0, from points ``p`` and segment lengths ``e``.
+
+    ``dU_k = 3/2 e_k [2/3 + th_{k-1} e_{k-1} / (e_{k-1} + e_k) + th_k e_{k+1} / (e_k + e_{k+1})]``
+    for the segment k from point k-1 to point k (``th`` the deflection at a point,
+    ``min(pi - theta, pi/2)``); at the two ends of a line the missing neighbour
+    terms are dropped.
+    """
+    n = p.shape[0]
+    th = np.zeros((n,) + e.shape[1:])  # deflection at each point; 0 at both ends
+    if n >= 3:
+        a = p[:-2] - p[1:-1]
+        b = p[2:] - p[1:-1]
+        na = np.linalg.norm(a, axis=-1)
+        nb = np.linalg.norm(b, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.einsum("...k,...k->...", a, b) / (na * nb)
+        theta = np.arccos(np.clip(np.nan_to_num(cos, nan=-1.0), -1.0, 1.0))
+        th[1:-1] = np.minimum(np.pi - theta, np.pi / 2)
+    # segment k (0-based, between points k and k+1) has neighbours k-1 and k+1
+    prev_e = np.zeros_like(e)
+    prev_e[1:] = e[:-1]
+    next_e = np.zeros_like(e)
+    next_e[:-1] = e[1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        left = np.where(prev_e + e > 0, th[:-1] * prev_e / (prev_e + e), 0.0)
+        right = np.where(e + next_e > 0, th[1:] * next_e / (e + next_e), 0.0)
+    return 1.5 * e * (2.0 / 3.0 + left + right)
+
+
+def check_unfolded(U: np.ndarray, V: np.ndarray) -> None:
+    """Raise FoldedParameterSpaceError unless every patch of (U, V) is convex.
+
+    The bilinear map of a patch is one-to-one exactly when the Jacobian keeps its
+    sign over the patch; it is bilinear, so its sign at the four corners decides.
+    Every corner determinant must be positive (U grows along i, V along j).
+    """
+    W = np.stack([U, V], axis=-1)
+    ring = [W[:-1, :-1], W[1:, :-1], W[1:, 1:], W[:-1, 1:]]  # counter-clockwise
+    dets = []
+    for k, v in enumerate(ring):
+        a = ring[(k + 1) % 4] - v
+        b = ring[k - 1] - v
+        dets.append(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0])
+    dets = np.stack(dets)
+    bad = ~(dets > 0).all(axis=0)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise FoldedParameterSpaceError(
+            f"the parameter space folds: {int(bad.sum())} of {bad.size} patches are not "
+            f"convex, the first at patch (i, j) = ({i}, {j}); the background grid "
+            "crosses itself, has repeated points, or is too skewed for this space"
+        )

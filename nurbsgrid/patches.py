@@ -1,0 +1,178 @@
+"""Backward mapping, step 3: evaluate the background's patches at located points
+(section 5 of the paper).
+
+- ``"bilinear"`` (eq. 13): the four corner points.
+- ``"bicubic"`` (eq. 14): a Coons (Hermite) patch from the corner points, the
+  parameter rates dR/di, dR/dj and the twist d2R/didj at the four corners.
+
+Corner derivatives (with respect to the grid index, one index per patch):
+
+- ``"central"`` (eq. 15): central differences, second-order one-sided at the ends.
+- ``"cubic"`` / ``"akima"`` (eqs. 16-17): R is splined against the arc length E of
+  its line (scipy's ``CubicSpline`` / ``Akima1DInterpolator``), and dR/dE is scaled
+  by the mean of the two neighbouring intervals.
+- with ``scale="spline"`` (eq. 18): dR/dE is scaled by dE/di from a spline (of the
+  same kind) of E against the index, which suits backgrounds whose spacing jumps.
+
+The twist is the j-derivative of dR/di, by the same method. A line whose points do not
+strictly advance (a pole, or repeated points) is splined against its index instead.
+Any field over the background can be interpolated this way (the native (u, v) of
+the samples too), always with the arc length of the background's points.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numba
+import numpy as np
+from scipy.interpolate import Akima1DInterpolator, CubicSpline
+
+__all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate"]
+
+Interpolation = Literal["bilinear", "bicubic"]
+Derivatives = Literal["central", "cubic", "akima"]
+Scale = Literal["average", "spline"]
+INTERPOLATIONS: tuple[str, ...] = ("bilinear", "bicubic")
+DERIVATIVES: tuple[str, ...] = ("central", "cubic", "akima")
+SCALES: tuple[str, ...] = ("average", "spline")
+
+
+def hermite_data(
+    field: np.ndarray,
+    points: np.ndarray,
+    derivatives: Derivatives = "cubic",
+    scale: Scale = "average",
+) -> np.ndarray:
+    """Corner values and index derivatives of a field, for bicubic patches.
+
+    Parameters
+    ----------
+    field : (ni, nj, k) float
+        The values to interpolate (the background points, or their native uv).
+    points : (ni, nj, 3) float
+        The background points, whose arc length the splines run against.
+    derivatives : {"central", "cubic", "akima"}
+    scale : {"average", "spline"}
+        How dF/dE becomes dF/di for the splines: eq. 17 or eq. 18.
+
+    Returns
+    -------
+    (ni, nj, 4, k) float64
+        ``[..., 0, :]`` F, ``[..., 1, :]`` dF/di, ``[..., 2, :]`` dF/dj,
+        ``[..., 3, :]`` d2F/didj.
+    """
+    field = np.asarray(field, dtype=np.float64)
+    fi = _index_derivative(field, points, 0, derivatives, scale)
+    fj = _index_derivative(field, points, 1, derivatives, scale)
+    fij = _index_derivative(fi, points, 1, derivatives, scale)
+    return np.ascontiguousarray(np.stack([field, fi, fj, fij], axis=2))
+
+
+def _index_derivative(
+    field: np.ndarray, points: np.ndarray, axis: int, method: str, scale: str
+) -> np.ndarray:
+    """dF/d(index) along ``axis`` of every line."""
+    f = np.moveaxis(field, axis, 0)
+    p = np.moveaxis(points, axis, 0)
+    n = f.shape[0]
+    if method == "central" or n < 3:
+        out = np.empty_like(f)
+        if n >= 3:
+            out[1:-1] = 0.5 * (f[2:] - f[:-2])
+            out[0] = -1.5 * f[0] + 2.0 * f[1] - 0.5 * f[2]
+            out[-1] = 1.5 * f[-1] - 2.0 * f[-2] + 0.5 * f[-3]
+        else:
+            out[:] = f[1] - f[0]
+        return np.moveaxis(out, 0, axis)
+    spline = CubicSpline if method == "cubic" else Akima1DInterpolator
+    e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, m)
+    index = np.arange(n, dtype=np.float64)
+    out = np.empty_like(f)
+    for line in range(f.shape[1]):
+        el = e[:, line]
+        if np.all(el > 0):
+            E = np.concatenate([[0.0], np.cumsum(el)])
+            dfde = spline(E, f[:, line], axis=0)(E, 1)
+            if scale == "average":
+                dedi = np.empty(n)
+                dedi[1:-1] = 0.5 * (el[:-1] + el[1:])
+                dedi[0], dedi[-1] = el[0], el[-1]
+            else:
+                dedi = spline(index, E)(index, 1)
+            out[:, line] = dfde * dedi[:, None]
+        else:
+            out[:, line] = spline(index, f[:, line], axis=0)(index, 1)
+    return np.moveaxis(out, 0, axis)
+
+
+def evaluate(
+    data: np.ndarray, i: np.ndarray, j: np.ndarray, s: np.ndarray, t: np.ndarray, kind: Interpolation
+) -> np.ndarray:
+    """Evaluate patches at located points.
+
+    Parameters
+    ----------
+    data : (ni, nj, k) float for "bilinear", (ni, nj, 4, k) float for "bicubic"
+        The field at the background points (with its derivatives for "bicubic",
+        from :func:`hermite_data`).
+    i, j : (...) int
+        Patch indices.
+    s, t : (...) float
+        Local coordinates in the patches.
+    kind : {"bilinear", "bicubic"}
+
+    Returns
+    -------
+    (..., k) float64
+    """
+    shape = np.shape(s)
+    args = [np.ascontiguousarray(np.ravel(a)) for a in (i, j, s, t)]
+    k = data.shape[-1]
+    out = np.empty((args[0].size, k))
+    if kind == "bilinear":
+        _bilinear(np.ascontiguousarray(data, dtype=np.float64), *args, out)
+    else:
+        _bicubic(np.ascontiguousarray(data, dtype=np.float64), *args, out)
+    return out.reshape(shape + (k,))
+
+
+@numba.njit(cache=True)
+def _bilinear(F, pi, pj, ps, pt, out):
+    for n in range(ps.size):
+        i, j, s, t = pi[n], pj[n], ps[n], pt[n]
+        a = (1 - s) * (1 - t)
+        b = s * (1 - t)
+        c = (1 - s) * t
+        d = s * t
+        for k in range(F.shape[2]):
+            out[n, k] = a * F[i, j, k] + b * F[i + 1, j, k] + c * F[i, j + 1, k] + d * F[i + 1, j + 1, k]
+
+
+@numba.njit(cache=True)
+def _bicubic(D, pi, pj, ps, pt, out):
+    # Hermite basis: [S][M] of eq. 14 in the order (R_i, R_i+1, R'_i, R'_i+1)
+    hs = np.empty(4)
+    ht = np.empty(4)
+    for n in range(ps.size):
+        i, j, s, t = pi[n], pj[n], ps[n], pt[n]
+        s2, t2 = s * s, t * t
+        s3, t3 = s2 * s, t2 * t
+        hs[0] = 2 * s3 - 3 * s2 + 1
+        hs[1] = -2 * s3 + 3 * s2
+        hs[2] = s3 - 2 * s2 + s
+        hs[3] = s3 - s2
+        ht[0] = 2 * t3 - 3 * t2 + 1
+        ht[1] = -2 * t3 + 3 * t2
+        ht[2] = t3 - 2 * t2 + t
+        ht[3] = t3 - t2
+        for k in range(D.shape[3]):
+            acc = 0.0
+            for a in range(4):
+                ii = i + (a & 1)  # rows of [B]: R_i, R_i+1, dR/di_i, dR/di_i+1
+                di = a >> 1  # 0: value, 1: i-derivative
+                for b in range(4):
+                    jj = j + (b & 1)
+                    dj = b >> 1
+                    acc += hs[a] * ht[b] * D[ii, jj, di + 2 * dj, k]
+            out[n, k] = acc
