@@ -1,0 +1,723 @@
+"""The exact surface of a CAD face, evaluated vectorized at the face's native (u, v).
+
+:class:`FaceSurface` is the ``Surface`` of :mod:`nurbsgrid.grid` for OpenCASCADE
+faces. It evaluates the face's own geometric surface at the same (u, v) that
+``BRep_Tool.Surface_s(face)`` and ``BRepAdaptor_Surface(face)`` use, so that the
+native parameters a sampler records and the points this evaluator returns agree to
+rounding.
+
+Notes
+-----
+Converting an analytic face to a B-spline (``BRepBuilderAPI_NurbsConvert`` or
+``GeomConvert.SurfaceToBSplineSurface_s``) reparameterizes it: a circle has no
+rational parameterization by angle, so a converted cylinder is off by about 3 % of
+its radius at the same (u, v). This module therefore keeps each surface type in its
+own parameterization:
+
+- B-spline (and Bezier) surfaces: homogeneous control points ``(w x, w y, w z, w)``
+  evaluated with :class:`scipy.interpolate.NdBSpline`, then divided by the weight
+  (rational surfaces keep their weights); periodic surfaces are unrolled to their
+  non-periodic form over one period and parameters are wrapped into it;
+- planes, cylinders, cones, spheres and tori: closed-form formulas;
+- surfaces of revolution and of linear extrusion: their basis curve (B-spline,
+  Bezier, line, circle, ellipse) evaluated vectorized, then rotated or swept;
+- anything else (offset surfaces, ...): OpenCASCADE's own ``D0`` / ``DN`` in a loop
+  over points; correct, but slow.
+
+The face's location is applied as an affine map after evaluation, exactly as
+``BRepAdaptor_Surface`` does.
+
+Derivative arrays are laid out ``d[..., k, l, :]`` = d^(k+l) S / du^k dv^l.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepTools import BRepTools
+from OCP.Geom import (
+    Geom_BezierSurface,
+    Geom_BSplineSurface,
+    Geom_ConicalSurface,
+    Geom_CylindricalSurface,
+    Geom_Plane,
+    Geom_RectangularTrimmedSurface,
+    Geom_SphericalSurface,
+    Geom_Surface,
+    Geom_SurfaceOfLinearExtrusion,
+    Geom_SurfaceOfRevolution,
+    Geom_ToroidalSurface,
+)
+from OCP.Geom import (
+    Geom_BezierCurve,
+    Geom_BSplineCurve,
+    Geom_Circle,
+    Geom_Curve,
+    Geom_Ellipse,
+    Geom_Line,
+    Geom_TrimmedCurve,
+)
+from OCP.GeomConvert import GeomConvert
+from OCP.gp import gp_Pnt
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+from scipy.interpolate import BSpline, NdBSpline
+from scipy.spatial import cKDTree
+
+from ..errors import FaceError, InputError
+
+__all__ = ["FaceSurface", "as_topods_face"]
+
+# Bounds beyond this are OpenCASCADE's "infinite" (Precision::Infinite() is 2e100).
+_INFINITE = 1e99
+
+
+def as_topods_face(face: Any):
+    """Return the ``TopoDS_Face`` of a cadquery ``Face`` or an OCP face shape.
+
+    Raises
+    ------
+    InputError
+        If ``face`` is neither.
+    """
+    shape = getattr(face, "wrapped", face)
+    if not isinstance(shape, TopoDS_Shape) or shape.IsNull() or shape.ShapeType() != TopAbs_FACE:
+        raise InputError(
+            f"expected a cadquery Face or an OCP TopoDS_Face; got {type(face).__name__}"
+        )
+    return TopoDS.Face_s(shape)
+
+
+class FaceSurface:
+    """The exact surface of a face, evaluated at native (u, v), vectorized.
+
+    Parameters
+    ----------
+    face : cadquery.Face or OCP.TopoDS.TopoDS_Face
+        The face. Its geometric surface is evaluated with the face's location
+        applied; its orientation only affects :meth:`normal`.
+
+    Attributes
+    ----------
+    bounds : (4,) tuple of float
+        ``(umin, umax, vmin, vmax)``, the face's (u, v) bounds (its trim's bounding
+        box; the surface's natural bounds for a face without edges).
+    periodic_u, periodic_v : bool
+        Whether the underlying surface is periodic in u or in v.
+    periods : (2,) tuple of float or None
+        The periods in u and v (None where not periodic).
+    size : float
+        The diagonal of the bounding box of the surface over ``bounds``, in model
+        units: the length scale for tolerances.
+    reversed : bool
+        True when the face is ``TopAbs_REVERSED``: its outward normal is
+        ``-(S_u x S_v)``.
+    kind : str
+        The OpenCASCADE type of the surface, e.g. ``"Geom_BSplineSurface"``.
+    vectorized : bool
+        False when evaluation falls back to a Python loop over OpenCASCADE calls.
+
+    Raises
+    ------
+    InputError
+        If ``face`` is not a face.
+    FaceError
+        If the face has unbounded (u, v) bounds, or no surface.
+
+    Notes
+    -----
+    Evaluation at parameters outside ``bounds`` is allowed: periodic directions
+    wrap, others extend the surface as OpenCASCADE does for its type.
+    """
+
+    def __init__(self, face: Any) -> None:
+        topo = as_topods_face(face)
+        location = TopLoc_Location()
+        geom = BRep_Tool.Surface_s(topo, location)
+        if geom is None:
+            raise FaceError("the face has no geometric surface")
+        self.face = topo
+        self.kind = geom.DynamicType().Name()
+        self.reversed = topo.Orientation() == TopAbs_REVERSED
+        self._eval = _surface_evaluator(geom)
+        self.vectorized = not isinstance(self._eval, _LoopSurface)
+        self._matrix, self._shift = _affine(location)
+        self.periodic_u = bool(geom.IsUPeriodic())
+        self.periodic_v = bool(geom.IsVPeriodic())
+        self.periods = (
+            float(geom.UPeriod()) if self.periodic_u else None,
+            float(geom.VPeriod()) if self.periodic_v else None,
+        )
+        self.bounds = _face_bounds(topo, geom)
+        self.size = _size(self)
+
+    def __repr__(self) -> str:
+        umin, umax, vmin, vmax = self.bounds
+        return (
+            f"FaceSurface({self.kind}, u=[{umin:g}, {umax:g}], v=[{vmin:g}, {vmax:g}], "
+            f"size={self.size:g})"
+        )
+
+    # -- evaluation -------------------------------------------------------------
+
+    def evaluate(self, uv: Any) -> np.ndarray:
+        """Points of the surface.
+
+        Parameters
+        ----------
+        uv : (..., 2) float
+            Native (u, v).
+
+        Returns
+        -------
+        (..., 3) float64
+        """
+        return self.derivatives(uv, order=0)[..., 0, 0, :]
+
+    def derivatives(self, uv: Any, order: int = 1) -> np.ndarray:
+        """Partial derivatives of the surface up to ``order`` in each parameter.
+
+        Parameters
+        ----------
+        uv : (..., 2) float
+            Native (u, v).
+        order : int
+            The highest derivative in u and in v, 0 to 2.
+
+        Returns
+        -------
+        d : (..., order + 1, order + 1, 3) float64
+            ``d[..., k, l, :]`` = d^(k+l) S / du^k dv^l; ``d[..., 0, 0, :]`` is the point.
+        """
+        if order not in (0, 1, 2):
+            raise InputError(f"order must be 0, 1 or 2; got {order!r}")
+        u, v, lead = _split_uv(uv)
+        d = self._eval.derivs(u, v, order)
+        d = d @ self._matrix.T
+        d[:, 0, 0, :] += self._shift
+        return d.reshape(lead + (order + 1, order + 1, 3))
+
+    def normal(self, uv: Any) -> np.ndarray:
+        """Unit normals, pointing out of the face's solid (``TopAbs_REVERSED`` flips).
+
+        Parameters
+        ----------
+        uv : (..., 2) float
+            Native (u, v).
+
+        Returns
+        -------
+        (..., 3) float64
+            Zero where the normal is undefined (``S_u x S_v`` vanishes, as at a pole).
+        """
+        d = self.derivatives(uv, order=1)
+        n = np.cross(d[..., 1, 0, :], d[..., 0, 1, :])
+        if self.reversed:
+            n = -n
+        length = np.linalg.norm(n, axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(length > 0, n / length, 0.0)
+
+    # -- projection -------------------------------------------------------------
+
+    def project(
+        self, points: Any, uv_guess: Any = None, *, iterations: int = 30
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest point of the surface within ``bounds``, by Newton iteration.
+
+        Parameters
+        ----------
+        points : (..., 3) float
+            Points in space.
+        uv_guess : (..., 2) float, optional
+            Starting (u, v) per point; by default the nearest of a 64 x 64 sample.
+        iterations : int
+            The most Newton steps.
+
+        Returns
+        -------
+        uv : (..., 2) float64
+            Native (u, v) of the foot points (wrapped into bounds in periodic
+            directions, clamped to bounds in the others).
+        distance : (...,) float64
+            The distance from each point to its foot point.
+
+        Notes
+        -----
+        Minimizes ``|S(u, v) - p|^2``: Gauss-Newton steps (first derivatives) with
+        step halving, switching to full Newton (second derivatives) for the points
+        that have not converged after a few steps. A local method: the start decides
+        which local minimum it finds.
+        """
+        p = np.asarray(points, dtype=np.float64)
+        if p.shape[-1:] != (3,):
+            raise InputError(f"points must have shape (..., 3); got {p.shape}")
+        lead = p.shape[:-1]
+        p = p.reshape(-1, 3)
+        if uv_guess is None:
+            uv = self._seed(p)
+        else:
+            g = np.asarray(uv_guess, dtype=np.float64)
+            if g.shape != lead + (2,):
+                raise InputError(f"uv_guess must have shape {lead + (2,)}; got {g.shape}")
+            uv = self._clamp(g.reshape(-1, 2).copy())
+        uv, dist = self._newton(p, uv, iterations)
+        return uv.reshape(lead + (2,)), dist.reshape(lead)
+
+    def distance(self, points: Any, uv_guess: Any = None) -> np.ndarray:
+        """Distance from each point to the surface (over ``bounds``).
+
+        Parameters
+        ----------
+        points : (..., 3) float
+        uv_guess : (..., 2) float, optional
+            Native (u, v) near each point's foot (e.g. a grid's ``native_uv``).
+
+        Returns
+        -------
+        (...,) float64
+        """
+        return self.project(points, uv_guess)[1]
+
+    def _seed(self, p: np.ndarray) -> np.ndarray:
+        umin, umax, vmin, vmax = self.bounds
+        uu, vv = np.meshgrid(np.linspace(umin, umax, 64), np.linspace(vmin, vmax, 64), indexing="ij")
+        grid_uv = np.stack([uu, vv], axis=-1).reshape(-1, 2)
+        tree = cKDTree(self.evaluate(grid_uv))
+        return grid_uv[tree.query(p)[1]].copy()
+
+    def _clamp(self, uv: np.ndarray) -> np.ndarray:
+        umin, umax, vmin, vmax = self.bounds
+        for axis, (lo, hi), period in ((0, (umin, umax), self.periods[0]), (1, (vmin, vmax), self.periods[1])):
+            if period is not None:
+                uv[:, axis] = lo + np.mod(uv[:, axis] - lo, period)
+            else:
+                np.clip(uv[:, axis], lo, hi, out=uv[:, axis])
+        return uv
+
+    def _newton(self, p: np.ndarray, uv: np.ndarray, iterations: int):
+        tol = 1e-15 * max(self.size, 1e-300)
+        dist = np.linalg.norm(self.evaluate(uv) - p, axis=-1)
+        active = np.arange(len(p))
+        for it in range(iterations):
+            if active.size == 0:
+                break
+            order = 1 if it < 6 else 2
+            d = self.derivatives(uv[active], order=order)
+            r = d[:, 0, 0] - p[active]
+            su, sv = d[:, 1, 0], d[:, 0, 1]
+            g = np.stack([np.einsum("ij,ij->i", r, su), np.einsum("ij,ij->i", r, sv)], axis=-1)
+            a = np.einsum("ij,ij->i", su, su)
+            b = np.einsum("ij,ij->i", su, sv)
+            c = np.einsum("ij,ij->i", sv, sv)
+            if order == 2:
+                a2 = a + np.einsum("ij,ij->i", r, d[:, 2, 0])
+                b2 = b + np.einsum("ij,ij->i", r, d[:, 1, 1])
+                c2 = c + np.einsum("ij,ij->i", r, d[:, 0, 2])
+                pd = (a2 > 0) & (a2 * c2 - b2 * b2 > 0)
+                a, b, c = np.where(pd, a2, a), np.where(pd, b2, b), np.where(pd, c2, c)
+            det = a * c - b * b
+            scale = np.maximum(a + c, 1e-300)
+            # A small ridge keeps the step finite where S_u x S_v vanishes (poles).
+            ridge = 1e-14 * scale
+            a, c = a + ridge, c + ridge
+            det = a * c - b * b
+            step = -np.stack([c * g[:, 0] - b * g[:, 1], a * g[:, 1] - b * g[:, 0]], axis=-1)
+            step /= det[:, None]
+            old = dist[active]
+            base = uv[active]
+            accepted = np.zeros(active.size, dtype=bool)
+            new_uv = base.copy()
+            new_dist = old.copy()
+            lam = 1.0
+            for _ in range(12):
+                todo = ~accepted
+                if not todo.any():
+                    break
+                trial = self._clamp(base[todo] + lam * step[todo])
+                td = np.linalg.norm(self.evaluate(trial) - p[active[todo]], axis=-1)
+                ok = td <= old[todo]
+                idx = np.flatnonzero(todo)[ok]
+                new_uv[idx] = trial[ok]
+                new_dist[idx] = td[ok]
+                accepted[idx] = True
+                lam *= 0.5
+            moved = np.linalg.norm(
+                (new_uv - base)[:, :1] * su + (new_uv - base)[:, 1:] * sv, axis=-1
+            )
+            uv[active] = new_uv
+            dist[active] = new_dist
+            keep = accepted & (moved > tol) & (old - new_dist > 1e-3 * tol)
+            active = active[keep]
+        return uv, dist
+
+
+# -- helpers ------------------------------------------------------------------------
+
+
+def _split_uv(uv: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    a = np.asarray(uv, dtype=np.float64)
+    if a.shape[-1:] != (2,):
+        raise InputError(f"uv must have shape (..., 2); got {a.shape}")
+    lead = a.shape[:-1]
+    a = a.reshape(-1, 2)
+    return np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), lead
+
+
+def _affine(location: TopLoc_Location) -> tuple[np.ndarray, np.ndarray]:
+    trsf = location.Transformation()
+    m = np.array([[trsf.Value(r, c) for c in range(1, 5)] for r in range(1, 4)])
+    return m[:, :3].copy(), m[:, 3].copy()
+
+
+def _face_bounds(face, geom: Geom_Surface) -> tuple[float, float, float, float]:
+    if TopExp_Explorer(face, TopAbs_EDGE).More():
+        bounds = tuple(float(b) for b in BRepTools.UVBounds_s(face))
+    else:
+        bounds = tuple(float(b) for b in geom.Bounds())
+    if not all(math.isfinite(b) and abs(b) < _INFINITE for b in bounds):
+        raise FaceError(f"the face's (u, v) bounds are unbounded: {bounds}")
+    return bounds
+
+
+def _size(surface: FaceSurface) -> float:
+    umin, umax, vmin, vmax = surface.bounds
+    uu, vv = np.meshgrid(np.linspace(umin, umax, 33), np.linspace(vmin, vmax, 33), indexing="ij")
+    pts = surface.evaluate(np.stack([uu, vv], axis=-1).reshape(-1, 2))
+    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+
+
+def _xyz(p) -> np.ndarray:
+    return np.array([p.X(), p.Y(), p.Z()])
+
+
+def _frame(ax) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Origin, X, Y, Z of a gp_Ax3 or gp_Ax2 (left-handed frames kept as they are)."""
+    return _xyz(ax.Location()), _xyz(ax.XDirection()), _xyz(ax.YDirection()), _xyz(ax.Direction())
+
+
+def _trig(t: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """k-th derivatives of (cos t, sin t)."""
+    shifted = t + k * (math.pi / 2)
+    return np.cos(shifted), np.sin(shifted)
+
+
+def _wrap(t: np.ndarray, first: float, period: float | None) -> np.ndarray:
+    if period is None:
+        return t
+    return first + np.mod(t - first, period)
+
+
+# -- surfaces -----------------------------------------------------------------------
+
+
+def _surface_evaluator(geom: Geom_Surface):
+    """A vectorized evaluator for ``geom`` in its own parameterization."""
+    while isinstance(geom, Geom_RectangularTrimmedSurface):
+        geom = geom.BasisSurface()
+    if isinstance(geom, Geom_BezierSurface):
+        # A Bezier patch is the B-spline on knots {0, 1}: the same parameterization.
+        geom = GeomConvert.SurfaceToBSplineSurface_s(geom)
+    if isinstance(geom, Geom_BSplineSurface):
+        return _BSplineSurface(geom)
+    if isinstance(geom, Geom_Plane):
+        return _Plane(geom)
+    if isinstance(geom, Geom_CylindricalSurface):
+        r = geom.Radius()
+        return _Rotational(geom.Position(), lambda v, l: _poly(v, l, (r,)), lambda v, l: _poly(v, l, (0.0, 1.0)))
+    if isinstance(geom, Geom_ConicalSurface):
+        r, s, c = geom.RefRadius(), math.sin(geom.SemiAngle()), math.cos(geom.SemiAngle())
+        return _Rotational(geom.Position(), lambda v, l: _poly(v, l, (r, s)), lambda v, l: _poly(v, l, (0.0, c)))
+    if isinstance(geom, Geom_SphericalSurface):
+        r = geom.Radius()
+        return _Rotational(geom.Position(), lambda v, l: r * _trig(v, l)[0], lambda v, l: r * _trig(v, l)[1])
+    if isinstance(geom, Geom_ToroidalSurface):
+        big, small = geom.MajorRadius(), geom.MinorRadius()
+        return _Rotational(
+            geom.Position(),
+            lambda v, l: (big if l == 0 else 0.0) + small * _trig(v, l)[0],
+            lambda v, l: small * _trig(v, l)[1],
+        )
+    if isinstance(geom, Geom_SurfaceOfRevolution):
+        curve = _curve_evaluator(geom.BasisCurve())
+        if curve is not None:
+            return _Revolution(geom, curve)
+    if isinstance(geom, Geom_SurfaceOfLinearExtrusion):
+        curve = _curve_evaluator(geom.BasisCurve())
+        if curve is not None:
+            return _Extrusion(geom, curve)
+    return _LoopSurface(geom)
+
+
+def _poly(t: np.ndarray, l: int, coef: tuple[float, ...]) -> np.ndarray:
+    """l-th derivative of the polynomial sum(coef[i] t^i)."""
+    out = np.zeros_like(t)
+    for i, c in enumerate(coef):
+        if i >= l and c != 0.0:
+            out = out + c * math.perm(i, l) * t ** (i - l)
+    return out
+
+
+class _BSplineSurface:
+    """Homogeneous control points evaluated with NdBSpline."""
+
+    def __init__(self, geom: Geom_BSplineSurface) -> None:
+        geom = geom.Copy()
+        self.periods = []
+        self.firsts = []
+        for periodic, period, setter, first in (
+            (geom.IsUPeriodic(), geom.UPeriod, geom.SetUNotPeriodic, geom.Bounds()[0]),
+            (geom.IsVPeriodic(), geom.VPeriod, geom.SetVNotPeriodic, geom.Bounds()[2]),
+        ):
+            self.periods.append(float(period()) if periodic else None)
+            self.firsts.append(float(first))
+            if periodic:
+                # The same surface and parameters over one period, as a plain B-spline.
+                setter()
+        nu, nv = geom.NbUPoles(), geom.NbVPoles()
+        poles = geom.Poles()
+        xyz = np.array(
+            [[_xyz(poles.Value(i, j)) for j in range(1, nv + 1)] for i in range(1, nu + 1)]
+        )
+        self.rational = bool(geom.IsURational() or geom.IsVRational())
+        if self.rational:
+            weights = geom.Weights()
+            w = np.array(
+                [[weights.Value(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)]
+            )
+            coef = np.concatenate([xyz * w[..., None], w[..., None]], axis=-1)
+        else:
+            coef = xyz
+        tu = np.array(list(geom.UKnotSequence()), dtype=np.float64)
+        tv = np.array(list(geom.VKnotSequence()), dtype=np.float64)
+        self.spline = NdBSpline((tu, tv), coef, (geom.UDegree(), geom.VDegree()), extrapolate=True)
+        self.degrees = (geom.UDegree(), geom.VDegree())
+
+    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+        u = _wrap(u, self.firsts[0], self.periods[0])
+        v = _wrap(v, self.firsts[1], self.periods[1])
+        x = np.stack([u, v], axis=-1)
+        n = len(u)
+        h = np.zeros((n, order + 1, order + 1, self.spline.c.shape[-1]))
+        for k in range(order + 1):
+            for l in range(order + 1):
+                if k > self.degrees[0] or l > self.degrees[1]:
+                    continue  # identically zero
+                h[:, k, l] = self.spline(x, nu=(k, l))
+        if not self.rational:
+            return h
+        # Leibniz on A = w S (Piegl & Tiller, algorithm A4.4).
+        a, w = h[..., :3], h[..., 3]
+        s = np.zeros((n, order + 1, order + 1, 3))
+        w0 = w[:, 0, 0, None]
+        for k in range(order + 1):
+            for l in range(order + 1):
+                acc = a[:, k, l].copy()
+                for i in range(k + 1):
+                    for j in range(l + 1):
+                        if i or j:
+                            acc -= math.comb(k, i) * math.comb(l, j) * w[:, i, j, None] * s[:, k - i, l - j]
+                s[:, k, l] = acc / w0
+        return s
+
+
+class _Plane:
+    def __init__(self, geom: Geom_Plane) -> None:
+        self.o, self.x, self.y, _ = _frame(geom.Position())
+
+    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+        d = np.zeros((len(u), order + 1, order + 1, 3))
+        d[:, 0, 0] = self.o + u[:, None] * self.x + v[:, None] * self.y
+        if order >= 1:
+            d[:, 1, 0] = self.x
+            d[:, 0, 1] = self.y
+        return d
+
+
+class _Rotational:
+    """O + f(v) (cos u X + sin u Y) + g(v) Z: cylinders, cones, spheres, tori.
+
+    ``f(v, l)`` and ``g(v, l)`` return the l-th derivatives of f and g.
+    """
+
+    def __init__(self, ax3, f, g) -> None:
+        self.o, self.x, self.y, self.z = _frame(ax3)
+        self.f, self.g = f, g
+
+    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+        d = np.zeros((len(u), order + 1, order + 1, 3))
+        for k in range(order + 1):
+            cu, su = _trig(u, k)
+            radial = cu[:, None] * self.x + su[:, None] * self.y
+            for l in range(order + 1):
+                f = np.broadcast_to(self.f(v, l), u.shape)
+                d[:, k, l] = f[:, None] * radial
+                if k == 0:
+                    g = np.broadcast_to(self.g(v, l), u.shape)
+                    d[:, k, l] += g[:, None] * self.z
+        d[:, 0, 0] += self.o
+        return d
+
+
+class _Revolution:
+    """A curve C(v) rotated by the angle u about an axis."""
+
+    def __init__(self, geom: Geom_SurfaceOfRevolution, curve) -> None:
+        axis = geom.Axis()
+        self.o = _xyz(axis.Location())
+        self.a = _xyz(axis.Direction())
+        self.curve = curve
+
+    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+        c = self.curve.derivs(v, order)  # (n, order + 1, 3)
+        q = c.copy()
+        q[:, 0] -= self.o
+        along = np.einsum("nlj,j->nl", q, self.a)[..., None] * self.a  # (n, order+1, 3)
+        perp = q - along
+        cross = np.cross(self.a, q)
+        d = np.zeros((len(u), order + 1, order + 1, 3))
+        for k in range(order + 1):
+            cu, su = _trig(u, k)
+            d[:, k] = cu[:, None, None] * perp + su[:, None, None] * cross
+            if k == 0:
+                d[:, k] += along
+        d[:, 0, 0] += self.o
+        return d
+
+
+class _Extrusion:
+    """A curve C(u) swept along a direction: C(u) + v D."""
+
+    def __init__(self, geom: Geom_SurfaceOfLinearExtrusion, curve) -> None:
+        self.dir = _xyz(geom.Direction())
+        self.curve = curve
+
+    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+        d = np.zeros((len(u), order + 1, order + 1, 3))
+        d[:, :, 0] = self.curve.derivs(u, order)
+        d[:, 0, 0] += v[:, None] * self.dir
+        if order >= 1:
+            d[:, 0, 1] = self.dir
+        return d
+
+
+class _LoopSurface:
+    """OpenCASCADE's own evaluation, one point at a time (the slow fallback)."""
+
+    def __init__(self, geom: Geom_Surface) -> None:
+        self.geom = geom
+
+    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+        d = np.zeros((len(u), order + 1, order + 1, 3))
+        geom = self.geom
+        p = gp_Pnt()
+        for n, (a, b) in enumerate(zip(u.tolist(), v.tolist())):
+            geom.D0(a, b, p)
+            d[n, 0, 0] = p.X(), p.Y(), p.Z()
+            for k in range(order + 1):
+                for l in range(order + 1):
+                    if k or l:
+                        d[n, k, l] = _xyz(geom.DN(a, b, k, l))
+        return d
+
+
+# -- curves (the basis curves of swept surfaces) --------------------------------------
+
+
+def _curve_evaluator(curve: Geom_Curve):
+    """A vectorized evaluator of ``curve`` in its own parameterization, or None."""
+    while isinstance(curve, Geom_TrimmedCurve):
+        curve = curve.BasisCurve()
+    if isinstance(curve, Geom_BezierCurve):
+        curve = GeomConvert.CurveToBSplineCurve_s(curve)
+    if isinstance(curve, Geom_BSplineCurve):
+        return _BSplineCurve(curve)
+    if isinstance(curve, Geom_Line):
+        return _Line(curve)
+    if isinstance(curve, Geom_Circle):
+        return _Conic(curve.Position(), curve.Radius(), curve.Radius())
+    if isinstance(curve, Geom_Ellipse):
+        return _Conic(curve.Position(), curve.MajorRadius(), curve.MinorRadius())
+    return _LoopCurve(curve)
+
+
+class _BSplineCurve:
+    def __init__(self, geom: Geom_BSplineCurve) -> None:
+        geom = geom.Copy()
+        self.first = float(geom.FirstParameter())
+        self.period = float(geom.Period()) if geom.IsPeriodic() else None
+        if self.period is not None:
+            geom.SetNotPeriodic()
+        poles = geom.Poles()
+        xyz = np.array([_xyz(poles.Value(i)) for i in range(1, geom.NbPoles() + 1)])
+        self.rational = bool(geom.IsRational())
+        if self.rational:
+            weights = geom.Weights()
+            w = np.array([weights.Value(i) for i in range(1, geom.NbPoles() + 1)])
+            coef = np.concatenate([xyz * w[:, None], w[:, None]], axis=-1)
+        else:
+            coef = xyz
+        t = np.array(list(geom.KnotSequence()), dtype=np.float64)
+        self.spline = BSpline(t, coef, geom.Degree(), extrapolate=True)
+
+    def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
+        t = _wrap(t, self.first, self.period)
+        h = np.stack([self.spline(t, nu=k) for k in range(order + 1)], axis=1)
+        if not self.rational:
+            return h
+        a, w = h[..., :3], h[..., 3]
+        c = np.zeros((len(t), order + 1, 3))
+        for k in range(order + 1):
+            acc = a[:, k].copy()
+            for i in range(1, k + 1):
+                acc -= math.comb(k, i) * w[:, i, None] * c[:, k - i]
+            c[:, k] = acc / w[:, 0, None]
+        return c
+
+
+class _Line:
+    def __init__(self, geom: Geom_Line) -> None:
+        pos = geom.Position()
+        self.o, self.d = _xyz(pos.Location()), _xyz(pos.Direction())
+
+    def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
+        c = np.zeros((len(t), order + 1, 3))
+        c[:, 0] = self.o + t[:, None] * self.d
+        if order >= 1:
+            c[:, 1] = self.d
+        return c
+
+
+class _Conic:
+    """O + a cos t X + b sin t Y (circles and ellipses)."""
+
+    def __init__(self, ax2, a: float, b: float) -> None:
+        self.o, x, y, _ = _frame(ax2)
+        self.ax, self.by = a * x, b * y
+
+    def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
+        c = np.zeros((len(t), order + 1, 3))
+        for k in range(order + 1):
+            ct, st = _trig(t, k)
+            c[:, k] = ct[:, None] * self.ax + st[:, None] * self.by
+        c[:, 0] += self.o
+        return c
+
+
+class _LoopCurve:
+    def __init__(self, geom: Geom_Curve) -> None:
+        self.geom = geom
+
+    def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
+        c = np.zeros((len(t), order + 1, 3))
+        for n, a in enumerate(t.tolist()):
+            c[n, 0] = _xyz(self.geom.Value(a))
+            for k in range(1, order + 1):
+                c[n, k] = _xyz(self.geom.DN(a, k))
+        return c
+
