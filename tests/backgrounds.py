@@ -1,0 +1,57 @@
+"""Background grids with known answers, shared by the core tests."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def plane(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(ni, nj, 3) points of the plane z = 0 at x[i, j], y[i, j]."""
+    return np.stack([x, y, np.zeros_like(x)], axis=-1)
+
+
+def spacing_jumps(ni: int = 31, nj: int = 25) -> np.ndarray:
+    """A 2 x 1 planar rectangle whose Cartesian spacing jumps (the paper's case 2)."""
+    a = np.concatenate([np.linspace(0.0, 0.3, ni // 2, endpoint=False), np.linspace(0.3, 2.0, ni - ni // 2)])
+    b = np.concatenate([np.linspace(0.0, 0.7, nj - nj // 3, endpoint=False), np.linspace(0.7, 1.0, nj // 3)])
+    x, y = np.meshgrid(a, b, indexing="ij")
+    return plane(x, y)
+
+
+def angle_jumps(ni: int = 31, nj: int = 25) -> np.ndarray:
+    """A 2 x 1 planar rectangle whose j-lines are straight but tilt by a shear that
+    changes abruptly across i (the angle between grid lines jumps; the paper's case 3).
+    i-lines are horizontal, spanning the full width with non-uniform spacing."""
+    s = np.linspace(0.0, 1.0, ni)
+    bottom = 2.0 * s**1.3
+    shear = 0.25 * np.clip(1.0 - np.abs(s - 0.5) / 0.25, 0.0, None)  # a hat: kinks at 0.25, 0.5, 0.75
+    top = bottom + shear
+    y = np.linspace(0.0, 1.0, nj) ** 1.4
+    x = bottom[:, None] + (top - bottom)[:, None] * y[None, :]
+    return plane(x, np.broadcast_to(y, x.shape).copy())
+
+
+def sphere_patch(ni: int, nj: int, radius: float = 2.0, cluster: float = 1.0) -> np.ndarray:
+    """A latitude-longitude patch of a sphere, spacing clustered by ``cluster``."""
+    a = np.linspace(0.0, 1.0, ni) ** cluster
+    b = np.linspace(0.0, 1.0, nj) ** cluster
+    lon, lat = np.meshgrid(-0.9 + 1.8 * a, -0.7 + 1.4 * b, indexing="ij")
+    return radius * np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=-1)
+
+
+def cylinder_patch(ni: int, nj: int, radius: float = 1.5) -> np.ndarray:
+    """Half a cylinder, axis z, with non-uniform spacing around."""
+    th = np.pi * np.linspace(0.0, 1.0, ni) ** 1.2
+    z = np.linspace(0.0, 3.0, nj)
+    T, Z = np.meshgrid(th, z, indexing="ij")
+    return np.stack([radius * np.cos(T), radius * np.sin(T), Z], axis=-1)
+
+
+class SphereDistance:
+    """Distance to a sphere centred at the origin."""
+
+    def __init__(self, radius: float) -> None:
+        self.radius = radius
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        return np.abs(np.linalg.norm(points, axis=-1) - self.radius)

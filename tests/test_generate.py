@@ -1,0 +1,229 @@
+import numpy as np
+import pytest
+
+import nurbsgrid as ng
+from nurbsgrid.generate import Mapper
+
+from backgrounds import SphereDistance, angle_jumps, cylinder_patch, plane, sphere_patch, spacing_jumps
+
+
+def uniform_cartesian(points, shape):
+    """The uniform Cartesian grid over the bounding rectangle of a planar background."""
+    lo, hi = points[..., :2].reshape(-1, 2).min(0), points[..., :2].reshape(-1, 2).max(0)
+    x, y = np.meshgrid(np.linspace(lo[0], hi[0], shape[0]), np.linspace(lo[1], hi[1], shape[1]), indexing="ij")
+    return plane(x, y), float(np.linalg.norm(hi - lo))
+
+
+@pytest.mark.parametrize("maker", [spacing_jumps, angle_jumps], ids=["spacing", "angle"])
+def test_arclength_space_reproduces_the_uniform_grid_where_the_uniform_space_does_not(maker):
+    bg = ng.BackgroundGrid(maker())
+    shape = (37, 23)
+    target, size = uniform_cartesian(bg.points, shape)
+    dev = {}
+    for space in ("arclength", "foley", "centripetal", "uniform"):
+        g = ng.generate(bg, shape, space=space, edge_measure="parameter", interpolation="bilinear")
+        dev[space] = np.abs(g.points - target).max() / size
+    assert dev["arclength"] < 1e-9
+    assert dev["uniform"] > 0.05
+    assert dev["centripetal"] > 0.01
+
+
+@pytest.mark.parametrize("maker", [spacing_jumps, angle_jumps], ids=["spacing", "angle"])
+def test_bicubic_patches_keep_the_arclength_space_far_closer_to_uniform_than_the_uniform_space(maker):
+    # the paper's backward mapping locates (s, t) with the bilinear eq. 12 and then
+    # evaluates a cubic patch in (s, t): at a spacing jump the two disagree slightly
+    bg = ng.BackgroundGrid(maker())
+    target, size = uniform_cartesian(bg.points, (37, 23))
+    dev = {}
+    for space in ("arclength", "uniform"):
+        g = ng.generate(bg, (37, 23), space=space, edge_measure="parameter", interpolation="bicubic")
+        dev[space] = np.abs(g.points - target).max() / size
+    assert dev["arclength"] < 0.01
+    assert dev["arclength"] * 10 < dev["uniform"]
+
+
+def test_uniform_space_at_the_background_resolution_returns_the_background():
+    p = sphere_patch(23, 17, cluster=1.7)
+    g = ng.generate(ng.BackgroundGrid(p), (23, 17), space="uniform", edge_measure="parameter", interpolation="bilinear")
+    np.testing.assert_allclose(g.points, p, atol=1e-12)
+
+
+@pytest.mark.parametrize("derivatives", ["central", "cubic", "akima"])
+def test_bicubic_is_at_least_5x_closer_to_a_sphere_than_bilinear(derivatives):
+    radius = 2.0
+    bg = ng.BackgroundGrid(sphere_patch(9, 7, radius=radius, cluster=1.3))
+    d = {}
+    for interpolation in ("bilinear", "bicubic"):
+        g = ng.generate(bg, (61, 47), interpolation=interpolation, derivatives=derivatives)
+        d[interpolation] = SphereDistance(radius).distance(g.points).max()
+    assert d["bicubic"] * 5 <= d["bilinear"], d
+
+
+def test_bicubic_is_at_least_5x_closer_to_a_cylinder_than_bilinear():
+    bg = ng.BackgroundGrid(cylinder_patch(9, 4))
+    err = {}
+    for interpolation in ("bilinear", "bicubic"):
+        g = ng.generate(bg, (51, 11), interpolation=interpolation)
+        r = np.hypot(g.points[..., 0], g.points[..., 1])
+        err[interpolation] = np.abs(r - 1.5).max()
+    assert err["bicubic"] * 5 <= err["bilinear"], err
+
+
+@pytest.mark.parametrize("scale", ["average", "spline"])
+def test_akima_does_not_overshoot_a_slope_discontinuity_where_the_cubic_spline_does(scale):
+    # a roof z = |x - 1|: planar pieces meeting at a ridge on a background line
+    x, y = np.meshgrid(np.linspace(0, 2, 11), np.linspace(0, 1, 4), indexing="ij")
+    p = plane(x, y)
+    p[..., 2] = np.abs(x - 1.0)
+    bg = ng.BackgroundGrid(p)
+    over = {}
+    for derivatives in ("cubic", "akima"):
+        g = ng.generate(bg, (81, 9), interpolation="bicubic", derivatives=derivatives, derivative_scale=scale)
+        # the roof is convex and lies on its own planes: any point below is an undershoot
+        # and any point away from the ridge's two patches must be on the plane exactly
+        roof = np.abs(g.points[..., 0] - 1.0)
+        over[derivatives] = np.abs(g.points[..., 2] - roof)[np.abs(g.points[..., 0] - 1) > 0.2].max()
+    assert over["akima"] < 1e-12
+    assert over["cubic"] > 1e-3
+
+
+def test_eq18_scaling_differs_from_eq17_on_a_spacing_jump_and_both_stay_on_the_sphere():
+    p = sphere_patch(13, 9, cluster=2.2)
+    bg = ng.BackgroundGrid(p)
+    a = ng.generate(bg, (41, 31), derivative_scale="average")
+    b = ng.generate(bg, (41, 31), derivative_scale="spline")
+    assert np.abs(a.points - b.points).max() > 1e-8
+    for g in (a, b):
+        assert SphereDistance(2.0).distance(g.points).max() < 2e-3
+
+
+def test_search_on_a_smooth_grid_takes_at_most_2_5_patches_and_3_newton_iterations():
+    bg = ng.BackgroundGrid(sphere_patch(41, 31, cluster=1.6))
+    for shape in [(41, 31), (121, 97), (31, 21)]:
+        for space in ("arclength", "centripetal", "foley", "uniform"):
+            s = ng.generate(bg, shape, space=space).stats
+            assert s.failures == 0
+            assert s.patches <= 2.5, (shape, space, s)
+            assert s.newton <= 3.0, (shape, space, s)
+            assert s.points == shape[0] * shape[1]
+
+
+def test_grid_sides_follow_the_background_boundary_by_arc_length():
+    p = sphere_patch(21, 15, cluster=2.0)
+    g = ng.generate(ng.BackgroundGrid(p), (31, 25), interpolation="bilinear")
+    side = g.points[:, 0]
+    d = np.linalg.norm(np.diff(side, axis=0), axis=1)
+    # uniform by arc length along the polyline: equal chords up to the polyline's corners
+    assert d.max() / d.min() < 1.02
+    np.testing.assert_allclose(g.points[0, 0], p[0, 0], atol=1e-14)
+    np.testing.assert_allclose(g.points[-1, -1], p[-1, -1], atol=1e-14)
+
+
+def test_tanh_side_distribution_gives_the_requested_physical_first_interval():
+    p = sphere_patch(41, 31)
+    ds = 0.004
+    dist = {"jmin": ng.Tanh(start=ds), "jmax": ng.Tanh(start=ds)}
+    g = ng.generate(ng.BackgroundGrid(p), (41, 21), distribution=dist)
+    first = np.linalg.norm(g.points[1, 0] - g.points[0, 0])
+    assert abs(first / ds - 1) < 0.01
+
+
+def test_collapsed_side_gives_a_grid_with_a_pole():
+    p = sphere_patch(15, 11)
+    p[:, -1] = p[7, -1]  # side j = nj-1 collapses to one point
+    g = ng.generate(ng.BackgroundGrid(p), (21, 17), interpolation="bilinear")
+    np.testing.assert_allclose(g.points[:, -1], np.broadcast_to(p[7, -1], (21, 3)), atol=1e-12)
+    assert g.stats.failures == 0
+    assert g.quality().folded == 0
+
+
+def test_grid_carries_its_parameter_space_native_uv_and_name():
+    p = sphere_patch(9, 8)
+    uv = np.stack(np.meshgrid(np.linspace(0, 3, 9), np.linspace(-1, 1, 8), indexing="ij"), -1)
+    g = ng.generate(ng.BackgroundGrid(p, uv=uv, name="cap"), (13, 11), interpolation="bilinear")
+    assert g.name == "cap" and g.points.shape == (13, 11, 3) and g.uv.shape == (13, 11, 2)
+    assert g.native_uv.shape == (13, 11, 2)
+    np.testing.assert_allclose(g.native_uv[0, 0], uv[0, 0], atol=1e-14)
+    np.testing.assert_allclose(g.uv[-1, -1], [1, 1], atol=1e-14)
+
+
+class ExactSphere:
+    """A sphere in longitude-latitude parameters, as an exact surface."""
+
+    def __init__(self, radius):
+        self.radius = radius
+
+    def evaluate(self, uv):
+        lon, lat = uv[..., 0], uv[..., 1]
+        return self.radius * np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], -1)
+
+    def distance(self, points):
+        return SphereDistance(self.radius).distance(points)
+
+
+def test_exact_puts_points_on_the_true_surface():
+    s = ExactSphere(2.0)
+    lon, lat = np.meshgrid(np.linspace(-1, 1, 7), np.linspace(-0.6, 0.8, 6), indexing="ij")
+    uv = np.stack([lon, lat], -1)
+    bg = ng.BackgroundGrid(s.evaluate(uv), uv=uv, surface=s)
+    g = ng.generate(bg, (31, 29), exact=True)
+    q = g.quality()
+    assert q.distance_max < 1e-14
+    off = ng.generate(bg, (31, 29), exact=False).quality()
+    assert off.distance_max > 1e-5
+
+
+def test_exact_without_a_surface_is_an_input_error():
+    with pytest.raises(ng.InputError, match="exact=True needs"):
+        ng.generate(ng.BackgroundGrid(sphere_patch(5, 5)), (9, 9), exact=True)
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"shape": (1, 5)}, ng.InputError, "at least 2"),
+        ({"shape": (5,)}, ng.InputError, "two integers"),
+        ({"shape": (5.5, 4)}, ng.InputError, "two integers"),
+        ({"space": "chordal"}, ng.OptionError, "space='chordal'"),
+        ({"edge_measure": "index"}, ng.OptionError, "edge_measure"),
+        ({"interpolation": "quintic"}, ng.OptionError, "interpolation"),
+        ({"derivatives": "spline"}, ng.OptionError, "derivatives"),
+        ({"derivative_scale": "mean"}, ng.OptionError, "derivative_scale"),
+        ({"exact": "yes"}, ng.InputError, "exact"),
+        ({"distribution": {"north": ng.Uniform()}}, ng.InputError, "unknown sides"),
+        ({"distribution": 3}, ng.InputError, "distribution must be"),
+    ],
+)
+def test_bad_options_raise_nurbsgrid_errors_naming_the_problem(kwargs, error, match):
+    bg = ng.BackgroundGrid(sphere_patch(5, 5))
+    kwargs = {"shape": (9, 9), **kwargs}
+    with pytest.raises(error, match=match):
+        ng.generate(bg, **kwargs)
+    assert issubclass(error, ng.GridError)
+
+
+def test_background_rejects_bad_arrays():
+    with pytest.raises(ng.InputError, match="shape"):
+        ng.BackgroundGrid(np.zeros((4, 4, 2)))
+    with pytest.raises(ng.InputError, match="uv has shape"):
+        ng.BackgroundGrid(sphere_patch(4, 4), uv=np.zeros((4, 5, 2)))
+    with pytest.raises(ng.InputError, match="NaN"):
+        p = sphere_patch(4, 4)
+        p[1, 1, 1] = np.nan
+        ng.BackgroundGrid(p)
+    with pytest.raises(ng.InputError, match="BackgroundGrid"):
+        ng.generate(sphere_patch(4, 4), (5, 5))
+
+
+def test_points_off_the_surface_are_reported_not_clamped():
+    bg = ng.BackgroundGrid(sphere_patch(11, 9))
+    m = Mapper(bg, interpolation="bilinear")
+    w = np.array([[0.5, 0.5], [1.2, 0.5], [0.3, -0.01]])
+    loc = ng.locate.locate(m.U, m.V, w) if hasattr(ng, "locate") else None
+    from nurbsgrid.locate import locate
+
+    loc = locate(m.U, m.V, w)
+    np.testing.assert_array_equal(loc.found, [True, False, False])
+    assert loc.stats().failures == 2
+    with pytest.raises(ng.OffSurfaceError, match="2 grid points"):
+        m.locate(w)
