@@ -7,6 +7,7 @@ along l) and ``jmax`` (m = nm-1). Each side runs from low to high index.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 __all__ = ["soni_blending", "tfi"]
@@ -66,18 +67,28 @@ def tfi(
     (nl, nm, k) float64
         The grid; its boundary rows are the sides themselves.
     """
-    xi, eta = soni_blending(g_jmin, g_jmax, h_imin, h_imax)
-    a, b, c, d = (1.0 - eta)[..., None], eta[..., None], (1.0 - xi)[..., None], xi[..., None]
-    w = (
-        a * jmin[:, None, :]
-        + b * jmax[:, None, :]
-        + c * imin[None, :, :]
-        + d * imax[None, :, :]
-        - a * c * jmin[0]
-        - b * c * jmax[0]
-        - a * d * jmin[-1]
-        - b * d * jmax[-1]
-    )
+    sides = [np.ascontiguousarray(x, dtype=np.float64) for x in (imin, imax, jmin, jmax)]
+    arcs = [np.ascontiguousarray(x, dtype=np.float64) for x in (g_jmin, g_jmax, h_imin, h_imax)]
+    w = np.empty((sides[2].shape[0], sides[0].shape[0], sides[0].shape[1]))
+    _tfi(*sides, *arcs, w)
     # the sides exactly, whatever the rounding of the blend
     w[0], w[-1], w[:, 0], w[:, -1] = imin, imax, jmin, jmax
     return w
+
+
+@numba.njit(cache=True)
+def _tfi(imin, imax, jmin, jmax, g1, g2, h1, h2, w):
+    # eq. 7 with the blending of eqs. 8-9, point by point (no temporaries)
+    nl, nm, k = w.shape
+    for l in range(nl):
+        for m in range(nm):
+            p = 1.0 - (g2[l] - g1[l]) * (h2[m] - h1[m])
+            xi = (g1[l] + h1[m] * (g2[l] - g1[l])) / p
+            eta = (h1[m] + g1[l] * (h2[m] - h1[m])) / p
+            a, b, c, d = 1.0 - eta, eta, 1.0 - xi, xi
+            for q in range(k):
+                w[l, m, q] = (
+                    a * jmin[l, q] + b * jmax[l, q] + c * imin[m, q] + d * imax[m, q]
+                    - a * c * jmin[0, q] - b * c * jmax[0, q]
+                    - a * d * jmin[nl - 1, q] - b * d * jmax[nl - 1, q]
+                )
