@@ -57,7 +57,7 @@ class Mapper:
         check_unfolded(self.U, self.V)
         field = bg.uv if exact else bg.points
         if interpolation == "bicubic":
-            self.data = hermite_data(field, bg.points, derivatives, scale)
+            self.data = hermite_data(field, bg.points, derivatives, scale, periodic=bg.periodic)
         else:
             self.data = field
 

@@ -43,6 +43,7 @@ def hermite_data(
     points: np.ndarray,
     derivatives: Derivatives = "cubic",
     scale: Scale = "average",
+    periodic: bool = False,
 ) -> np.ndarray:
     """Corner values and index derivatives of a field, for bicubic patches.
 
@@ -55,6 +56,9 @@ def hermite_data(
     derivatives : {"central", "cubic", "akima"}
     scale : {"average", "spline"}
         How dF/dE becomes dF/di for the splines: eq. 17 or eq. 18.
+    periodic : bool
+        The background closes on itself along i (its last i-line is its first):
+        lines along i whose field closes too are differentiated as periodic.
 
     Returns
     -------
@@ -63,25 +67,29 @@ def hermite_data(
         ``[..., 3, :]`` d2F/didj.
     """
     field = np.asarray(field, dtype=np.float64)
-    fi = _index_derivative(field, points, 0, derivatives, scale)
-    fj = _index_derivative(field, points, 1, derivatives, scale)
-    fij = _index_derivative(fi, points, 1, derivatives, scale)
+    fi = _index_derivative(field, points, 0, derivatives, scale, periodic)
+    fj = _index_derivative(field, points, 1, derivatives, scale, False)
+    fij = _index_derivative(fi, points, 1, derivatives, scale, False)
     return np.ascontiguousarray(np.stack([field, fi, fj, fij], axis=2))
 
 
 def _index_derivative(
-    field: np.ndarray, points: np.ndarray, axis: int, method: str, scale: str
+    field: np.ndarray, points: np.ndarray, axis: int, method: str, scale: str, periodic: bool
 ) -> np.ndarray:
     """dF/d(index) along ``axis`` of every line."""
     f = np.moveaxis(field, axis, 0)
     p = np.moveaxis(points, axis, 0)
     n = f.shape[0]
+    closed = np.zeros(f.shape[1], bool)
+    if periodic and n >= 4:
+        closed = np.all(np.abs(f[-1] - f[0]) <= 1e-12 * (1.0 + np.abs(f[0])), axis=-1)
     if method == "central" or n < 3:
         out = np.empty_like(f)
         if n >= 3:
             out[1:-1] = 0.5 * (f[2:] - f[:-2])
             out[0] = -1.5 * f[0] + 2.0 * f[1] - 0.5 * f[2]
             out[-1] = 1.5 * f[-1] - 2.0 * f[-2] + 0.5 * f[-3]
+            out[0, closed] = out[-1, closed] = 0.5 * (f[1, closed] - f[-2, closed])
         else:
             out[:] = f[1] - f[0]
         return np.moveaxis(out, 0, axis)
@@ -93,11 +101,18 @@ def _index_derivative(
         el = e[:, line]
         if np.all(el > 0):
             E = np.concatenate([[0.0], np.cumsum(el)])
-            dfde = spline(E, f[:, line], axis=0)(E, 1)
+            if closed[line] and method == "cubic":
+                y = f[:, line].copy()
+                y[-1] = y[0]
+                dfde = CubicSpline(E, y, axis=0, bc_type="periodic")(E, 1)
+            else:
+                dfde = spline(E, f[:, line], axis=0)(E, 1)
             if scale == "average":
                 dedi = np.empty(n)
                 dedi[1:-1] = 0.5 * (el[:-1] + el[1:])
                 dedi[0], dedi[-1] = el[0], el[-1]
+                if closed[line]:
+                    dedi[0] = dedi[-1] = 0.5 * (el[0] + el[-1])
             else:
                 dedi = spline(index, E)(index, 1)
             out[:, line] = dfde * dedi[:, None]

@@ -227,3 +227,20 @@ def test_points_off_the_surface_are_reported_not_clamped():
     assert loc.stats().failures == 2
     with pytest.raises(ng.OffSurfaceError, match="2 grid points"):
         m.locate(w)
+
+
+@pytest.mark.parametrize("derivatives", ["cubic", "central"])
+def test_a_periodic_background_is_as_accurate_at_its_seam_as_elsewhere(derivatives):
+    th = np.linspace(0, 2 * np.pi, 13)
+    T, Z = np.meshgrid(th, np.linspace(0, 1, 4), indexing="ij")
+    p = np.stack([np.cos(T), np.sin(T), Z], -1)
+    p[-1] = p[0]  # the seam: the last i-line is the first
+    err = {}
+    for periodic in (False, True):
+        g = ng.generate(ng.BackgroundGrid(p, periodic=periodic), (97, 5), derivatives=derivatives)
+        r = np.abs(np.hypot(g.points[..., 0], g.points[..., 1]) - 1)
+        err[periodic] = r.max()
+        np.testing.assert_allclose(g.points[0], g.points[-1], atol=1e-14)
+    interior = np.abs(np.hypot(*ng.generate(ng.BackgroundGrid(p, periodic=True), (97, 5), derivatives=derivatives).points[24:73, :, :2].transpose(2, 0, 1)) - 1).max()
+    assert err[True] < err[False]
+    assert err[True] <= 1.05 * interior
