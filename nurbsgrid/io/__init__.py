@@ -1,13 +1,78 @@
-"""Grid file formats (placeholder until the export work lands)."""
+"""Grid file formats, one module per format, chosen by file extension.
+
+``write(path, grids)`` writes PLOT3D, CGNS, VTK XML, Tecplot and mesh formats;
+``read_plot3d(path)`` reads PLOT3D grid files back. Each format module registers its
+writer in :data:`nurbsgrid.io._base.FORMATS` (extension -> format) when imported.
+"""
 
 from __future__ import annotations
 
-__all__ = ["write", "read_plot3d"]
+import os
+from pathlib import Path
+from typing import Any
+
+from ..errors import FormatError
+from . import cgns, mesh, plot3d, tecplot, vtk  # noqa: F401  (each registers its format)
+from ._base import FORMATS, as_blocks, atomic_file, check_options, find_format
+
+__all__ = ["write", "read_plot3d", "formats"]
 
 
-def write(path, grids, format=None, **options):  # noqa: A002
-    raise NotImplementedError("nurbsgrid.io.write is being written")
+def formats() -> dict[str, tuple[str, ...]]:
+    """The known formats: name -> extensions."""
+    out: dict[str, tuple[str, ...]] = {}
+    for fmt in FORMATS.values():
+        out[fmt.name] = fmt.extensions
+    return dict(sorted(out.items()))
 
 
-def read_plot3d(path):
-    raise NotImplementedError("nurbsgrid.io.read_plot3d is being written")
+def write(path: str | os.PathLike, grids: Any, format: str | None = None, **options: Any) -> None:  # noqa: A002
+    """Write grids to a file, in the format its extension names.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write. It is written to a temporary file in the same directory
+        and renamed into place: a failure never leaves a partial file nor harms an
+        existing one.
+    grids : SurfaceGrid, (ni, nj, 3) array, or a list of them
+        The blocks. Arrays are named ``block1``, ``block2``, ... by position; repeated
+        names get a ``_2``, ``_3``, ... suffix.
+    format : str, optional
+        A format name (see :func:`formats`) to use instead of the extension's.
+    **options
+        The format's options, e.g. for PLOT3D ``encoding``, ``precision``,
+        ``byteorder`` and ``iblank``. An option the format does not take is refused.
+
+    Raises
+    ------
+    InputError
+        No blocks, a wrong shape or NaN / inf (the message names the block), or a bad
+        option value (OptionError).
+    FormatError
+        An unknown format or extension, or a file that cannot be written.
+    """
+    path = Path(os.fspath(path))
+    fmt = find_format(path, format)
+    check_options(fmt, options)
+    blocks = as_blocks(grids)
+    try:
+        if fmt.atomic:
+            with atomic_file(path) as tmp:
+                fmt.writer(tmp, blocks, **options)
+        else:
+            fmt.writer(path, blocks, **options)
+    except OSError as exc:
+        raise FormatError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+
+
+def read_plot3d(path: str | os.PathLike, *, return_iblank: bool = False) -> Any:
+    """Read a PLOT3D grid file; see :func:`nurbsgrid.io.plot3d.read`.
+
+    Returns
+    -------
+    blocks : list of (ni, nj, 3) float64
+        One array per block (PLOT3D blocks have no names). With
+        ``return_iblank=True``, a pair ``(blocks, iblanks)``.
+    """
+    return plot3d.read(path, return_iblank=return_iblank)

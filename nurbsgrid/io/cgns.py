@@ -1,0 +1,151 @@
+"""CGNS files (``.cgns``) in the HDF5 form, written with h5py.
+
+One ``CGNSBase_t`` (CellDimension 2, PhysicalDimension 3) holds one structured
+``Zone_t`` per block, named after it, with its ``ZoneType`` and ``GridCoordinates``
+(``CoordinateX``, ``CoordinateY``, ``CoordinateZ``); the base's ``DataClass`` is
+``NormalizedByUnknownDimensional`` (the CAD units are not known) and each
+coordinate has ``DimensionalExponents`` of a length.
+
+The SIDS-to-HDF5 mapping, as the CGNS library's ADFH layer writes and reads it:
+
+- every node is an HDF5 group with the attributes ``name`` and ``label`` (fixed-length
+  33-byte strings), ``type`` (3 bytes: "MT", "I4", "I8", "R4", "R8", "C1") and
+  ``flags`` (one 32-bit integer, 1); groups track the creation order of their links,
+  which is the order of the node's children;
+- a node's data is the dataset ``" data"`` (leading space) of its group, C1 data as
+  8-bit integers;
+- arrays are stored with their dimensions reversed (the ``" hdf5version"`` dataset
+  tells the library so): a coordinate array of Fortran shape (ni, nj) is an HDF5
+  dataset of shape (nj, ni);
+- the root group carries the name "HDF5 MotherNode", the label "Root Node of HDF5
+  File", type "MT", and the datasets ``" format"`` and ``" hdf5version"``.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Literal
+
+import numpy as np
+
+from .._validate import option
+from ..errors import FormatError
+from ._base import Block, register, unique_names
+
+__all__ = ["write", "LIBRARY_VERSION"]
+
+# The CGNS version the file claims. Structured zones are unchanged since CGNS 3.1
+# (HDF5 became the default then); claiming 3.4 keeps older libraries reading it.
+LIBRARY_VERSION = 3.4
+_NAME_LENGTH = 32  # ADF_NAME_LENGTH: names and labels hold at most 32 characters
+_LENGTH = np.array([0.0, 1.0, 0.0, 0.0, 0.0], dtype=np.float32)
+
+
+def _str_attr(obj, key: str, value: str, size: int) -> None:
+    import h5py
+
+    tid = h5py.h5t.C_S1.copy()
+    tid.set_size(size)
+    tid.set_strpad(h5py.h5t.STR_NULLTERM)
+    space = h5py.h5s.create(h5py.h5s.SCALAR)
+    attr = h5py.h5a.create(obj.id, key.encode("ascii"), tid, space)
+    attr.write(np.array(value.encode("ascii").ljust(size, b"\0"), dtype=f"S{size}"), mtype=tid)
+
+
+def _chars(text: str) -> np.ndarray:
+    return np.frombuffer(text.encode("ascii"), dtype=np.int8)
+
+
+_TYPES = {
+    np.dtype(np.int8): "C1",
+    np.dtype(np.int32): "I4",
+    np.dtype(np.int64): "I8",
+    np.dtype(np.float32): "R4",
+    np.dtype(np.float64): "R8",
+}
+
+
+def _node(parent, name: str, label: str, data: np.ndarray | None = None):
+    """Create a CGNS node; ``data`` is given in HDF5 (C, reversed) order."""
+    group = parent.create_group(name, track_order=True)
+    _str_attr(group, "name", name, _NAME_LENGTH + 1)
+    _str_attr(group, "label", label, _NAME_LENGTH + 1)
+    _str_attr(group, "type", "MT" if data is None else _TYPES[data.dtype], 3)
+    group.attrs.create("flags", np.array([1], dtype=np.int32))
+    if data is not None:
+        group.create_dataset(" data", data=data)
+    return group
+
+
+def _zone_names(blocks: list[Block]) -> list[str]:
+    names = []
+    for block in blocks:
+        name = block.name.encode("ascii", "replace").decode().replace("/", "_").strip()
+        name = name or "Zone"
+        names.append(name[: _NAME_LENGTH - 4])  # room for a _NNN suffix
+    return unique_names(names)
+
+
+def write(
+    path: str | os.PathLike,
+    blocks: list[Block],
+    *,
+    precision: Literal["double", "single"] = "double",
+    base: str = "Base",
+) -> None:
+    """Write blocks as structured zones of a CGNS/HDF5 file.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write.
+    blocks : list of Block
+        Each block's points are (ni, nj, 3) float64; zone names come from the block
+        names (``/`` and non-ASCII characters replaced, cut to 28 characters,
+        made unique).
+    precision : {"double", "single"}
+        Coordinates as RealDouble (R8) or RealSingle (R4).
+    base : str
+        The name of the CGNSBase_t node.
+    """
+    import h5py
+
+    option("precision", precision, ("double", "single"))
+    base_name = str(base).strip()
+    if not base_name or "/" in base_name or len(base_name) > _NAME_LENGTH or not base_name.isascii():
+        raise FormatError(f"base={base!r} is not a CGNS node name (1-32 ASCII characters, no '/')")
+    real = np.float64 if precision == "double" else np.float32
+    index = np.int64 if max(max(b.points.shape[:2]) for b in blocks) > 2**31 - 1 else np.int32
+    names = _zone_names(blocks)
+
+    with h5py.File(path, "w", track_order=True) as f:
+        _str_attr(f, "name", "HDF5 MotherNode", _NAME_LENGTH + 1)
+        _str_attr(f, "label", "Root Node of HDF5 File", _NAME_LENGTH + 1)
+        _str_attr(f, "type", "MT", 3)
+        f.create_dataset(" format", data=_chars("IEEE_LITTLE_32\0"))
+        version = f"HDF5 Version {h5py.version.hdf5_version}".encode("ascii")
+        f.create_dataset(" hdf5version", data=np.frombuffer(version.ljust(33, b"\0"), np.int8))
+
+        _node(f, "CGNSLibraryVersion", "CGNSLibraryVersion_t",
+              np.array([LIBRARY_VERSION], dtype=np.float32))
+        cgns_base = _node(f, base_name, "CGNSBase_t", np.array([2, 3], dtype=np.int32))
+        # CAD units are not known here: the coordinates are dimensional, in units
+        # the file does not state.
+        _node(cgns_base, "DataClass", "DataClass_t", _chars("NormalizedByUnknownDimensional"))
+        for name, block in zip(names, blocks):
+            ni, nj = block.points.shape[:2]
+            # Zone_t data, Fortran shape (IndexDimension, 3): vertex, cell and
+            # boundary-vertex sizes; stored reversed, as (3, 2).
+            size = np.array([[ni, nj], [ni - 1, nj - 1], [0, 0]], dtype=index)
+            zone = _node(cgns_base, name, "Zone_t", size)
+            _node(zone, "ZoneType", "ZoneType_t", _chars("Structured"))
+            coords = _node(zone, "GridCoordinates", "GridCoordinates_t")
+            for axis, coord in enumerate("XYZ"):
+                # Fortran (ni, nj), i fastest, is C (nj, ni).
+                values = np.ascontiguousarray(block.points[:, :, axis].T, dtype=real)
+                array = _node(coords, f"Coordinate{coord}", "DataArray_t", values)
+                # Mass, length, time, temperature, angle: a coordinate is a length.
+                _node(array, "DimensionalExponents", "DimensionalExponents_t", _LENGTH)
+
+
+register("cgns", (".cgns",), write)

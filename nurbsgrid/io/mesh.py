@@ -1,0 +1,266 @@
+"""Surface meshes made of the grid cells: triangles and quads.
+
+Triangles (through trimesh): STL, OBJ, GLB, OFF; PLY is written here, with double
+precision vertices (trimesh's PLY writer keeps only floats). Quads (through meshio):
+VTU, Gmsh ``.msh`` 4.1; SU2 is written here (meshio's SU2 writer fails on
+surface quads).
+
+Orientation follows the grid: cell (i, j) is the quad (i, j), (i+1, j), (i+1, j+1),
+(i, j+1), counter-clockwise seen from the side d/di x d/dj points to, so every face
+normal is the grid normal. A quad is split into the triangles (i, j), (i+1, j),
+(i+1, j+1) and (i, j), (i+1, j+1), (i, j+1); a triangle with two coincident corners
+(at a pole, where a grid side collapses to a point) has no area and no normal and is
+left out. Blocks are concatenated, each with its own points: shared edges are not
+merged.
+
+Precision: STL (binary) and GLB store 4-byte floats by their specifications; the
+other formats keep doubles.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Literal
+
+import numpy as np
+
+from .._validate import option
+from ._base import Block, format_values, register
+
+__all__ = ["quads", "triangles"]
+
+
+def _block_quads(ni: int, nj: int) -> np.ndarray:
+    """(ni-1)*(nj-1) x 4 point indices of the cells of an ni x nj block, i-major."""
+    index = np.arange(ni * nj).reshape(ni, nj)  # C order: point (i, j) is i*nj + j
+    a = index[:-1, :-1]
+    b = index[1:, :-1]
+    c = index[1:, 1:]
+    d = index[:-1, 1:]
+    return np.stack([a, b, c, d], axis=-1).reshape(-1, 4)
+
+
+def quads(blocks: list[Block]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The points and the quads of each block.
+
+    Returns
+    -------
+    points : (n, 3) float64
+        All blocks' points, block after block, each block in C order of (i, j).
+    cells : list of (m_b, 4) int64
+        Each block's quads, indexing ``points``.
+    """
+    points, cells, offset = [], [], 0
+    for block in blocks:
+        ni, nj = block.points.shape[:2]
+        points.append(block.points.reshape(-1, 3))
+        cells.append(_block_quads(ni, nj) + offset)
+        offset += ni * nj
+    return np.concatenate(points), cells
+
+
+def triangles(blocks: list[Block]) -> tuple[np.ndarray, np.ndarray]:
+    """The points and the triangles of all blocks (zero-area triangles left out).
+
+    Returns
+    -------
+    points : (n, 3) float64
+    faces : (m, 3) int64
+        Counter-clockwise about the grid normal.
+    """
+    points, cells = quads(blocks)
+    q = np.concatenate(cells)
+    faces = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
+    # Interleave so that the two triangles of a quad are neighbours in the file.
+    faces = faces.reshape(2, -1, 3).transpose(1, 0, 2).reshape(-1, 3)
+    corners = points[faces]
+    area = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return points, faces[np.any(area != 0, axis=1)]
+
+
+# --------------------------------------------------------------------------- triangles
+
+
+def _trimesh(blocks: list[Block]):
+    import trimesh
+
+    points, faces = triangles(blocks)
+    return trimesh.Trimesh(vertices=points, faces=faces, process=False, validate=False)
+
+
+def write_stl(
+    path: str | os.PathLike,
+    blocks: list[Block],
+    *,
+    encoding: Literal["binary", "ascii"] = "binary",
+) -> None:
+    """Write the triangles of the blocks as STL.
+
+    Parameters
+    ----------
+    encoding : {"binary", "ascii"}
+        Binary STL stores 4-byte floats; ASCII STL keeps every digit of a double.
+    """
+    option("encoding", encoding, ("binary", "ascii"))
+    mesh = _trimesh(blocks)
+    mesh.export(file_obj=str(path), file_type="stl" if encoding == "binary" else "stl_ascii")
+
+
+def write_obj(path: str | os.PathLike, blocks: list[Block]) -> None:
+    """Write the triangles of the blocks as Wavefront OBJ (17 decimals)."""
+    _trimesh(blocks).export(
+        file_obj=str(path), file_type="obj", digits=17, include_texture=False,
+        include_normals=False,
+    )
+
+
+def write_off(path: str | os.PathLike, blocks: list[Block]) -> None:
+    """Write the triangles of the blocks as OFF (17 decimals)."""
+    _trimesh(blocks).export(file_obj=str(path), file_type="off", digits=17)
+
+
+def write_glb(path: str | os.PathLike, blocks: list[Block]) -> None:
+    """Write the triangles of the blocks as binary glTF (GLB: 4-byte floats)."""
+    _trimesh(blocks).export(file_obj=str(path), file_type="glb")
+
+
+def write_ply(
+    path: str | os.PathLike,
+    blocks: list[Block],
+    *,
+    encoding: Literal["binary", "ascii"] = "binary",
+) -> None:
+    """Write the triangles of the blocks as PLY with double-precision vertices.
+
+    Parameters
+    ----------
+    encoding : {"binary", "ascii"}
+        ``binary_little_endian`` or ``ascii``.
+    """
+    option("encoding", encoding, ("binary", "ascii"))
+    points, faces = triangles(blocks)
+    header = (
+        "ply\n"
+        f"format {'binary_little_endian' if encoding == 'binary' else 'ascii'} 1.0\n"
+        "comment written by nurbsgrid\n"
+        f"element vertex {len(points)}\n"
+        "property double x\nproperty double y\nproperty double z\n"
+        f"element face {len(faces)}\n"
+        "property list uchar int vertex_indices\n"
+        "end_header\n"
+    )
+    with open(path, "wb") as f:
+        f.write(header.encode("ascii"))
+        if encoding == "binary":
+            f.write(np.ascontiguousarray(points, dtype="<f8").tobytes())
+            packed = np.empty(len(faces), dtype=[("n", "u1"), ("v", "<i4", (3,))])
+            packed["n"] = 3
+            packed["v"] = faces
+            f.write(packed.tobytes())
+        else:
+            text = [*format_values(points, "%.17g", 3)]
+            counted = np.column_stack([np.full(len(faces), 3), faces])
+            text += format_values(counted, "%d", 4)
+            f.write("".join(text).encode("ascii"))
+
+
+# --------------------------------------------------------------------------- quads
+
+
+def _meshio(blocks: list[Block], tags: bool):
+    import meshio
+
+    points, cells = quads(blocks)
+    cell_data: dict[str, list[np.ndarray]] = {}
+    point_data: dict[str, np.ndarray] = {}
+    field_data: dict[str, np.ndarray] = {}
+    ids = [np.full(len(c), k + 1, dtype=np.int32) for k, c in enumerate(cells)]
+    if tags:
+        # Gmsh: block k is surface entity k and physical surface k, named after it.
+        cell_data["gmsh:physical"] = ids
+        cell_data["gmsh:geometrical"] = ids
+        sizes = [b.points.shape[0] * b.points.shape[1] for b in blocks]
+        entity = np.repeat(np.arange(1, len(blocks) + 1), sizes)
+        point_data["gmsh:dim_tags"] = np.column_stack([np.full_like(entity, 2), entity])
+        field_data = {b.name: np.array([k + 1, 2]) for k, b in enumerate(blocks)}
+    else:
+        cell_data["block"] = ids
+    return meshio.Mesh(
+        points,
+        [("quad", c) for c in cells],
+        point_data=point_data,
+        cell_data=cell_data,
+        field_data=field_data,
+    )
+
+
+def write_vtu(path: str | os.PathLike, blocks: list[Block]) -> None:
+    """Write the quads of the blocks as a VTK XML UnstructuredGrid (zlib binary).
+
+    Each cell carries a ``block`` number (1, 2, ...). There is no ASCII option:
+    meshio writes ASCII VTU with 12 significant digits only.
+    """
+    import meshio
+
+    meshio.write(str(path), _meshio(blocks, tags=False), file_format="vtu", binary=True)
+
+
+def write_msh(
+    path: str | os.PathLike,
+    blocks: list[Block],
+    *,
+    encoding: Literal["ascii", "binary"] = "ascii",
+) -> None:
+    """Write the quads of the blocks as a Gmsh 4.1 mesh.
+
+    Block k (1, 2, ...) is surface entity k and physical surface k, named after the
+    block.
+
+    Parameters
+    ----------
+    encoding : {"ascii", "binary"}
+    """
+    import meshio
+
+    option("encoding", encoding, ("ascii", "binary"))
+    meshio.write(str(path), _meshio(blocks, tags=True), file_format="gmsh",
+                 binary=encoding == "binary")
+
+
+def write_su2(path: str | os.PathLike, blocks: list[Block]) -> None:
+    """Write the quads of the blocks as an SU2 mesh, in the layout meshio reads.
+
+    SU2 has no surface-only 3-D mesh: in 3-D, quads are boundary elements of a volume
+    mesh. meshio writes them as markers with no volume elements, which its reader
+    (and the one of meshio 5.3 at least) then refuses, and its writer fails on them
+    (meshio issue 1429). This file lists the quads as the elements (VTK type 9) with
+    no markers, so that SU2 readers see the surface; a solver needs a volume mesh.
+    A comment line names each block and its range of elements.
+    """
+    points, cells = quads(blocks)
+    q = np.concatenate(cells)
+    comments = ["% SU2 mesh written by nurbsgrid: the quads of structured surface blocks\n"]
+    first = 0
+    for block, c in zip(blocks, cells):
+        name = " ".join(block.name.split())
+        comments.append(f"% block {name!r}: elements {first} to {first + len(c) - 1}\n")
+        first += len(c)
+    element = np.column_stack([np.full(len(q), 9), q, np.arange(len(q))])
+    indexed = np.column_stack([points, np.arange(len(points))])
+    with open(path, "w", encoding="utf-8") as f:
+        f.writelines(comments)
+        f.write(f"NDIME= 3\nNELEM= {len(q)}\n")
+        f.writelines(format_values(element, "%d", 6))
+        f.write(f"NPOIN= {len(points)}\n")
+        f.writelines(format_values(indexed, "%.17g", 4))
+        f.write("NMARK= 0\n")
+
+
+register("stl", (".stl",), write_stl)
+register("obj", (".obj",), write_obj)
+register("off", (".off",), write_off)
+register("glb", (".glb",), write_glb)
+register("ply", (".ply",), write_ply)
+register("vtu", (".vtu",), write_vtu)
+register("gmsh", (".msh",), write_msh)
+register("su2", (".su2",), write_su2)
