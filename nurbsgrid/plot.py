@@ -1,0 +1,380 @@
+"""Pictures of the method, as in the paper's figures: background, parameter space, CFD grid.
+
+Every function takes arrays (or the grid objects holding them), draws on a given
+matplotlib ``Axes`` or on a new figure, returns the :class:`matplotlib.figure.Figure`
+and saves it when ``path`` is given (the format follows the extension).
+
+Figures are made with :class:`matplotlib.figure.Figure` directly, not through
+``pyplot``: they need no display and no interactive backend (PNG is drawn by Agg),
+and they are not kept in pyplot's list of open figures, so making many of them in a
+loop does not leak. matplotlib itself is imported on the first call, not when
+``nurbsgrid.plot`` is imported.
+
+Grids are ij-indexed ``(ni, nj, 3)``: an *i-line* is ``points[:, j]`` (i varies), a
+*j-line* is ``points[i, :]``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, Literal, Union
+
+import numpy as np
+
+from . import _validate
+from .errors import InputError
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "LABELS",
+    "plot_background",
+    "plot_parameter_space",
+    "plot_grid",
+    "figure_face",
+    "plot_case",
+]
+
+#: The paper's names of the four parameter spaces.
+LABELS: dict[str, str] = {
+    "uniform": "UPS",
+    "arclength": "APS",
+    "centripetal": "CPS",
+    "foley": "FPS",
+}
+
+View = Union[Literal["auto", "3d", "xy", "xz", "yz"], tuple[float, float]]
+_PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+_BACKGROUND_COLOR = "0.25"
+_GRID_COLOR = "tab:blue"
+_DPI = 150
+
+
+def plot_background(
+    bg: Any,
+    ax: Axes | None = None,
+    *,
+    view: View = "auto",
+    title: str | None = None,
+    path: str | os.PathLike | None = None,
+) -> Figure:
+    """Draw a background surface grid (the paper's Figs. 1a, 3a, 5a).
+
+    Parameters
+    ----------
+    bg : BackgroundGrid or (ni, nj, 3) float
+        The background grid.
+    ax : matplotlib Axes, optional
+        Where to draw; a 3-D axes for a 3-D view. A new figure when not given.
+    view : {"auto", "3d", "xy", "xz", "yz"} or (elev, azim)
+        ``"auto"`` draws a planar grid in the plane of its two largest extents and a
+        curved one in 3-D; ``"3d"`` or ``(elev, azim)`` in degrees project in 3-D;
+        ``"xy"``, ``"xz"``, ``"yz"`` project onto a coordinate plane.
+    title : str, optional
+    path : path, optional
+        Save the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    points = _points("bg", bg)
+    return _draw_lines(points, ax, view, _BACKGROUND_COLOR, 0.6, title, path)
+
+
+def plot_grid(
+    grid: Any,
+    ax: Axes | None = None,
+    *,
+    view: View = "auto",
+    title: str | None = None,
+    path: str | os.PathLike | None = None,
+) -> Figure:
+    """Draw a CFD surface grid (the paper's Figs. 1b-e, 3b-e, 5b-e).
+
+    Parameters
+    ----------
+    grid : SurfaceGrid or (nl, nm, 3) float
+        The CFD grid.
+    ax, view, title, path
+        As for :func:`plot_background`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    points = _points("grid", grid)
+    return _draw_lines(points, ax, view, _GRID_COLOR, 0.8, title, path)
+
+
+def plot_parameter_space(
+    U: np.ndarray,
+    V: np.ndarray,
+    ax: Axes | None = None,
+    *,
+    uv: np.ndarray | None = None,
+    title: str | None = None,
+    path: str | os.PathLike | None = None,
+) -> Figure:
+    """Draw a parameter space: the background's lines in (U, V) (Figs. 2, 4, 6).
+
+    Parameters
+    ----------
+    U, V : (ni, nj) float
+        The background's parameter space, from :func:`nurbsgrid.parameterize`.
+    ax : matplotlib Axes, optional
+        A 2-D axes; a new figure when not given.
+    uv : (nl, nm, 2) float, optional
+        A CFD grid in the same space (``SurfaceGrid.uv``), drawn over it.
+    title : str, optional
+    path : path, optional
+        Save the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    U = np.asarray(U, dtype=np.float64)
+    V = np.asarray(V, dtype=np.float64)
+    if U.ndim != 2 or U.shape != V.shape:
+        raise InputError(f"U and V must be (ni, nj) arrays of one shape; got {U.shape} and {V.shape}")
+    W = _validate.grid_array("U, V", np.stack([U, V], axis=-1), 2)
+    fig, ax = _axes(ax, three_d=False)
+    ax.add_collection(_line_collection(W, _BACKGROUND_COLOR, 0.6))
+    if uv is not None:
+        w = _validate.grid_array("uv", uv, 2)
+        ax.add_collection(_line_collection(w, _GRID_COLOR, 0.8))
+    lo = np.minimum(W.reshape(-1, 2).min(axis=0), 0.0)
+    hi = np.maximum(W.reshape(-1, 2).max(axis=0), 1.0)
+    pad = 0.02 * (hi - lo)
+    ax.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+    ax.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("U")
+    ax.set_ylabel("V")
+    if title:
+        ax.set_title(title)
+    return _finish(fig, path)
+
+
+def figure_face(
+    bg: Any,
+    space: str,
+    grid: Any,
+    path: str | os.PathLike | None = None,
+    *,
+    view: View = "auto",
+    title: str | None = None,
+) -> Figure:
+    """Background, parameter space and CFD grid side by side.
+
+    Parameters
+    ----------
+    bg : BackgroundGrid or (ni, nj, 3) float
+        The background grid.
+    space : {"uniform", "arclength", "centripetal", "foley"}
+        The parameter space the CFD grid was made in.
+    grid : SurfaceGrid or (nl, nm, 3) float
+        The CFD grid; when it has ``uv`` it is drawn in the parameter space too.
+    path : path, optional
+        Save the figure there.
+    view : as for :func:`plot_background`
+        Applies to the background and the CFD grid.
+    title : str, optional
+        A title over the three panels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .parameter_space import SPACES, parameterize
+
+    _validate.option("space", space, SPACES)
+    points = _points("bg", bg)
+    grid_points = _points("grid", grid)
+    three_d = _is_3d(points, view)
+    fig = _new_figure((15.0, 5.0))
+    axes = [
+        _add_axes(fig, (1, 3, 1), three_d),
+        _add_axes(fig, (1, 3, 2), False),
+        _add_axes(fig, (1, 3, 3), three_d),
+    ]
+    U, V = parameterize(points, space)
+    label = LABELS[space]
+    plot_background(points, axes[0], view=view, title="background grid")
+    plot_parameter_space(U, V, axes[1], uv=_uv(grid), title=f"parameter space ({label})")
+    plot_grid(grid_points, axes[2], view=view, title=f"CFD grid ({label})")
+    if title:
+        fig.suptitle(title)
+    return _finish(fig, path)
+
+
+def plot_case(
+    bg: Any,
+    grids_by_space: Mapping[str, Any],
+    path: str | os.PathLike | None = None,
+    *,
+    view: View = "auto",
+    title: str | None = None,
+) -> Figure:
+    """One test case on one page: the background, then each space above its CFD grid.
+
+    The first column holds the background grid; each further column holds one
+    parameter space (top) and the CFD grid made in it (bottom), the paper's Figs.
+    1-2 (or 3-4, 5-6) together.
+
+    Parameters
+    ----------
+    bg : BackgroundGrid or (ni, nj, 3) float
+        The background grid.
+    grids_by_space : mapping of space name to SurfaceGrid or (nl, nm, 3) float
+        The CFD grids, keyed by ``"uniform"``, ``"arclength"``, ``"centripetal"``
+        or ``"foley"``; drawn in the mapping's order.
+    path : path, optional
+        Save the figure there.
+    view : as for :func:`plot_background`
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .parameter_space import SPACES, parameterize
+
+    if not isinstance(grids_by_space, Mapping) or not grids_by_space:
+        raise InputError("grids_by_space must be a non-empty mapping of space name to grid")
+    for space in grids_by_space:
+        _validate.option("space", space, SPACES)
+    points = _points("bg", bg)
+    three_d = _is_3d(points, view)
+    n = len(grids_by_space)
+    fig = _new_figure((4.0 * (n + 1), 8.0))
+    spec = fig.add_gridspec(2, n + 1)
+    plot_background(points, _add_axes(fig, spec[:, 0], three_d), view=view, title="background grid")
+    for k, (space, grid) in enumerate(grids_by_space.items(), start=1):
+        label = LABELS[space]
+        U, V = parameterize(points, space)
+        plot_parameter_space(U, V, _add_axes(fig, spec[0, k], False), title=label)
+        plot_grid(_points(f"grid {space!r}", grid), _add_axes(fig, spec[1, k], three_d),
+                  view=view, title=f"CFD grid ({label})")  # fmt: skip
+    if title:
+        fig.suptitle(title)
+    return _finish(fig, path)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _points(name: str, obj: Any) -> np.ndarray:
+    """(n, m, 3) points of a grid object or an array."""
+    points = getattr(obj, "points", obj)
+    return _validate.grid_array(name, points, 3)
+
+
+def _uv(grid: Any) -> np.ndarray | None:
+    uv = getattr(grid, "uv", None)
+    return None if uv is None else np.asarray(uv, dtype=np.float64)
+
+
+def _new_figure(size: tuple[float, float] = (6.0, 5.0)) -> Figure:
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=size, layout="constrained")
+
+
+def _add_axes(fig: Figure, where: Any, three_d: bool) -> Axes:
+    projection = "3d" if three_d else None
+    if isinstance(where, tuple):
+        return fig.add_subplot(*where, projection=projection)
+    return fig.add_subplot(where, projection=projection)
+
+
+def _axes(ax: Axes | None, three_d: bool) -> tuple[Figure, Axes]:
+    """The figure and axes to draw on, checking that ``ax`` suits the view."""
+    if ax is None:
+        fig = _new_figure()
+        return fig, _add_axes(fig, (1, 1, 1), three_d)
+    is_3d = getattr(ax, "name", "") == "3d"
+    if is_3d != three_d:
+        want = "a 3-D axes (projection='3d')" if three_d else "a 2-D axes"
+        raise InputError(f"this view needs {want}; got a {ax.name!r} axes")
+    return ax.figure, ax
+
+
+def _is_3d(points: np.ndarray, view: View) -> bool:
+    if isinstance(view, tuple):
+        if len(view) != 2:
+            raise InputError(f"view=(elev, azim) needs two angles; got {view!r}")
+        return True
+    _validate.option("view", view, ("auto", "3d", *_PLANES))
+    if view == "auto":
+        return _flat_plane(points) is None
+    return view == "3d"
+
+
+def _flat_plane(points: np.ndarray) -> tuple[int, int] | None:
+    """The coordinate plane of a grid flat along one axis, or None for a curved one."""
+    extent = np.ptp(points.reshape(-1, 3), axis=0)
+    thin = int(np.argmin(extent))
+    if extent[thin] <= 1e-9 * max(float(extent.max()), np.finfo(float).tiny):
+        return tuple(a for a in range(3) if a != thin)  # type: ignore[return-value]
+    return None
+
+
+def _line_collection(w: np.ndarray, color: str, width: float) -> Any:
+    """The i-lines and j-lines of a (n, m, 2) grid as one LineCollection."""
+    from matplotlib.collections import LineCollection
+
+    lines = [w[:, j] for j in range(w.shape[1])] + [w[i, :] for i in range(w.shape[0])]
+    return LineCollection(lines, colors=color, linewidths=width)
+
+
+def _draw_lines(
+    points: np.ndarray,
+    ax: Axes | None,
+    view: View,
+    color: str,
+    width: float,
+    title: str | None,
+    path: str | os.PathLike | None,
+) -> Figure:
+    three_d = _is_3d(points, view)
+    fig, ax = _axes(ax, three_d)
+    if three_d:
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+        lines = [points[:, j] for j in range(points.shape[1])]
+        lines += [points[i, :] for i in range(points.shape[0])]
+        ax.add_collection3d(Line3DCollection(lines, colors=color, linewidths=width))
+        lo = points.reshape(-1, 3).min(axis=0)
+        hi = points.reshape(-1, 3).max(axis=0)
+        span = np.maximum(hi - lo, 1e-3 * float(np.max(hi - lo)) or 1.0)
+        mid = 0.5 * (lo + hi)
+        ax.set_xlim(mid[0] - span[0] / 2, mid[0] + span[0] / 2)
+        ax.set_ylim(mid[1] - span[1] / 2, mid[1] + span[1] / 2)
+        ax.set_zlim(mid[2] - span[2] / 2, mid[2] + span[2] / 2)
+        ax.set_box_aspect(tuple(span))  # equal scale on the three axes
+        if isinstance(view, tuple):
+            ax.view_init(elev=view[0], azim=view[1])
+        # as in the paper's figures: the surface alone; ticks crowd a thin axis
+        ax.set_axis_off()
+    else:
+        a, b = _PLANES[view] if view in _PLANES else (_flat_plane(points) or (0, 1))
+        w = np.ascontiguousarray(points[..., [a, b]])
+        ax.add_collection(_line_collection(w, color, width))
+        ax.autoscale_view()
+        ax.set_aspect("equal")
+        ax.set_xlabel("xyz"[a])
+        ax.set_ylabel("xyz"[b])
+    if title:
+        ax.set_title(title)
+    return _finish(fig, path)
+
+
+def _finish(fig: Figure, path: str | os.PathLike | None) -> Figure:
+    if path is not None:
+        fig.savefig(os.fspath(path), dpi=_DPI)
+    return fig

@@ -1,0 +1,125 @@
+"""nurbsgrid.plot: figures of backgrounds, parameter spaces and CFD grids."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import nurbsgrid as ng
+from nurbsgrid import plot
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _plane(ni=9, nj=7):
+    x = np.linspace(0.0, 2.0, ni) ** 1.5
+    y = np.linspace(0.0, 1.0, nj)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    return ng.BackgroundGrid(np.stack([X, Y, np.zeros_like(X)], axis=-1))
+
+
+def _cylinder(ni=9, nj=7):
+    th = np.linspace(0.0, np.pi, ni)
+    z = np.linspace(0.0, 3.0, nj)
+    T, Z = np.meshgrid(th, z, indexing="ij")
+    return ng.BackgroundGrid(np.stack([np.cos(T), np.sin(T), Z], axis=-1))
+
+
+def _lines(ax):
+    return sum(len(c.get_segments()) for c in ax.collections)
+
+
+def test_import_does_not_load_matplotlib():
+    code = "import nurbsgrid.plot, sys; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_planar_background_is_drawn_in_its_plane_with_every_line(tmp_path):
+    bg = _plane(9, 7)
+    fig = plot.plot_background(bg, path=tmp_path / "bg.png")
+    (ax,) = fig.axes
+    assert ax.name == "rectilinear"
+    assert _lines(ax) == 9 + 7
+    assert (tmp_path / "bg.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_curved_background_is_drawn_in_3d():
+    fig = plot.plot_background(_cylinder())
+    assert fig.axes[0].name == "3d"
+    fig = plot.plot_background(_cylinder(), view=(30.0, -60.0))
+    assert fig.axes[0].elev == 30.0 and fig.axes[0].azim == -60.0
+
+
+@pytest.mark.parametrize("view, labels", [("xy", ("x", "y")), ("xz", ("x", "z")), ("yz", ("y", "z"))])
+def test_coordinate_plane_views(view, labels):
+    ax = plot.plot_grid(_cylinder().points, view=view).axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == labels
+
+
+def test_parameter_space_draws_background_and_cfd_grid_in_the_unit_square(tmp_path):
+    bg = _plane()
+    U, V = ng.parameterize(bg.points, "arclength")
+    grid = ng.generate(bg, (5, 4), space="arclength")
+    fig = plot.plot_parameter_space(U, V, uv=grid.uv, title="APS", path=tmp_path / "ps.png")
+    ax = fig.axes[0]
+    assert _lines(ax) == (9 + 7) + (5 + 4)
+    x0, x1 = ax.get_xlim()
+    assert x0 <= 0.0 and x1 >= 1.0
+    assert ax.get_title() == "APS"
+    assert (tmp_path / "ps.png").stat().st_size > 1000
+
+
+def test_draws_on_a_given_axes():
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    ax = fig.add_subplot()
+    assert plot.plot_background(_plane(), ax) is fig
+    assert _lines(ax) == 16
+
+
+def test_figure_face_puts_three_panels_side_by_side(tmp_path):
+    bg = _cylinder(13, 9)
+    grid = ng.generate(bg, (7, 5), space="centripetal")
+    fig = plot.figure_face(bg, "centripetal", grid, tmp_path / "face.png", title="face 0")
+    assert [ax.name for ax in fig.axes] == ["3d", "rectilinear", "3d"]
+    assert "CPS" in fig.axes[1].get_title()
+    assert (tmp_path / "face.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_plot_case_has_background_then_space_over_grid(tmp_path):
+    bg = _plane()
+    grids = {s: ng.generate(bg, (5, 5), space=s) for s in ("uniform", "arclength")}
+    fig = plot.plot_case(bg, grids, tmp_path / "case.png")
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == ["background grid", "UPS", "CFD grid (UPS)", "APS", "CFD grid (APS)"]
+    assert (tmp_path / "case.png").is_file()
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda bg: plot.plot_background(bg, view="top"), "view='top'"),
+        (lambda bg: plot.plot_background(bg, view=(1.0,)), "two angles"),
+        (lambda bg: plot.plot_background(np.zeros((3, 3))), "shape"),
+        (lambda bg: plot.plot_parameter_space(np.zeros((3, 3)), np.zeros((3, 4))), "one shape"),
+        (lambda bg: plot.figure_face(bg, "chord", bg.points), "space='chord'"),
+        (lambda bg: plot.plot_case(bg, {}), "non-empty"),
+        (lambda bg: plot.plot_case(bg, {"nope": bg.points}), "space='nope'"),
+    ],
+)
+def test_bad_input_raises_a_nurbsgrid_error(call, match):
+    with pytest.raises(ng.GridError, match=match):
+        call(_plane())
+
+
+def test_a_3d_view_on_a_2d_axes_is_refused():
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    with pytest.raises(ng.InputError, match="3-D axes"):
+        plot.plot_background(_cylinder(), ax)
