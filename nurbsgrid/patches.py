@@ -93,31 +93,40 @@ def _index_derivative(
         else:
             out[:] = f[1] - f[0]
         return np.moveaxis(out, 0, axis)
-    spline = CubicSpline if method == "cubic" else Akima1DInterpolator
     e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, m)
     index = np.arange(n, dtype=np.float64)
+    advancing = np.all(e > 0, axis=0)  # lines splined against arc length
+    x = np.where(advancing, np.concatenate([np.zeros((1, e.shape[1])), np.cumsum(e, axis=0)]), index[:, None])
+    if scale == "average":
+        dedi = np.empty_like(x)
+        dedi[1:-1] = 0.5 * (e[:-1] + e[1:])
+        seam = 0.5 * (e[0] + e[-1])
+        dedi[0] = np.where(closed, seam, e[0])
+        dedi[-1] = np.where(closed, seam, e[-1])
+    else:
+        dedi = np.empty_like(x)
     out = np.empty_like(f)
-    for line in range(f.shape[1]):
-        el = e[:, line]
-        if np.all(el > 0):
-            E = np.concatenate([[0.0], np.cumsum(el)])
-            if closed[line] and method == "cubic":
-                y = f[:, line].copy()
-                y[-1] = y[0]
-                dfde = CubicSpline(E, y, axis=0, bc_type="periodic")(E, 1)
-            else:
-                dfde = spline(E, f[:, line], axis=0)(E, 1)
-            if scale == "average":
-                dedi = np.empty(n)
-                dedi[1:-1] = 0.5 * (el[:-1] + el[1:])
-                dedi[0], dedi[-1] = el[0], el[-1]
-                if closed[line]:
-                    dedi[0] = dedi[-1] = 0.5 * (el[0] + el[-1])
-            else:
-                dedi = spline(index, E)(index, 1)
-            out[:, line] = dfde * dedi[:, None]
-        else:
+    simple = advancing & ~closed & (method == "cubic") & (scale == "average")
+    if simple.any():
+        # not-a-knot cubic splines of every line at once (the equations of scipy's
+        # CubicSpline, solved line by line in compiled code; tests compare the two)
+        slopes = np.empty_like(f[:, simple])
+        _not_a_knot_slopes(np.ascontiguousarray(x[:, simple]), np.ascontiguousarray(f[:, simple]), slopes)
+        out[:, simple] = slopes * dedi[:, simple, None]
+    spline = CubicSpline if method == "cubic" else Akima1DInterpolator
+    for line in np.flatnonzero(~simple):
+        if not advancing[line]:
             out[:, line] = spline(index, f[:, line], axis=0)(index, 1)
+            continue
+        E = x[:, line]
+        if closed[line] and method == "cubic":
+            y = f[:, line].copy()
+            y[-1] = y[0]
+            dfde = CubicSpline(E, y, axis=0, bc_type="periodic")(E, 1)
+        else:
+            dfde = spline(E, f[:, line], axis=0)(E, 1)
+        scale_line = dedi[:, line] if scale == "average" else spline(index, E)(index, 1)
+        out[:, line] = dfde * scale_line[:, None]
     return np.moveaxis(out, 0, axis)
 
 
@@ -191,3 +200,72 @@ def _bicubic(D, pi, pj, ps, pt, out):
                     dj = b >> 1
                     acc += hs[a] * ht[b] * D[ii, jj, di + 2 * dj, k]
             out[n, k] = acc
+
+
+@numba.njit(cache=True)
+def _not_a_knot_slopes(x, y, out):
+    """dy/dx at the knots of not-a-knot cubic splines, one per line.
+
+    x : (n, L) strictly increasing along axis 0; y, out : (n, L, k).
+    """
+    n, nlines, k = y.shape
+    lower = np.empty(n)
+    diag = np.empty(n)
+    upper = np.empty(n)
+    rhs = np.empty((n, k))
+    for line in range(nlines):
+        if n == 2:
+            for q in range(k):
+                d0 = (y[1, line, q] - y[0, line, q]) / (x[1, line] - x[0, line])
+                out[0, line, q] = out[1, line, q] = d0
+            continue
+        if n == 3:  # both conditions coincide: the parabola through the points
+            h0 = x[1, line] - x[0, line]
+            h1 = x[2, line] - x[1, line]
+            for q in range(k):
+                d0 = (y[1, line, q] - y[0, line, q]) / h0
+                d1 = (y[2, line, q] - y[1, line, q]) / h1
+                c = (d1 - d0) / (h0 + h1)  # half the second derivative
+                out[0, line, q] = d0 - c * h0
+                out[1, line, q] = d0 + c * h0
+                out[2, line, q] = d1 + c * h1
+            continue
+        for i in range(1, n - 1):
+            h0 = x[i, line] - x[i - 1, line]
+            h1 = x[i + 1, line] - x[i, line]
+            lower[i] = h1
+            diag[i] = 2.0 * (h0 + h1)
+            upper[i] = h0
+            for q in range(k):
+                d0 = (y[i, line, q] - y[i - 1, line, q]) / h0
+                d1 = (y[i + 1, line, q] - y[i, line, q]) / h1
+                rhs[i, q] = 3.0 * (h1 * d0 + h0 * d1)
+        h0 = x[1, line] - x[0, line]
+        h1 = x[2, line] - x[1, line]
+        d = x[2, line] - x[0, line]
+        diag[0] = h1
+        upper[0] = d
+        for q in range(k):
+            d0 = (y[1, line, q] - y[0, line, q]) / h0
+            d1 = (y[2, line, q] - y[1, line, q]) / h1
+            rhs[0, q] = ((h0 + 2.0 * d) * h1 * d0 + h0 * h0 * d1) / d
+        h0 = x[n - 2, line] - x[n - 3, line]
+        h1 = x[n - 1, line] - x[n - 2, line]
+        d = x[n - 1, line] - x[n - 3, line]
+        diag[n - 1] = h0
+        lower[n - 1] = d
+        for q in range(k):
+            d0 = (y[n - 2, line, q] - y[n - 3, line, q]) / h0
+            d1 = (y[n - 1, line, q] - y[n - 2, line, q]) / h1
+            rhs[n - 1, q] = (h1 * h1 * d0 + (2.0 * d + h1) * h0 * d1) / d
+        # Thomas algorithm
+        for i in range(1, n):
+            wgt = lower[i] / diag[i - 1]
+            diag[i] -= wgt * upper[i - 1]
+            for q in range(k):
+                rhs[i, q] -= wgt * rhs[i - 1, q]
+        for q in range(k):
+            out[n - 1, line, q] = rhs[n - 1, q] / diag[n - 1]
+        for i in range(n - 2, -1, -1):
+            for q in range(k):
+                out[i, line, q] = (rhs[i, q] - upper[i] * out[i + 1, line, q]) / diag[i]
