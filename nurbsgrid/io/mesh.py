@@ -10,7 +10,7 @@ Orientation follows the grid: cell (i, j) is the quad (i, j), (i+1, j), (i+1, j+
 normal is the grid normal. A quad is split into the triangles (i, j), (i+1, j),
 (i+1, j+1) and (i, j), (i+1, j+1), (i, j+1); a triangle with two coincident corners
 (at a pole, where a grid side collapses to a point) has no area and no normal and is
-left out. Blocks are concatenated, each with its own points: shared edges are not
+left out (quads are kept as they are). Blocks are concatenated, each with its own points: shared edges are not
 merged.
 
 Precision: STL (binary) and GLB store 4-byte floats by their specifications; the
@@ -60,22 +60,31 @@ def quads(blocks: list[Block]) -> tuple[np.ndarray, list[np.ndarray]]:
 
 
 def triangles(blocks: list[Block]) -> tuple[np.ndarray, np.ndarray]:
-    """The points and the triangles of all blocks (zero-area triangles left out).
+    """The points and the triangles of all blocks.
+
+    A triangle with two coincident corners (a collapsed grid side) is left out.
 
     Returns
     -------
     points : (n, 3) float64
     faces : (m, 3) int64
-        Counter-clockwise about the grid normal.
+        Counter-clockwise about the grid normal; the two triangles of a quad follow
+        each other.
     """
     points, cells = quads(blocks)
-    q = np.concatenate(cells)
-    faces = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
-    # Interleave so that the two triangles of a quad are neighbours in the file.
-    faces = faces.reshape(2, -1, 3).transpose(1, 0, 2).reshape(-1, 3)
-    corners = points[faces]
-    area = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    return points, faces[np.any(area != 0, axis=1)]
+    faces = []
+    for block, q in zip(blocks, cells):
+        p = block.points
+        a, b, c, d = p[:-1, :-1], p[1:, :-1], p[1:, 1:], p[:-1, 1:]
+
+        def same(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+            return np.all(x == y, axis=-1).ravel()
+
+        ac = same(a, c)
+        keep = np.stack([~(same(a, b) | same(b, c) | ac), ~(ac | same(c, d) | same(d, a))], 1)
+        pairs = np.stack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]], axis=1)  # (m, 2, 3)
+        faces.append(pairs[keep])
+    return points, np.concatenate(faces)
 
 
 # --------------------------------------------------------------------------- triangles
@@ -209,7 +218,7 @@ def write_msh(
     path: str | os.PathLike,
     blocks: list[Block],
     *,
-    encoding: Literal["ascii", "binary"] = "ascii",
+    encoding: Literal["binary", "ascii"] = "binary",
 ) -> None:
     """Write the quads of the blocks as a Gmsh 4.1 mesh.
 
@@ -218,11 +227,12 @@ def write_msh(
 
     Parameters
     ----------
-    encoding : {"ascii", "binary"}
+    encoding : {"binary", "ascii"}
+        meshio writes ASCII about ten times slower.
     """
     import meshio
 
-    option("encoding", encoding, ("ascii", "binary"))
+    option("encoding", encoding, ("binary", "ascii"))
     meshio.write(str(path), _meshio(blocks, tags=True), file_format="gmsh",
                  binary=encoding == "binary")
 

@@ -26,6 +26,7 @@ make it allocate memory for points that are not there.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -226,7 +227,7 @@ class Plot3DLayout:
     @property
     def points(self) -> list[int]:
         """Points per block."""
-        return [int(np.prod(d)) for d in self.dims]
+        return [math.prod(d) for d in self.dims]
 
 
 def _fail(path: Path, problem: str) -> FormatError:
@@ -234,7 +235,9 @@ def _fail(path: Path, problem: str) -> FormatError:
 
 
 def _looks_like_text(head: bytes) -> bool:
-    return all(b in b" \t\r\n\f\v" or 33 <= b <= 126 for b in head)
+    # A binary PLOT3D file starts with small 4-byte integers, so with zero bytes;
+    # an ASCII one with a number.
+    return b"\0" not in head and head.lstrip()[:1].isdigit()
 
 
 def probe(path: str | os.PathLike) -> Plot3DLayout:
@@ -249,7 +252,11 @@ def probe(path: str | os.PathLike) -> Plot3DLayout:
         If the file is missing, empty, truncated, has mismatched record markers, or
         states more points than it holds; the message names the file and the problem.
     """
-    path = Path(path)
+    return _probe(Path(path))[0]
+
+
+def _probe(path: Path) -> tuple[Plot3DLayout, list[str] | None]:
+    """The layout, and for ASCII files the file's words (read once)."""
     try:
         size = path.stat().st_size
         with open(path, "rb") as f:
@@ -267,10 +274,10 @@ def probe(path: str | os.PathLike) -> Plot3DLayout:
                 fortran_error: FormatError | None = exc
             else:
                 if fortran is not None:
-                    return fortran
+                    return fortran, None
                 fortran_error = None
             try:
-                return _probe_binary(path, f, size)
+                return _probe_binary(path, f, size), None
             except FormatError:
                 if fortran_error is not None:
                     raise fortran_error from None
@@ -358,7 +365,7 @@ def _probe_fortran(path: Path, f: BinaryIO, size: int) -> Plot3DLayout | None:
     offsets = []
     for b, d in enumerate(dims):
         start, n = next_record(f"block {b + 1}")
-        npts = int(np.prod(d))
+        npts = math.prod(d)
         per = n // npts if n % npts == 0 else None
         if per not in layouts:
             expect = ", ".join(
@@ -398,6 +405,8 @@ def _check_dims(path: Path, dims: list[tuple[int, ...]]) -> None:
 
 def _probe_binary(path: Path, f: BinaryIO, size: int) -> Plot3DLayout:
     """Find the one reading of a C stream file whose stated size is the file's."""
+    if size < 8:
+        raise _fail(path, f"{size} bytes are too few for a PLOT3D header")
     first: str | None = None
     for order in ("<", ">"):
         for multigrid in (True, False):
@@ -416,7 +425,7 @@ def _probe_binary(path: Path, f: BinaryIO, size: int) -> Plot3DLayout:
                 dims = [tuple(flat[b * ndim : (b + 1) * ndim]) for b in range(nblocks)]
                 if min(min(d) for d in dims) < 1:
                     continue
-                npts = [int(np.prod(d)) for d in dims]
+                npts = [math.prod(d) for d in dims]
                 total = sum(npts)
                 for real in (8, 4):
                     for iblank in (False, True):
@@ -449,10 +458,11 @@ def _probe_binary(path: Path, f: BinaryIO, size: int) -> Plot3DLayout:
     )
 
 
-def _probe_ascii(path: Path, f: BinaryIO) -> Plot3DLayout:
+def _probe_ascii(path: Path, f: BinaryIO) -> tuple[Plot3DLayout, list[str]]:
     f.seek(0)
     try:
-        tokens = f.read().decode("ascii").split()
+        # Fortran writes exponents as 1.0D+00.
+        tokens = f.read().decode("ascii").replace("D", "E").replace("d", "e").split()
     except UnicodeDecodeError:
         raise _fail(path, "it starts as text but holds non-ASCII bytes") from None
 
@@ -479,15 +489,16 @@ def _probe_ascii(path: Path, f: BinaryIO) -> Plot3DLayout:
             if any(v is None or v < 1 for v in flat):
                 continue
             dims = [tuple(flat[b * ndim : (b + 1) * ndim]) for b in range(nblocks)]
-            npts = [int(np.prod(d)) for d in dims]
+            npts = [math.prod(d) for d in dims]
             for iblank in (False, True):
                 per = ndim + (1 if iblank else 0)
                 if header + per * sum(npts) == count:
                     offsets = np.cumsum([header] + [per * n for n in npts[:-1]])
-                    return Plot3DLayout(
+                    layout = Plot3DLayout(
                         "ascii", "double", "little", iblank, multigrid, ndim, dims,
                         [int(o) for o in offsets],
                     )
+                    return layout, tokens
             if first is None:
                 first = (
                     f"the header states {nblocks} block(s) of {sum(npts)} points in all, "
@@ -527,7 +538,7 @@ def read(
         For a malformed file (see :func:`probe`) or a volume block (nk > 1).
     """
     path = Path(path)
-    layout = probe(path)
+    layout, tokens = _probe(path)
     for b, d in enumerate(layout.dims, start=1):
         if layout.ndim == 3 and d[2] != 1:
             raise _fail(
@@ -538,10 +549,9 @@ def read(
     order = "<" if layout.byteorder == "little" else ">"
     real = np.dtype(f"{order}f{8 if layout.precision == 'double' else 4}")
     nd = layout.ndim
-    if layout.encoding == "ascii":
-        text = path.read_text(encoding="ascii").replace("D", "E").replace("d", "e")
+    if tokens is not None:
         try:
-            numbers = np.array(text.split(), dtype=np.float64)
+            numbers = np.array(tokens, dtype=np.float64)
         except ValueError as exc:
             raise _fail(path, f"a value is not a number ({exc})") from None
     blocks, iblanks = [], []
