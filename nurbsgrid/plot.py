@@ -2,7 +2,8 @@
 
 Every function takes arrays (or the grid objects holding them), draws on a given
 matplotlib ``Axes`` or on a new figure, returns the :class:`matplotlib.figure.Figure`
-and saves it when ``path`` is given (the format follows the extension).
+and saves it when ``path`` is given (the format follows the extension; the file is
+written atomically, see :func:`save`).
 
 Figures are made with :class:`matplotlib.figure.Figure` directly, not through
 ``pyplot``: they need no display and no interactive backend (PNG is drawn by Agg),
@@ -36,6 +37,7 @@ __all__ = [
     "plot_grid",
     "figure_face",
     "plot_case",
+    "save",
 ]
 
 #: The paper's names of the four parameter spaces.
@@ -376,5 +378,49 @@ def _draw_lines(
 
 def _finish(fig: Figure, path: str | os.PathLike | None) -> Figure:
     if path is not None:
-        fig.savefig(os.fspath(path), dpi=_DPI)
+        save(fig, path)
     return fig
+
+
+def save(fig: Figure, path: str | os.PathLike, *, dpi: float = _DPI) -> None:
+    """Save a figure, in the format of the path's extension, atomically.
+
+    The picture is drawn into a temporary file beside ``path`` and renamed over it,
+    so a failure leaves no partial file and an existing file as it was.
+
+    Raises
+    ------
+    InputError
+        The extension is not a picture format matplotlib writes.
+    FormatError
+        The file cannot be written.
+    """
+    import tempfile
+
+    from .errors import FormatError
+
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    supported = fig.canvas.get_supported_filetypes()
+    if ext not in supported:
+        raise InputError(
+            f"cannot tell the picture format of {path!r}; use one of the extensions "
+            + ", ".join(f".{e}" for e in sorted(supported))
+        )
+    directory = os.path.dirname(os.path.abspath(path))
+    try:
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
+    except OSError as exc:
+        raise FormatError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format=ext, dpi=dpi)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise FormatError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

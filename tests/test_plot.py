@@ -123,3 +123,22 @@ def test_a_3d_view_on_a_2d_axes_is_refused():
     ax = Figure().add_subplot()
     with pytest.raises(ng.InputError, match="3-D axes"):
         plot.plot_background(_cylinder(), ax)
+
+
+def test_save_refuses_an_unknown_extension_and_leaves_no_file(tmp_path):
+    with pytest.raises(ng.InputError, match=r"picture format.*\.png"):
+        plot.plot_background(_plane(), path=tmp_path / "bg.xyz")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_save_into_a_missing_directory_is_a_format_error(tmp_path):
+    with pytest.raises(ng.FormatError, match="cannot write"):
+        plot.plot_background(_plane(), path=tmp_path / "missing" / "bg.png")
+
+
+@pytest.mark.parametrize("ext", ["png", "pdf", "svg"])
+def test_save_writes_the_extension_s_format(tmp_path, ext):
+    path = tmp_path / f"bg.{ext}"
+    plot.plot_background(_plane(), path=path)
+    assert path.stat().st_size > 500
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]

@@ -1,0 +1,392 @@
+"""The ``nurbsgrid`` command: ``mesh``, ``info`` and ``plot``.
+
+A thin layer over the library: each command parses its arguments, makes the library
+call that does the work, and reports. Errors nurbsgrid raises on purpose
+(:class:`nurbsgrid.GridError`) and file errors become one line on stderr and exit
+status 2; nothing is written when a command fails.
+
+Only ``argparse`` and ``sys`` are imported here at module level, so that
+``nurbsgrid --help`` answers at once; nurbsgrid's numerics, matplotlib and cadquery
+(about 2 s) are imported by the commands that need them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["main"]
+
+PROG = "nurbsgrid"
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+# The library's option values, repeated here so that parsing imports nothing of
+# nurbsgrid; tests/test_cli.py checks that they match the library's own tuples.
+SPACES = ("uniform", "arclength", "centripetal", "foley")
+EDGE_MEASURES = ("arclength", "parameter")
+INTERPOLATIONS = ("bilinear", "bicubic")
+DERIVATIVES = ("central", "cubic", "akima")
+SCALES = ("average", "spline")
+PLOT3D_ENCODINGS = ("fortran", "binary", "ascii")
+PLOT3D_PRECISIONS = ("double", "single")
+PLOT3D_BYTEORDERS = ("little", "big")
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+# --------------------------------------------------------------------------- argument types
+
+
+def _size(text: str) -> tuple[int, int]:
+    """``"41x31"`` -> (41, 31)."""
+    parts = text.lower().replace("×", "x").split("x")
+    try:
+        a, b = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected two sizes as NxM, e.g. 41x31; got {text!r}") from None
+    if a < 2 or b < 2:
+        raise argparse.ArgumentTypeError(f"each size must be at least 2; got {text!r}")
+    return a, b
+
+
+def _faces(text: str) -> list[int]:
+    """``"0,2-5"`` -> [0, 2, 3, 4, 5] (in the order given, repeats dropped)."""
+    out: list[int] = []
+    for item in text.split(","):
+        item = item.strip()
+        try:
+            if "-" in item[1:]:
+                lo, hi = (int(v) for v in item.split("-", 1))
+                if hi < lo:
+                    raise argparse.ArgumentTypeError(f"face range {item!r} runs backwards")
+                values = range(lo, hi + 1)
+            else:
+                values = [int(item)]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected face indices like 0,2-5; got {text!r}"
+            ) from None
+        for v in values:
+            if v < 0:
+                raise argparse.ArgumentTypeError(f"face indices start at 0; got {v}")
+            if v not in out:
+                out.append(v)
+    return out
+
+
+def _face(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a face index; got {text!r}") from None
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"face indices start at 0; got {k}")
+    return k
+
+
+# --------------------------------------------------------------------------- the parser
+
+
+def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31") -> None:
+    g = p.add_argument_group("grid")
+    g.add_argument("--shape", type=_size, default=_size(shape), metavar="NLxNM",
+                   help=f"CFD grid points along i and j (default: {shape})")  # fmt: skip
+    g.add_argument("--background", type=_size, default=(101, 101), metavar="NIxNJ",
+                   help="background samples of each face (default: 101x101)")  # fmt: skip
+    g.add_argument("--space", choices=SPACES, default="arclength",
+                   help="parameter space the grid is made in (default: arclength)")  # fmt: skip
+    g.add_argument("--edge-measure", choices=EDGE_MEASURES, default="arclength",
+                   help="side points even in physical arc length or in the parameter "
+                        "space (default: arclength)")  # fmt: skip
+    g.add_argument("--interpolation", choices=INTERPOLATIONS, default="bicubic",
+                   help="background patches (default: bicubic)")  # fmt: skip
+    g.add_argument("--derivatives", choices=DERIVATIVES, default="cubic",
+                   help="corner derivatives of bicubic patches (default: cubic)")  # fmt: skip
+    g.add_argument("--derivative-scale", choices=SCALES, default="average",
+                   help="dR/dE to dR/di by mean spacing (eq. 17) or a spline of arc "
+                        "length (eq. 18) (default: average)")  # fmt: skip
+    g.add_argument("--exact", action="store_true",
+                   help="put the points on the true CAD surface")  # fmt: skip
+
+
+def _generate_options(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "space": args.space,
+        "edge_measure": args.edge_measure,
+        "interpolation": args.interpolation,
+        "derivatives": args.derivatives,
+        "derivative_scale": args.derivative_scale,
+        "exact": args.exact,
+    }
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``nurbsgrid`` argument parser."""
+    parser = _Parser(
+        prog=PROG,
+        description="Structured surface grids for CFD on CAD geometry, made in a "
+        "non-uniform parameter space (Samareh-Abolhassani & Stewart, 1994).",
+        epilog="Errors are one line on stderr and exit status 2.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    mesh = sub.add_parser("mesh", help="grid the faces of a CAD file and write the grids",
+                          description="Grid the faces of a STEP, IGES or BREP file, one "
+                          "block per face, and write them in the format of OUT's extension "
+                          "(.x PLOT3D, .cgns, .vts/.vtm, .dat Tecplot, .stl, .obj, .vtu, .msh, "
+                          "...). Faces that cannot be gridded are skipped with the reason.")  # fmt: skip
+    mesh.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
+    mesh.add_argument("-o", "--output", metavar="OUT", required=True, help="grid file to write")
+    mesh.add_argument("--faces", type=_faces, metavar="LIST",
+                      help="face indices to grid, e.g. 0,2-5 (default: all)")  # fmt: skip
+    _grid_options(mesh)
+    w = mesh.add_argument_group("output")
+    w.add_argument("--format", help="format name, instead of OUT's extension")
+    w.add_argument("--encoding", choices=PLOT3D_ENCODINGS,
+                   help="PLOT3D: Fortran unformatted (default), C binary or ASCII")  # fmt: skip
+    w.add_argument("--precision", choices=PLOT3D_PRECISIONS, help="PLOT3D: double (default) or single")
+    w.add_argument("--byteorder", choices=PLOT3D_BYTEORDERS, help="PLOT3D: little (default) or big endian")
+    w.add_argument("--iblank", action="store_true", help="PLOT3D: write an IBLANK array of ones")
+    mesh.set_defaults(handler=_mesh)
+
+    info = sub.add_parser("info", help="list the faces of a CAD file and whether each can be gridded",
+                          description="List the faces of a STEP, IGES or BREP file: index, "
+                          "name, surface type, edges and sides, size, and whether it can be "
+                          "gridded or why not.")  # fmt: skip
+    info.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
+    info.set_defaults(handler=_info)
+
+    plot = sub.add_parser("plot", help="picture of one face: background, parameter space, grid",
+                          description="Draw one face's background grid, its parameter space "
+                          "and the CFD grid made there, side by side (as in the paper's figures).")  # fmt: skip
+    plot.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
+    plot.add_argument("--face", type=_face, default=0, metavar="K", help="face index (default: 0)")
+    plot.add_argument("-o", "--output", metavar="OUT", required=True,
+                      help="picture to write (.png, .pdf, .svg, ...)")  # fmt: skip
+    _grid_options(plot)
+    plot.set_defaults(handler=_plot)
+    return parser
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def _mesh(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import nurbsgrid as ng
+    from nurbsgrid.io import check_options, find_format
+
+    out = Path(args.output)
+    write_options: dict[str, Any] = {
+        k: v for k in ("encoding", "precision", "byteorder") if (v := getattr(args, k)) is not None
+    }
+    if args.iblank:
+        write_options["iblank"] = True
+    # refuse a bad OUT before the (long) meshing: its format, options and directory
+    check_options(find_format(out, args.format), write_options)
+    _check_output_dir(out)
+
+    with _progress("faces") as progress:
+        result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
+                             progress=progress, **_generate_options(args))  # fmt: skip
+    for index, reason in result.skipped:
+        _warn(f"face {index} skipped: {reason}")
+    if not result.grids:
+        raise ng.FaceError(f"{args.input}: no face could be gridded; nothing written")
+    ng.write(out, result.grids, format=args.format, **write_options)
+    points = sum(g.points.shape[0] * g.points.shape[1] for g in result.grids)
+    unit = f", unit {result.unit}" if getattr(result, "unit", None) else ""
+    print(f"{out}: {len(result.grids)} block{'s' if len(result.grids) != 1 else ''}, "
+          f"{points} points{unit}")  # fmt: skip
+    return EXIT_OK
+
+
+def _info(args: argparse.Namespace) -> int:
+    import nurbsgrid as ng
+    from nurbsgrid.occ.sample import describe_face
+
+    faces = ng.read_cad(args.input)
+    infos = []
+    with _progress("faces", total=len(faces)) as progress:
+        for k, (face, name) in enumerate(zip(faces, faces.names)):
+            infos.append(describe_face(face, name=name))
+            if progress is not None:
+                progress(k + 1, len(faces))
+    unit = f", unit {faces.unit}" if faces.unit else ""
+    print(f"{args.input}: {len(faces)} face{'s' if len(faces) != 1 else ''}{unit}")
+    print(_info_table(infos))
+    return EXIT_OK
+
+
+def _info_table(infos: Sequence[Any]) -> str:
+    head = ("#", "name", "surface", "edges", "sides", "size", "grid")
+    rows = []
+    for k, f in enumerate(infos):
+        kind = ("rational " if f.rational else "") + f.surface
+        if f.can_grid:
+            notes = [f"{f.collapsed} collapsed"] if f.collapsed else []
+            notes += ["periodic"] if f.periodic else []
+            grid = "yes" + (f" ({', '.join(notes)})" if notes else "")
+        else:
+            reason = f.reason or "unknown reason"
+            if reason.startswith(f"{f.name}: "):
+                reason = reason[len(f.name) + 2 :]
+            grid = f"no: {reason}"
+        rows.append((str(k), f.name, kind, str(f.edges), str(f.sides), f"{f.size:.4g}", grid))
+    widths = [max(len(r[c]) for r in [head, *rows]) for c in range(len(head) - 1)]
+    lines = []
+    for r in [head, *rows]:
+        cells = [r[c].rjust(widths[c]) if c in (0, 3, 4, 5) else r[c].ljust(widths[c])
+                 for c in range(len(widths))]  # fmt: skip
+        lines.append("  ".join(cells + [r[-1]]))
+    return "\n".join(lines)
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import nurbsgrid as ng
+    from nurbsgrid.plot import figure_face
+
+    out = Path(args.output)
+    _check_output_dir(out)
+    faces = ng.read_cad(args.input)
+    if args.face >= len(faces):
+        raise ng.InputError(
+            f"{args.input}: face index {args.face} out of range: the file has "
+            f"{len(faces)} face{'s' if len(faces) != 1 else ''} (0 to {len(faces) - 1})"
+        )
+    name = faces.names[args.face]
+    bg = ng.sample_face(faces[args.face], args.background, name=name)
+    grid = ng.generate(bg, args.shape, **_generate_options(args))
+    figure_face(bg, args.space, grid, out, title=f"{Path(args.input).name}, face {args.face} ({name})")
+    print(f"{out}: face {args.face} ({name}), background {bg.shape[0]}x{bg.shape[1]}, "
+          f"grid {grid.shape[0]}x{grid.shape[1]} in the {args.space} space")  # fmt: skip
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _check_output_dir(out: Any) -> None:
+    import nurbsgrid as ng
+
+    parent = out.parent if str(out.parent) else out.cwd()
+    if not parent.is_dir():
+        raise ng.FormatError(f"cannot write {str(out)!r}: no directory {str(parent)!r}")
+    if out.is_dir():
+        raise ng.FormatError(f"cannot write {str(out)!r}: it is a directory")
+
+
+def _warn(message: str) -> None:
+    print(f"{PROG}: {message}", file=sys.stderr)
+
+
+class _progress:
+    """A progress bar on stderr, given to the library as ``progress(done, total)``.
+
+    Quiet (the callback is None) when stderr is not a terminal.
+    """
+
+    def __init__(self, unit: str, total: int | None = None) -> None:
+        self.unit = unit
+        self.total = total
+        self.bar: Any = None
+
+    def __enter__(self) -> Any:
+        if not sys.stderr.isatty():
+            return None
+        return self
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            try:
+                from tqdm import tqdm
+            except ImportError:  # pragma: no cover - tqdm comes with the test tools
+                tqdm = None
+            if tqdm is None:
+                self.bar = _SimpleBar(total, self.unit)
+            else:
+                self.bar = tqdm(total=total, unit=self.unit, file=sys.stderr, leave=False)
+        self.bar.update(done - self.bar.n)
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _SimpleBar:  # pragma: no cover - used only without tqdm
+    def __init__(self, total: int, unit: str) -> None:
+        self.total, self.unit, self.n = total, unit, 0
+
+    def update(self, k: int) -> None:
+        self.n += k
+        width = 30
+        filled = width * self.n // max(self.total, 1)
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.n}/{self.total} {self.unit}")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        sys.stderr.write("\r" + " " * 60 + "\r")
+        sys.stderr.flush()
+
+
+# --------------------------------------------------------------------------- main
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``nurbsgrid`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 for bad input (a usage error, a file that cannot be read or
+        written, a face or option nurbsgrid refuses), 130 when interrupted.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, or a usage error already reported
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return args.handler(args)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # noqa: BLE001 - only our errors and file errors are reported
+        from nurbsgrid.errors import GridError
+
+        if isinstance(exc, (GridError, OSError)):
+            print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        raise
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,450 @@
+"""The ``nurbsgrid`` command: mesh, info, plot; bad input is one line and exit 2.
+
+Most tests call :func:`nurbsgrid.cli.main` in-process on STEP files made here with
+cadquery; a few run the installed ``nurbsgrid`` script and ``python -m nurbsgrid`` as
+subprocesses, to see what a user sees. Models in ``models/`` are used when present.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nurbsgrid import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = sorted((ROOT / "models").glob("*.step")) if (ROOT / "models").is_dir() else []
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+HAS_MESH_CAD = importlib.util.find_spec("nurbsgrid.occ.mesh") is not None
+needs_mesh_cad = pytest.mark.skipif(not HAS_MESH_CAD, reason="nurbsgrid.occ.mesh not written yet")
+
+
+# --------------------------------------------------------------------------- fixtures
+
+
+@pytest.fixture(scope="module")
+def cad(tmp_path_factory):
+    """STEP files: a filleted box (10 faces), a cylinder (2 disks no grid can cover),
+    and bad files: not CAD, empty, truncated, a text file."""
+    import cadquery as cq
+
+    d = tmp_path_factory.mktemp("cad")
+    files = {"box": d / "box.step", "cylinder": d / "cylinder.step"}
+    cq.exporters.export(cq.Workplane().box(2, 1, 0.5).edges("|Z").fillet(0.2), str(files["box"]))
+    cq.exporters.export(cq.Workplane().cylinder(2, 0.5), str(files["cylinder"]))
+    files["notcad"] = d / "notcad.step"
+    files["notcad"].write_text("this is not a STEP file\n")
+    files["empty"] = d / "empty.step"
+    files["empty"].write_bytes(b"")
+    files["truncated"] = d / "truncated.step"
+    files["truncated"].write_bytes(files["box"].read_bytes()[:3000])
+    files["text"] = d / "notes.txt"
+    files["text"].write_text("notes\n")
+    files["missing"] = d / "missing.step"
+    return files
+
+
+def run(argv, capsys):
+    """main(argv) in-process: (exit status, stdout, stderr)."""
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code, err, *words):
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, f"expected one line on stderr, got:\n{err}"
+    assert "error:" in lines[0] and "Traceback" not in err
+    for w in words:
+        assert w in lines[0], f"{w!r} not in {lines[0]!r}"
+
+
+# --------------------------------------------------------------------------- the parser
+
+
+def test_option_choices_match_the_library():
+    from nurbsgrid.edges import EDGE_MEASURES
+    from nurbsgrid.parameter_space import SPACES
+    from nurbsgrid.patches import DERIVATIVES, INTERPOLATIONS, SCALES
+
+    assert cli.SPACES == SPACES
+    assert cli.EDGE_MEASURES == EDGE_MEASURES
+    assert cli.INTERPOLATIONS == INTERPOLATIONS
+    assert cli.DERIVATIVES == DERIVATIVES
+    assert cli.SCALES == SCALES
+
+
+@pytest.mark.parametrize(
+    "text, faces",
+    [("0", [0]), ("0,2-5", [0, 2, 3, 4, 5]), ("3, 1,3", [3, 1]), ("4-4", [4])],
+)
+def test_face_lists(text, faces):
+    assert cli._faces(text) == faces
+
+
+@pytest.mark.parametrize("text", ["", "a", "1-", "-1", "3-1", "1,,2", "0.5"])
+def test_bad_face_lists_are_refused(text):
+    import argparse
+
+    with pytest.raises(argparse.ArgumentTypeError):
+        cli._faces(text)
+
+
+@pytest.mark.parametrize("text, size", [("41x31", (41, 31)), ("5X7", (5, 7)), ("2x2", (2, 2))])
+def test_sizes(text, size):
+    assert cli._size(text) == size
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["mesh", "{box}", "-o", "{out}", "--shape", "41"], ["--shape", "NxM"]),
+        (["mesh", "{box}", "-o", "{out}", "--shape", "1x5"], ["--shape", "at least 2"]),
+        (["mesh", "{box}", "-o", "{out}", "--shape", "axb"], ["--shape"]),
+        (["mesh", "{box}", "-o", "{out}", "--space", "chord"], ["--space", "chord"]),
+        (["mesh", "{box}", "-o", "{out}", "--faces", "2-1"], ["--faces", "backwards"]),
+        (["mesh", "{box}"], ["-o"]),
+        (["mesh", "{box}", "-o", "{out}", "--encoding", "hex"], ["--encoding"]),
+        (["plot", "{box}", "-o", "{out}", "--face", "x"], ["--face"]),
+        (["frobnicate"], ["frobnicate"]),
+    ],
+)
+def test_usage_errors_are_one_line_and_exit_2(argv, words, cad, tmp_path, capsys):
+    out = tmp_path / "out.x"
+    argv = [a.format(box=cad["box"], out=out) for a in argv]
+    code, stdout, err = run(argv, capsys)
+    assert_one_line_error(code, err, *words)
+    assert not out.exists()
+
+
+def test_help_exits_0(capsys):
+    code, out, _ = run(["--help"], capsys)
+    assert code == 0
+    for command in ("mesh", "info", "plot"):
+        assert command in out
+
+
+def test_no_command_prints_help_and_exits_2(capsys):
+    code, _, err = run([], capsys)
+    assert code == 2 and "usage:" in err
+
+
+def _modules_after(code: str) -> set[str]:
+    script = f"import sys\n{code}\nprint('\\n'.join(sorted(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    return set(done.stdout.split())
+
+
+def test_help_imports_nothing_beyond_the_package_itself():
+    """cli --help adds no module to what ``import nurbsgrid`` loads: no CAD, no plots."""
+    base = _modules_after("import nurbsgrid")
+    helped = _modules_after(
+        "import contextlib, io\nfrom nurbsgrid.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n    main(['mesh', '--help'])"
+    )
+    extra = helped - base
+    assert extra <= {"nurbsgrid.cli", "contextlib", "io"} | {m for m in extra if m.startswith("argparse")}, extra
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="nurbsgrid/__init__.py imports the numerics (scipy, numba) eagerly; "
+    "`nurbsgrid --help` needs a lazy package __init__ to load only argparse",
+)
+def test_help_loads_no_numerics():
+    loaded = _modules_after("from nurbsgrid.cli import main")
+    assert not {"numpy", "scipy", "numba", "cadquery", "OCP", "matplotlib"} & loaded
+    assert {m for m in loaded if m.startswith("nurbsgrid")} == {"nurbsgrid", "nurbsgrid.cli"}
+
+
+# --------------------------------------------------------------------------- info
+
+
+def test_info_lists_every_face_with_type_sides_and_verdict(cad, capsys):
+    code, out, err = run(["info", cad["box"]], capsys)
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert "10 faces" in lines[0] and "unit mm" in lines[0]
+    assert lines[1].split() == ["#", "name", "surface", "edges", "sides", "size", "grid"]
+    rows = lines[2:]
+    assert len(rows) == 10
+    assert [r.split()[0] for r in rows] == [str(k) for k in range(10)]
+    kinds = {r.split()[2] for r in rows}
+    assert kinds == {"plane", "cylinder"}
+    assert all(r.split()[-1] == "yes" for r in rows)
+
+
+def test_info_says_why_a_face_cannot_be_gridded(cad, capsys):
+    code, out, _ = run(["info", cad["cylinder"]], capsys)
+    assert code == 0
+    rows = out.strip().splitlines()[2:]
+    assert "yes (periodic)" in rows[0]
+    assert "no: " in rows[1] and "single edge" in rows[1]
+
+
+@pytest.mark.parametrize("model", MODELS, ids=[m.name for m in MODELS])
+def test_info_on_the_models(model, capsys):
+    code, out, err = run(["info", model], capsys)
+    assert code == 0, err
+    assert "face" in out.splitlines()[0]
+
+
+# --------------------------------------------------------------------------- plot
+
+
+def test_plot_draws_background_space_and_grid(cad, tmp_path, capsys):
+    out = tmp_path / "face.png"
+    code, stdout, err = run(["plot", cad["box"], "--face", "2", "-o", out,
+                             "--background", "21x21", "--shape", "9x7", "--space", "foley"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert out.read_bytes()[:8] == PNG_MAGIC
+    assert out.stat().st_size > 10_000
+    assert "face 2" in stdout and "foley" in stdout
+
+
+@pytest.mark.parametrize(
+    "file, extra, words",
+    [
+        ("missing", [], ["no such file"]),
+        ("notcad", [], ["not a readable STEP"]),
+        ("empty", [], ["empty"]),
+        ("truncated", [], ["truncated.step"]),
+        ("text", [], ["extension"]),
+        ("box", ["--face", "10"], ["face index 10", "10 faces"]),
+        ("cylinder", ["--face", "1"], ["single edge"]),
+    ],
+)
+def test_plot_bad_input_is_one_line_exit_2_and_no_file(file, extra, words, cad, tmp_path, capsys):
+    out = tmp_path / "face.png"
+    code, _, err = run(["plot", cad[file], "-o", out, "--background", "11x11", "--shape", "5x5", *extra], capsys)
+    assert_one_line_error(code, err, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "name, words",
+    [("face.xyz", ["picture format"]), ("nodir/face.png", ["no directory"]), (".", ["directory"])],
+)
+def test_plot_bad_output_is_refused(name, words, cad, tmp_path, capsys):
+    out = tmp_path / name
+    code, _, err = run(["plot", cad["box"], "-o", out, "--background", "11x11", "--shape", "5x5"], capsys)
+    assert_one_line_error(code, err, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- mesh
+
+
+@pytest.mark.parametrize(
+    "file, words",
+    [
+        ("missing", ["no such file"]),
+        ("notcad", ["not a readable STEP"]),
+        ("empty", ["empty"]),
+        ("truncated", ["truncated.step"]),
+        ("text", ["extension"]),
+    ],
+)
+@needs_mesh_cad
+def test_mesh_bad_input_is_one_line_exit_2_and_no_file(file, words, cad, tmp_path, capsys):
+    out = tmp_path / "grid.x"
+    code, _, err = run(["mesh", cad[file], "-o", out, "--shape", "5x5", "--background", "11x11"], capsys)
+    assert_one_line_error(code, err, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "out, extra, words",
+    [
+        ("grid.unknown", [], ["cannot tell the format"]),
+        ("grid.x", ["--format", "nope"], ["unknown format 'nope'"]),
+        ("grid.cgns", ["--encoding", "ascii"], ["cgns", "encoding"]),
+        ("nodir/grid.x", [], ["no directory"]),
+    ],
+)
+def test_mesh_bad_output_is_refused_before_any_work(out, extra, words, cad, tmp_path, capsys, monkeypatch):
+    import nurbsgrid as ng
+
+    def never(*args, **kwargs):  # the output is checked before meshing starts
+        raise AssertionError("mesh_cad called")
+
+    monkeypatch.setitem(vars(ng), "mesh_cad", never)
+    code, _, err = run(["mesh", cad["box"], "-o", tmp_path / out, *extra], capsys)
+    assert_one_line_error(code, err, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+class _FakeResult:
+    def __init__(self, grids, skipped, unit="mm"):
+        self.grids, self.skipped, self.unit = grids, skipped, unit
+
+
+def _fake_grid(name, n=5):
+    import nurbsgrid as ng
+
+    x, y = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 2, n), indexing="ij")
+    return ng.SurfaceGrid(np.stack([x, y, np.zeros_like(x)], axis=-1), name=name)
+
+
+def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monkeypatch):
+    import nurbsgrid as ng
+
+    calls = []
+
+    def fake(path, shape, **kwargs):
+        calls.append((path, shape, kwargs))
+        return _FakeResult([_fake_grid("a"), _fake_grid("b")], [(3, "face3: it has a hole")])
+
+    monkeypatch.setitem(vars(ng), "mesh_cad", fake)
+    out = tmp_path / "grid.x"
+    code, stdout, err = run(["mesh", cad["box"], "-o", out, "--faces", "0,2-3", "--shape", "9x7",
+                             "--background", "33x21", "--space", "centripetal", "--interpolation",
+                             "bilinear", "--derivatives", "akima", "--derivative-scale", "spline",
+                             "--edge-measure", "parameter", "--exact", "--encoding", "ascii",
+                             "--precision", "single"], capsys)  # fmt: skip
+    assert code == 0, err
+    (path, shape, kwargs), = calls
+    assert Path(path) == cad["box"] and tuple(shape) == (9, 7)
+    progress = kwargs.pop("progress")
+    assert progress is None  # stderr is not a terminal under pytest
+    assert kwargs == dict(faces=[0, 2, 3], background=(33, 21), space="centripetal",
+                          edge_measure="parameter", interpolation="bilinear", derivatives="akima",
+                          derivative_scale="spline", exact=True)  # fmt: skip
+    assert err.strip() == "nurbsgrid: face 3 skipped: face3: it has a hole"
+    assert "2 blocks" in stdout and "unit mm" in stdout
+    blocks = ng.read_plot3d(out)
+    assert len(blocks) == 2 and blocks[0].shape == (5, 5, 3)
+    assert out.read_text().split()[0] == "2"  # ASCII, as asked
+
+
+def test_mesh_with_no_griddable_face_writes_nothing(cad, tmp_path, capsys, monkeypatch):
+    import nurbsgrid as ng
+
+    monkeypatch.setitem(vars(ng), "mesh_cad", lambda *a, **k: _FakeResult([], [(0, "face0: a hole")]))
+    out = tmp_path / "grid.x"
+    code, _, err = run(["mesh", cad["box"], "-o", out], capsys)
+    assert code == 2
+    assert err.strip().splitlines()[-1].startswith("nurbsgrid: error: ")
+    assert "no face could be gridded" in err
+    assert not out.exists()
+
+
+def test_mesh_library_errors_become_one_line(cad, tmp_path, capsys, monkeypatch):
+    import nurbsgrid as ng
+
+    def fail(*args, **kwargs):
+        raise ng.FaceError("face 12 is out of range: the file has 10 faces")
+
+    monkeypatch.setitem(vars(ng), "mesh_cad", fail)
+    out = tmp_path / "grid.x"
+    code, _, err = run(["mesh", cad["box"], "-o", out, "--faces", "12"], capsys)
+    assert_one_line_error(code, err, "out of range")
+    assert not out.exists()
+
+
+def test_unexpected_errors_are_not_hidden(cad, tmp_path, capsys, monkeypatch):
+    """A bug is not bad input: it keeps its traceback."""
+    import nurbsgrid as ng
+
+    def bug(*args, **kwargs):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setitem(vars(ng), "mesh_cad", bug)
+    with pytest.raises(ZeroDivisionError):
+        cli.main(["mesh", str(cad["box"]), "-o", str(tmp_path / "g.x")])
+
+
+@needs_mesh_cad
+def test_mesh_writes_one_block_per_face(cad, tmp_path, capsys):
+    import nurbsgrid as ng
+
+    out = tmp_path / "box.x"
+    code, stdout, err = run(["mesh", cad["box"], "-o", out, "--shape", "9x7", "--background", "21x21"], capsys)
+    assert code == 0, err
+    blocks = ng.read_plot3d(out)
+    assert len(blocks) == 10
+    assert all(b.shape == (9, 7, 3) for b in blocks)
+    assert "10 blocks" in stdout
+
+
+@needs_mesh_cad
+def test_mesh_selected_faces(cad, tmp_path, capsys):
+    import nurbsgrid as ng
+
+    out = tmp_path / "some.x"
+    code, _, err = run(["mesh", cad["box"], "-o", out, "--faces", "0,2-3", "--shape", "5x5",
+                        "--background", "11x11"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert len(ng.read_plot3d(out)) == 3
+
+
+@needs_mesh_cad
+def test_mesh_skips_faces_it_cannot_grid_and_says_why(cad, tmp_path, capsys):
+    import nurbsgrid as ng
+
+    out = tmp_path / "cyl.x"
+    code, _, err = run(["mesh", cad["cylinder"], "-o", out, "--shape", "5x5", "--background", "11x11"], capsys)
+    assert code == 0
+    assert len(ng.read_plot3d(out)) == 1
+    skipped = err.strip().splitlines()
+    assert len(skipped) == 2 and all("skipped" in s and "single edge" in s for s in skipped)
+
+
+@needs_mesh_cad
+def test_mesh_face_index_out_of_range(cad, tmp_path, capsys):
+    out = tmp_path / "grid.x"
+    code, _, err = run(["mesh", cad["box"], "-o", out, "--faces", "3,10"], capsys)
+    assert_one_line_error(code, err, "10")
+    assert not out.exists()
+
+
+@needs_mesh_cad
+@pytest.mark.parametrize("model", MODELS, ids=[m.name for m in MODELS])
+def test_mesh_the_models(model, tmp_path, capsys):
+    import nurbsgrid as ng
+
+    out = tmp_path / f"{model.stem}.x"
+    code, _, err = run(["mesh", model, "-o", out, "--shape", "9x9", "--background", "31x31"], capsys)
+    assert code == 0, err
+    assert len(ng.read_plot3d(out)) >= 1
+
+
+# --------------------------------------------------------------------------- as a user runs it
+
+
+def _script() -> list[str]:
+    exe = shutil.which("nurbsgrid")
+    if exe is None:
+        pytest.skip("the nurbsgrid script is not installed (pip install -e .)")
+    return [exe]
+
+
+def test_console_script_info(cad):
+    done = subprocess.run([*_script(), "info", str(cad["box"])], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "10 faces" in done.stdout
+
+
+def test_python_m_nurbsgrid_bad_input_is_one_line_no_traceback(cad, tmp_path):
+    out = tmp_path / "grid.png"
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    done = subprocess.run([sys.executable, "-m", "nurbsgrid", "plot", str(cad["empty"]), "-o", str(out)],
+                          capture_output=True, text=True, env=env)  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [f"nurbsgrid: error: {cad['empty']}: empty file"]
+    assert not out.exists()
+
+
+def test_console_script_usage_error(cad, tmp_path):
+    done = subprocess.run([*_script(), "mesh", str(cad["box"]), "-o", str(tmp_path / "g.x"), "--shape", "7"],
+                          capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 2
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
