@@ -1,0 +1,410 @@
+"""A CAD face sampled into a structured background grid, and what a face is like.
+
+:func:`sample_face` makes the :class:`~nurbsgrid.grid.BackgroundGrid` the method
+starts from: the four sides of the face (see :mod:`nurbsgrid.occ.topology`) are
+sampled by 3-D arc length along their edges, the interior is filled by transfinite
+interpolation (linear Coons blending) of the four sides' pcurves in the face's native
+(u, v), and every sample is evaluated on the face's exact surface. The background
+therefore lies inside the trim of a trimmed face, its boundary lines lie on the
+face's edges, and ``points == surface.evaluate(uv)``.
+
+The faces real files hold, and what each becomes:
+
+- untrimmed faces (the wire is the natural boundary) and faces with no edges at all:
+  the natural (u, v) bounds, their four iso-lines as sides;
+- trimmed 4-sided faces: the four edges as sides;
+- 3-sided faces: a side collapsed to the vertex where the outline turns most
+  sharply (a pole, as at a wing tip or a nose); 2-sided faces: poles at both
+  vertices; degenerate edges: collapsed sides of their own;
+- faces with a seam (a cylinder's side, a closed lofted wing): the seam edge's two
+  occurrences are the lines ``i = 0`` and ``i = ni - 1``; the grid wraps around in i
+  (``periodic=True``, ``points[-1] == points[0]``, while ``uv[-1]`` is ``uv[0]``
+  shifted by the period, or on the other side of a closed surface's seam);
+- faces with more than 4 edges: four corners chosen automatically, or ``corners=``;
+- faces with holes, seams that do not split the outline, too few sides, or an
+  outline whose interpolation folds: :class:`~nurbsgrid.errors.FaceError` naming
+  the face and the reason.
+
+A collapsed side is one whole grid line of equal points; the grid's (u, v) along it
+follows the degenerate edge's pcurve (or stays at the vertex). The grid's normal,
+d/di x d/dj, points along the face's outward normal (``TopAbs_REVERSED`` followed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.GeomAbs import GeomAbs_BSplineSurface, GeomAbs_BezierSurface
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS
+
+from .. import _validate
+from ..errors import FaceError, InputError
+from ..grid import BackgroundGrid
+from .surface import FaceSurface, as_topods_face
+from .topology import FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout
+
+__all__ = ["sample_face", "describe_face", "FaceInfo"]
+
+# A cell corner whose sine is below this (in (u, v)) is folded.
+_FOLD = -1e-6
+
+
+def sample_face(
+    face: Any,
+    shape: tuple[int, int] = (101, 101),
+    corners: Sequence[int] | None = None,
+    *,
+    name: str | None = None,
+) -> BackgroundGrid:
+    """Sample a CAD face into a structured background grid.
+
+    Parameters
+    ----------
+    face : cadquery.Face or OCP TopoDS_Face
+        The face.
+    shape : (ni, nj) int
+        Samples along i (the side from ``corners[0]`` to ``corners[1]``; around,
+        for a face with a seam) and along j (along the seam, for a seam).
+    corners : sequence of 4 int, optional
+        Vertex indices along the outer wire (the order ``BRepTools_WireExplorer``
+        gives, degenerate edges of zero parametric length left out) at the grid
+        corners (0, 0), (ni-1, 0), (ni-1, nj-1), (0, nj-1); two equal consecutive
+        entries collapse the side between them to that vertex. Chosen automatically
+        by default (see :func:`nurbsgrid.occ.topology.grid_layout`). If the outer
+        wire runs clockwise about the face's outward normal, j is reversed so that
+        the normal points out.
+    name : str, optional
+        The grid's name, also used in error messages (default ``"face"``).
+
+    Returns
+    -------
+    BackgroundGrid
+        ``points (ni, nj, 3)``, native ``uv (ni, nj, 2)`` with
+        ``points == surface.evaluate(uv)`` (to rounding; collapsed lines and the
+        closing line of a periodic grid are made exactly equal), ``surface`` the
+        face's :class:`~nurbsgrid.occ.surface.FaceSurface`, ``periodic`` True when
+        the grid wraps around a seam in i.
+
+    Raises
+    ------
+    FaceError
+        If the face cannot be mapped to one structured grid; the message names the
+        face and the reason.
+    InputError
+        If ``face``, ``shape`` or ``corners`` is malformed.
+    """
+    ni, nj = _validate.grid_shape("shape", shape)
+    label = _label(name)
+    surface = _surface(face, label)
+    loop = face_loop(face, surface, name=label)
+    layout = grid_layout(loop, corners)
+    return _sample(loop, layout, (ni, nj), name=name or "face")
+
+
+def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name: str) -> BackgroundGrid:
+    ni, nj = shape
+    counts = (ni, nj, ni, nj)
+    sides = [_side_uv(loop, layout.sides[s], counts[s]) for s in range(4)]
+    for s in range(4):
+        # Each corner is where a side starts (a collapsed side stays one point).
+        sides[s - 1][-1] = sides[s][0]
+    bottom, right, top, left = sides[0], sides[1], sides[2][::-1], sides[3][::-1]
+    uv = _coons(bottom, right, top, left)
+    _check_folds(uv, loop.name, layout)
+    surface = loop.surface
+    points = surface.evaluate(uv)
+    cells = np.cross(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
+    if 0.5 * np.linalg.norm(cells, axis=-1).sum() <= 1e-9 * surface.size**2:
+        raise FaceError(f"{loop.name}: has zero area (its surface collapses to a curve)")
+    lines = ((slice(None), 0), (-1, slice(None)), (slice(None), -1), (0, slice(None)))
+    for line, collapsed in zip(lines, layout.collapsed):
+        if collapsed:
+            points[line] = points[line].mean(axis=0)
+    if layout.periodic:
+        points[-1] = points[0]
+    outward = -1.0 if surface.face.Orientation() == TopAbs_REVERSED else 1.0
+    if _signed_area(uv) * outward < 0:
+        # The wire runs clockwise about the outward normal: reverse j.
+        uv, points = uv[:, ::-1], points[:, ::-1]
+    return BackgroundGrid(points, uv, surface, name=name, periodic=layout.periodic)
+
+
+def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
+    """(n, 2) native (u, v) along a side, equidistant in 3-D arc length."""
+    if not side.edges:
+        return np.repeat(loop.edges[side.vertex].start[None], n, axis=0)
+    edges = [loop.edges[k] for k in side.edges]
+    lengths = np.array([e.length for e in edges])
+    total = lengths.sum()
+    if total <= 0.0:
+        # A collapsed side: uniform along the degenerate edges' parameters.
+        f = np.linspace(0.0, len(edges), n)
+        k = np.minimum(f.astype(int), len(edges) - 1)
+        out = np.empty((n, 2))
+        for m, e in enumerate(edges):
+            sel = k == m
+            out[sel] = e.at(f[sel] - m)
+        return out
+    s = np.linspace(0.0, total, n)
+    ends = np.cumsum(lengths)
+    k = np.minimum(np.searchsorted(ends, s, side="left"), len(edges) - 1)
+    out = np.empty((n, 2))
+    for m, e in enumerate(edges):
+        sel = k == m
+        if sel.any():
+            out[sel] = e.at(s[sel] - (ends[m] - lengths[m]))
+    out[0] = edges[0].start
+    out[-1] = edges[-1].end
+    return out
+
+
+def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndarray) -> np.ndarray:
+    """Linear Coons patch of four boundary curves.
+
+    Parameters
+    ----------
+    bottom, top : (ni, d) float
+        The lines j = 0 and j = nj - 1, i increasing.
+    left, right : (nj, d) float
+        The lines i = 0 and i = ni - 1, j increasing.
+
+    Returns
+    -------
+    (ni, nj, d) float
+        The patch; its boundary lines are exactly the four curves.
+    """
+    ni, nj = len(bottom), len(left)
+    s = np.linspace(0.0, 1.0, ni)[:, None, None]
+    t = np.linspace(0.0, 1.0, nj)[None, :, None]
+    c00, c10, c01, c11 = bottom[0], bottom[-1], top[0], top[-1]
+    grid = (
+        (1 - t) * bottom[:, None] + t * top[:, None]
+        + (1 - s) * left[None] + s * right[None]
+        - ((1 - s) * (1 - t) * c00 + s * (1 - t) * c10 + (1 - s) * t * c01 + s * t * c11)
+    )
+    grid[:, 0] = bottom
+    grid[:, -1] = top
+    grid[0, :] = left
+    grid[-1, :] = right
+    return grid
+
+
+def _signed_area(uv: np.ndarray) -> float:
+    """Signed area enclosed by the grid's boundary, run (0,0) -> (ni-1,0) -> (ni-1,nj-1)."""
+    ring = np.concatenate([uv[:-1, 0], uv[-1, :-1], uv[:0:-1, -1], uv[0, :0:-1]])
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _corner_sines(uv: np.ndarray) -> np.ndarray:
+    """Sine of the angle at each corner of each cell, (ni-1, nj-1, 4), NaN where a side is 0."""
+    a, b, c, d = uv[:-1, :-1], uv[1:, :-1], uv[1:, 1:], uv[:-1, 1:]
+    out = np.empty(a.shape[:2] + (4,))
+    for m, (p, q, r) in enumerate(((a, b, d), (b, c, a), (c, d, b), (d, a, c))):
+        e1, e2 = q - p, r - p
+        cross = e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]
+        norm = np.linalg.norm(e1, axis=-1) * np.linalg.norm(e2, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[..., m] = np.where(norm > 0, cross / norm, np.nan)
+    return out
+
+
+def _check_folds(uv: np.ndarray, label: str, layout: GridLayout) -> None:
+    sign = 1.0 if _signed_area(uv) >= 0 else -1.0
+    sines = sign * _corner_sines(uv)
+    bad = np.nan_to_num(sines, nan=1.0) < _FOLD
+    if bad.any():
+        cells = np.argwhere(bad.any(axis=-1))
+        i, j = cells[0]
+        raise FaceError(
+            f"{label}: the background folds in (u, v) ({len(cells)} of {bad.shape[0] * bad.shape[1]} "
+            f"cells, first at i={i}, j={j}): the outline between corners {layout.corners} is too "
+            "concave for transfinite interpolation; try other corners="
+        )
+
+
+# -- face analysis ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FaceInfo:
+    """What a face is like, and whether it can be gridded (``nurbsgrid info``).
+
+    Attributes
+    ----------
+    name : str
+    surface : str
+        The surface type: ``"plane"``, ``"cylinder"``, ``"cone"``, ``"sphere"``,
+        ``"torus"``, ``"bezier"``, ``"bspline"``, ``"revolution"``, ``"extrusion"``,
+        ``"offset"`` or ``"other"``.
+    rational : bool
+        A rational B-spline or Bezier surface.
+    reversed : bool
+        The face is ``TopAbs_REVERSED`` (its outward normal is -(S_u x S_v)).
+    wires : int
+        0 for a face without edges; more than 1 means holes.
+    edges : int
+        Edges of the outer wire, a seam counted twice (degenerate edges of zero
+        parametric length left out); for a face without edges, 4 natural-boundary lines.
+    degenerate : int
+        Collapsed (degenerate) edges among them.
+    seams : int
+        Seam edges (each appears twice).
+    sides : int
+        Boundary edges that are not collapsed (``edges - degenerate``).
+    corners : tuple of 4 int or None
+        The outer-wire vertices chosen as the grid's corners.
+    collapsed : int
+        Grid sides collapsed to a point (poles).
+    periodic : bool
+        The grid wraps around a seam.
+    uv_bounds : (4,) tuple of float
+        ``(umin, umax, vmin, vmax)``.
+    size : float
+        Diagonal of the surface's bounding box over ``uv_bounds``.
+    can_grid : bool
+    reason : str or None
+        Why not, when ``can_grid`` is False.
+    """
+
+    name: str
+    surface: str
+    rational: bool
+    reversed: bool
+    wires: int
+    edges: int
+    degenerate: int
+    seams: int
+    sides: int
+    corners: tuple[int, int, int, int] | None
+    collapsed: int
+    periodic: bool
+    uv_bounds: tuple[float, float, float, float] | None
+    size: float
+    can_grid: bool
+    reason: str | None
+
+    def __str__(self) -> str:
+        kind = ("rational " if self.rational else "") + self.surface
+        parts = [f"{self.edges} edges"]
+        if self.degenerate:
+            parts.append(f"{self.degenerate} degenerate")
+        if self.seams:
+            parts.append(f"{self.seams} seam{'s' if self.seams > 1 else ''}")
+        if self.wires > 1:
+            parts.append(f"{self.wires} wires")
+        head = f"{self.name}: {kind}, {', '.join(parts)}, size {self.size:.4g}"
+        if not self.can_grid:
+            reason = self.reason or ""
+            if reason.startswith(f"{self.name}: "):
+                reason = reason[len(self.name) + 2:]
+            return f"{head}; cannot grid: {reason}"
+        extra = []
+        if self.collapsed:
+            extra.append(f"{self.collapsed} collapsed side{'s' if self.collapsed > 1 else ''}")
+        if self.periodic:
+            extra.append("wraps around its seam")
+        tail = f" ({', '.join(extra)})" if extra else ""
+        return f"{head}; grid corners {self.corners}{tail}"
+
+
+_KINDS = {
+    "GeomAbs_Plane": "plane",
+    "GeomAbs_Cylinder": "cylinder",
+    "GeomAbs_Cone": "cone",
+    "GeomAbs_Sphere": "sphere",
+    "GeomAbs_Torus": "torus",
+    "GeomAbs_BezierSurface": "bezier",
+    "GeomAbs_BSplineSurface": "bspline",
+    "GeomAbs_SurfaceOfRevolution": "revolution",
+    "GeomAbs_SurfaceOfExtrusion": "extrusion",
+    "GeomAbs_OffsetSurface": "offset",
+}
+
+
+def describe_face(face: Any, corners: Sequence[int] | None = None, *, name: str | None = None) -> FaceInfo:
+    """Analyse a face: its surface, boundary, and whether it can be gridded.
+
+    Parameters
+    ----------
+    face : cadquery.Face or OCP TopoDS_Face
+    corners : sequence of 4 int, optional
+        As for :func:`sample_face`.
+    name : str, optional
+        The face's name (default ``"face"``).
+
+    Returns
+    -------
+    FaceInfo
+        ``can_grid`` is True exactly when :func:`sample_face` succeeds (checked on a
+        coarse background); otherwise ``reason`` holds its error message.
+    """
+    label = _label(name)
+    topo = as_topods_face(face)
+    adaptor = BRepAdaptor_Surface(topo)
+    gtype = adaptor.GetType()
+    kind = _KINDS.get(str(gtype).split(".")[-1], "other")
+    rational = False
+    if gtype in (GeomAbs_BSplineSurface, GeomAbs_BezierSurface):
+        rational = bool(adaptor.IsURational() or adaptor.IsVRational())
+    wires = _count(topo, TopAbs_WIRE)
+    reason = None
+    loop = layout = None
+    bounds, size = None, 0.0
+    try:
+        surface = _surface(topo, label)
+        bounds, size = tuple(float(b) for b in surface.bounds), float(surface.size)
+        loop = face_loop(topo, surface, name=label)
+        layout = grid_layout(loop, corners)
+        _sample(loop, layout, (9, 9), name=label)
+    except (FaceError, InputError) as exc:
+        reason = str(exc)
+    if loop is not None:
+        edges = loop.n
+        degenerate = sum(e.degenerate for e in loop.edges)
+        seams = len(loop.seam_pairs())
+    else:
+        edges, degenerate, seams = _count(topo, TopAbs_EDGE), 0, 0
+        ex = TopExp_Explorer(topo, TopAbs_EDGE)
+        seam_edges = []
+        while ex.More():
+            e = TopoDS.Edge_s(ex.Current())
+            if BRep_Tool.Degenerated_s(e):
+                degenerate += 1
+            elif BRep_Tool.IsClosed_s(e, topo) and not any(e.IsSame(s) for s in seam_edges):
+                seam_edges.append(e)
+            ex.Next()
+        seams = len(seam_edges)
+    return FaceInfo(
+        name=label,
+        surface=kind,
+        rational=rational,
+        reversed=topo.Orientation() == TopAbs_REVERSED,
+        wires=wires,
+        edges=edges,
+        degenerate=degenerate,
+        seams=seams,
+        sides=edges - degenerate,
+        corners=layout.corners if layout is not None else None,
+        collapsed=sum(layout.collapsed) if layout is not None else 0,
+        periodic=layout.periodic if layout is not None else False,
+        uv_bounds=bounds,  # type: ignore[arg-type]
+        size=size,
+        can_grid=reason is None,
+        reason=reason,
+    )
+
+
+def _count(shape, kind) -> int:
+    n = 0
+    ex = TopExp_Explorer(shape, kind)
+    while ex.More():
+        n += 1
+        ex.Next()
+    return n

@@ -1,0 +1,764 @@
+"""The boundary of a CAD face as the sampler sees it.
+
+A face's outer wire becomes one loop of edges in the face's native (u, v): each edge
+keeps its pcurve, shifted by whole periods where the surface is periodic so that the
+loop is continuous, and a table of 3-D arc length along it. The loop's vertices get a
+signed turning angle (positive where the outline turns left about the face's normal,
+as at the corners of a convex face), and the four sides of a structured grid are
+chosen on it: corners at sharp vertices, collapsed sides (poles) at degenerate edges
+or at vertices where the outline turns by about 180 degrees (2- and 3-edge outlines,
+cusps), and the two occurrences of a seam edge as opposite sides of a wrap-around
+grid.
+
+A vertex ``k`` of a loop is the start of its edge ``k``; a side from corner ``a`` to
+corner ``b`` is the chain of edges ``a, a + 1, ..., b - 1`` (cyclically). Two equal
+consecutive corners make an empty side: a side collapsed to the vertex (a pole).
+Degenerate edges of zero parametric length (left by some exporters between two
+edges) are dropped before vertices are counted.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+from OCP.BRepGProp import BRepGProp
+from OCP.BRepTools import BRepTools_WireExplorer
+from OCP.GProp import GProp_GProps
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS
+
+from ..errors import FaceError, InputError
+from .surface import FaceSurface
+
+__all__ = ["LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "grid_layout", "corner_angles"]
+
+# Dense samples per edge for its arc-length table (twice this after refinement).
+_TABLE = 65
+# Relative size below which a length, an area or a parametric span counts as zero.
+_ZERO = 1e-9
+# A degenerate edge spanning less than this fraction of the loop's (u, v) extent is a
+# sliver left by an exporter at a vertex, not a collapsed side: it is dropped.
+_SLIVER = 1e-4
+# Penalty for a corner choice that hides a collapsed edge inside a longer side.
+_HIDDEN_POLE = 100.0
+# Weight of the balance of opposite sides' lengths against the turning terms.
+_BALANCE = 0.05
+# A vertex turning by at least this much is a sharp corner.
+_SHARP = math.radians(30.0)
+# A vertex turning by at least this much is a cusp, where a side may collapse.
+_CUSP = math.radians(150.0)
+# Above this many vertices, only the sharpest ones are tried as corners.
+_CANDIDATES = 14
+
+
+def _label(name: str | None) -> str:
+    return name if name else "face"
+
+
+# -- one edge ------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class LoopEdge:
+    """One edge of a face's outer loop, in loop order.
+
+    Attributes
+    ----------
+    edge : OCP TopoDS_Edge or None
+        The edge as it appears in the wire (its orientation is the loop's direction);
+        None for a side of the natural boundary of a face without edges.
+    curve : callable
+        ``curve(t (n,) float) -> (n, 2) float``: the unshifted pcurve (native u, v).
+    t : (k,) float
+        Curve parameters of the arc-length table, in loop direction.
+    uv : (k, 2) float
+        Native (u, v) at ``t``, shifted by ``shift``.
+    s : (k,) float
+        Cumulative 3-D arc length at ``t``, from 0 to ``length``.
+    shift : (2,) float
+        Whole periods added to the pcurve to join the loop.
+    degenerate : bool
+        A collapsed edge (``BRep_Tool.Degenerated_s``, or a natural boundary line of
+        zero length): one point in space, a segment in (u, v).
+    seam : bool
+        A seam edge (``BRep_Tool.IsClosed_s(edge, face)``): it appears twice in the
+        loop, once on each side of the seam.
+    """
+
+    edge: Any
+    curve: Callable[[np.ndarray], np.ndarray]
+    t: np.ndarray
+    uv: np.ndarray
+    s: np.ndarray
+    shift: np.ndarray
+    degenerate: bool
+    seam: bool
+
+    @property
+    def length(self) -> float:
+        """3-D length (0 for a degenerate edge)."""
+        return float(self.s[-1])
+
+    @property
+    def start(self) -> np.ndarray:
+        """(2,) float: (u, v) where the edge starts, in loop direction."""
+        return self.uv[0]
+
+    @property
+    def end(self) -> np.ndarray:
+        """(2,) float: (u, v) where the edge ends, in loop direction."""
+        return self.uv[-1]
+
+    def at(self, s: np.ndarray) -> np.ndarray:
+        """(u, v) at arc lengths ``s`` (n,) from the edge's start: (n, 2) float.
+
+        The points lie exactly on the pcurve; on a degenerate edge, ``s`` is read as
+        a fraction of the parameter range (there is no arc length).
+        """
+        s = np.asarray(s, dtype=np.float64)
+        if self.degenerate or self.length <= 0.0:
+            t = self.t[0] + np.clip(s, 0.0, 1.0) * (self.t[-1] - self.t[0])
+        else:
+            t = np.interp(s, self.s, self.t)
+        return self.curve(t) + self.shift
+
+    def shifted(self, shift: np.ndarray) -> LoopEdge:
+        """The same edge with ``shift`` added to its (u, v)."""
+        shift = np.asarray(shift, dtype=np.float64)
+        return LoopEdge(
+            self.edge, self.curve, self.t, self.uv + shift, self.s, self.shift + shift,
+            self.degenerate, self.seam,
+        )
+
+
+def _pcurve(edge, face) -> tuple[Callable[[np.ndarray], np.ndarray], float, float]:
+    """The edge's pcurve on the face as a function of arrays, and its loop-direction range."""
+    c2d = BRepAdaptor_Curve2d(edge, face)
+    first, last = c2d.FirstParameter(), c2d.LastParameter()
+
+    def curve(t: np.ndarray) -> np.ndarray:
+        out = np.empty((len(t), 2))
+        for k, x in enumerate(np.asarray(t, dtype=np.float64).tolist()):
+            p = c2d.Value(x)
+            out[k, 0] = p.X()
+            out[k, 1] = p.Y()
+        return out
+
+    if edge.Orientation() == TopAbs_REVERSED:
+        first, last = last, first
+    return curve, first, last
+
+
+def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bool):
+    """Parameters, (u, v) and cumulative 3-D arc length along a curve on the surface.
+
+    The table is refined once by placing a second set of parameters equidistant in
+    the first pass's arc length, so that clustered parameterizations are resolved.
+    """
+    t = np.linspace(t0, t1, _TABLE)
+    uv = curve(t)
+    if degenerate:
+        return t, uv, np.zeros(len(t))
+    s = _cumulative(surface.evaluate(uv))
+    if s[-1] > 0.0 and t1 != t0:
+        extra = np.interp(np.linspace(0.0, s[-1], _TABLE)[1:-1], s, t)
+        key = (np.concatenate([t, extra]) - t0) / (t1 - t0)
+        order = np.argsort(key, kind="stable")
+        t = np.concatenate([t, extra])[order]
+        keep = np.concatenate([[True], np.diff(key[order]) > 0.0])
+        t = t[keep]
+        uv = curve(t)
+        s = _cumulative(surface.evaluate(uv))
+    return t, uv, s
+
+
+def _cumulative(points: np.ndarray) -> np.ndarray:
+    d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(d)])
+
+
+def _iso_curve(uv0: np.ndarray, uv1: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    def curve(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=np.float64)[:, None]
+        return (1.0 - t) * uv0 + t * uv1
+
+    return curve
+
+
+# -- the loop -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class FaceLoop:
+    """A face's outer boundary as one loop of edges in native (u, v).
+
+    Attributes
+    ----------
+    name : str
+        The face's name, for messages.
+    surface : FaceSurface
+        The face's exact surface.
+    edges : tuple of LoopEdge
+        The loop, in the wire's order (for a face without edges: the four lines of
+        its natural (u, v) bounds).
+    natural : bool
+        True for a face without edges, bounded by its surface's natural bounds.
+    orientation : int
+        +1 when the loop runs counter-clockwise in (u, v), -1 when clockwise.
+    turning : (n,) float
+        Signed turning angle at each vertex (radians, positive to the left about the
+        normal the loop runs counter-clockwise around); NaN next to a degenerate edge.
+    edge_turning : (n,) float
+        Signed turning along each edge (geodesic, radians); 0 on degenerate edges.
+    wires : int
+        The number of wires of the face.
+    dropped : int
+        Degenerate edges of zero parametric length left out of the loop.
+    """
+
+    name: str
+    surface: FaceSurface
+    edges: tuple[LoopEdge, ...]
+    natural: bool
+    orientation: int
+    turning: np.ndarray
+    edge_turning: np.ndarray
+    wires: int
+    dropped: int
+
+    @property
+    def n(self) -> int:
+        """Number of edges (and of vertices) of the loop."""
+        return len(self.edges)
+
+    def seam_pairs(self) -> list[tuple[int, int]]:
+        """Loop positions ``(a, b)``, ``a < b``, of the two occurrences of each seam edge."""
+        if self.natural:
+            # The lines u = u1 and u = u0 (edges 1 and 3), or v = v0 and v = v1.
+            return [(k, k + 2) for k in (1, 0) if self.edges[k].seam]
+        pairs = []
+        for a, b in itertools.combinations(range(self.n), 2):
+            ea, eb = self.edges[a], self.edges[b]
+            if ea.edge is None or eb.edge is None or ea.degenerate or eb.degenerate:
+                continue
+            if ea.seam and eb.seam and ea.edge.IsSame(eb.edge):
+                pairs.append((a, b))
+        return pairs
+
+
+def face_loop(face: Any, surface: FaceSurface | None = None, *, name: str | None = None) -> FaceLoop:
+    """Analyse a face's boundary.
+
+    Parameters
+    ----------
+    face : cadquery.Face or OCP TopoDS_Face
+    surface : FaceSurface, optional
+        The face's exact surface, if already built.
+    name : str, optional
+        The face's name, used in messages (default ``"face"``).
+
+    Returns
+    -------
+    FaceLoop
+
+    Raises
+    ------
+    FaceError
+        If the face has holes (more than one wire), collapses to a point, has
+        unbounded (u, v), or a boundary that does not close in (u, v).
+    """
+    label = _label(name)
+    if surface is None:
+        surface = _surface(face, label)
+    topo = surface.face
+    wires = []
+    ex = TopExp_Explorer(topo, TopAbs_WIRE)
+    while ex.More():
+        wires.append(TopoDS.Wire_s(ex.Current()))
+        ex.Next()
+    if len(wires) > 1:
+        holes = len(wires) - 1
+        raise FaceError(
+            f"{label}: has {holes} hole{'s' if holes > 1 else ''} ({len(wires)} wires); "
+            "a structured grid needs one outer boundary"
+        )
+    tolerance = BRep_Tool.Tolerance_s(topo)
+    if surface.size <= 10.0 * tolerance:
+        raise FaceError(
+            f"{label}: its surface collapses to a point (size {surface.size:.3g}, within "
+            f"its tolerance {tolerance:.3g})"
+        )
+    if wires:
+        edges, dropped = _wire_loop(wires[0], topo, surface, label)
+        if not edges:
+            raise FaceError(f"{label}: its wire has no edges")
+        natural = False
+    else:
+        edges, dropped = _natural_loop(surface), 0
+        natural = True
+    orientation = _orientation(edges)
+    turning, edge_turning = _turning(edges, surface, orientation)
+    return FaceLoop(
+        label, surface, tuple(edges), natural, orientation, turning, edge_turning,
+        len(wires), dropped,
+    )
+
+
+def _surface(face: Any, label: str) -> FaceSurface:
+    try:
+        return FaceSurface(face)
+    except FaceError as exc:
+        raise FaceError(f"{label}: {exc}") from None
+
+
+def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopEdge], int]:
+    """The wire's edges in order, with arc-length tables, joined across periods."""
+    ordered = []
+    wex = BRepTools_WireExplorer(wire, topo)
+    while wex.More():
+        ordered.append(wex.Current())
+        wex.Next()
+    every = []
+    ex = TopExp_Explorer(wire, TopAbs_EDGE)
+    while ex.More():
+        every.append(TopoDS.Edge_s(ex.Current()))
+        ex.Next()
+    raw = []
+    for edge in ordered if len(ordered) == len(every) else every:
+        curve, t0, t1 = _pcurve(edge, topo)
+        t, uv, s = _arc_table(curve, t0, t1, surface, False)
+        degenerate = bool(BRep_Tool.Degenerated_s(edge))
+        if degenerate and s[-1] <= max(_ZERO * surface.size, 10.0 * BRep_Tool.Tolerance_s(edge)):
+            s = np.zeros_like(s)
+        else:
+            # Some files flag an edge degenerate where the surface does not collapse:
+            # it is a side of the face all the same.
+            degenerate = False
+        seam = bool(BRep_Tool.IsClosed_s(edge, topo)) and not degenerate
+        raw.append(LoopEdge(edge, curve, t, uv, s, np.zeros(2), degenerate, seam))
+    if len(ordered) != len(every):
+        # BRepTools_WireExplorer gives up on some wires (e.g. all edges degenerate):
+        # chain the edges by their (u, v) end points instead.
+        raw = _chain(raw, surface)
+    span = np.ptp(np.concatenate([e.uv for e in raw]), axis=0).max()
+    edges = [e for e in raw if not (e.degenerate and np.ptp(e.uv, axis=0).max() <= _SLIVER * span)]
+    edges = _join(edges, surface, label)
+    return edges, len(raw) - len(edges)
+
+
+def _chain(edges: list[LoopEdge], surface: FaceSurface) -> list[LoopEdge]:
+    rest = list(edges[1:])
+    out = [edges[0]]
+    while rest:
+        end = out[-1].end
+        gaps = [np.linalg.norm(_period_gap(end - e.start, surface)) for e in rest]
+        out.append(rest.pop(int(np.argmin(gaps))))
+    return out
+
+
+def _period_gap(gap: np.ndarray, surface: FaceSurface) -> np.ndarray:
+    """``gap`` reduced by whole periods in periodic directions."""
+    gap = np.array(gap, dtype=np.float64)
+    for axis, period in enumerate(surface.periods):
+        if period:
+            gap[axis] -= period * np.round(gap[axis] / period)
+    return gap
+
+
+def _join(edges: list[LoopEdge], surface: FaceSurface, label: str) -> list[LoopEdge]:
+    """Shift pcurves by whole periods so that each edge starts where the last ended."""
+    if not edges or not any(surface.periods):
+        return edges
+    out = [edges[0]]
+    for e in edges[1:]:
+        gap = out[-1].end - e.start
+        out.append(e.shifted(gap - _period_gap(gap, surface)))
+    closure = out[-1].end - out[0].start
+    jump = closure - _period_gap(closure, surface)
+    if np.any(jump != 0.0):
+        raise FaceError(
+            f"{label}: its boundary does not close in (u, v) (it winds around a periodic "
+            "direction without a seam edge)"
+        )
+    # Put the loop where the face's (u, v) bounds are.
+    lo = np.min(np.concatenate([e.uv for e in out]), axis=0)
+    bounds_lo = np.array([surface.bounds[0], surface.bounds[2]])
+    shift = (lo - bounds_lo) - _period_gap(lo - bounds_lo, surface)
+    if np.any(shift != 0.0):
+        out = [e.shifted(-shift) for e in out]
+    return out
+
+
+def _natural_loop(surface: FaceSurface) -> list[LoopEdge]:
+    """The four lines of a face's natural (u, v) bounds, counter-clockwise."""
+    u0, u1, v0, v1 = surface.bounds
+    corners = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
+    edges = []
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        curve = _iso_curve(a, b)
+        t, uv, s = _arc_table(curve, 0.0, 1.0, surface, False)
+        degenerate = s[-1] <= _ZERO * surface.size
+        if degenerate:
+            s = np.zeros_like(s)
+        edges.append(LoopEdge(None, curve, t, uv, s, np.zeros(2), bool(degenerate), False))
+    # A side whose points equal the opposite side's (reversed) closes the surface: a seam.
+    for k in range(2):
+        a, c = edges[k + 1], edges[(k + 3) % 4]
+        if a.degenerate or c.degenerate:
+            continue
+        pa = surface.evaluate(a.at(np.linspace(0, a.length, 9)))
+        pc = surface.evaluate(c.at(np.linspace(0, c.length, 9)[::-1]))
+        if np.abs(pa - pc).max() <= _ZERO * surface.size:
+            edges[k + 1] = _as_seam(a)
+            edges[(k + 3) % 4] = _as_seam(c)
+    return edges
+
+
+def _as_seam(e: LoopEdge) -> LoopEdge:
+    return LoopEdge(e.edge, e.curve, e.t, e.uv, e.s, e.shift, e.degenerate, True)
+
+
+def _orientation(edges: Sequence[LoopEdge]) -> int:
+    uv = np.concatenate([e.uv for e in edges])
+    x, y = uv[:, 0], uv[:, 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    return 1 if area >= 0.0 else -1
+
+
+def _turning(edges: Sequence[LoopEdge], surface: FaceSurface, orientation: int):
+    """Signed turning at the vertices and along the edges, about the loop's normal."""
+    n = len(edges)
+    centre = np.concatenate([e.uv for e in edges]).mean(axis=0)
+    span = np.ptp(np.concatenate([e.uv for e in edges]), axis=0).max()
+
+    def normals(uv: np.ndarray) -> np.ndarray:
+        d = surface.derivatives(uv, order=1)
+        nrm = np.cross(d[..., 1, 0, :], d[..., 0, 1, :])
+        scale = np.linalg.norm(d[..., 1, 0, :], axis=-1) * np.linalg.norm(d[..., 0, 1, :], axis=-1)
+        weak = np.linalg.norm(nrm, axis=-1) <= 1e-8 * np.maximum(scale, 1e-300)
+        if weak.any():
+            # At a pole S_u x S_v vanishes: take the normal a little inside the loop.
+            inner = uv[weak] + 1e-4 * span * _unit2(centre - uv[weak])
+            d2 = surface.derivatives(inner, order=1)
+            nrm[weak] = np.cross(d2[..., 1, 0, :], d2[..., 0, 1, :])
+        return orientation * nrm
+
+    tangents_in = np.full((n, 3), np.nan)
+    tangents_out = np.full((n, 3), np.nan)
+    edge_turning = np.zeros(n)
+    for k, e in enumerate(edges):
+        if e.degenerate or e.length <= 0.0:
+            continue
+        t0, t1 = e.t[0], e.t[-1]
+        near = e.curve(np.array([t0, t0 + 1e-5 * (t1 - t0), t1 - 1e-5 * (t1 - t0), t1])) + e.shift
+        p = surface.evaluate(near)
+        tangents_out[k] = _unit3(p[1] - p[0])
+        tangents_in[k] = _unit3(p[3] - p[2])
+        pts = surface.evaluate(e.uv)
+        chords = np.diff(pts, axis=0)
+        ok = np.linalg.norm(chords, axis=1) > 0.0
+        chords = chords[ok]
+        mids = e.uv[1:][ok]
+        if len(chords) > 1:
+            edge_turning[k] = np.sum(
+                _signed_angle(chords[:-1], chords[1:], normals(mids[:-1]))
+            )
+    prev = np.roll(tangents_in, 1, axis=0)
+    with np.errstate(invalid="ignore"):
+        turning = _signed_angle(prev, tangents_out, normals(np.array([e.start for e in edges])))
+    turning[np.isnan(prev).any(axis=1) | np.isnan(tangents_out).any(axis=1)] = np.nan
+    return turning, edge_turning
+
+
+def _unit2(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(n > 0, v / np.where(n > 0, n, 1.0), 0.0)
+
+
+def _unit3(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else np.full(3, np.nan)
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Angle from a to b (each (n, 3)) measured about ``normal`` (n, 3), in (-pi, pi]."""
+    cross = np.cross(a, b)
+    nn = np.linalg.norm(normal, axis=-1)
+    sin = np.einsum("ij,ij->i", cross, normal) / np.where(nn > 0, nn, 1.0)
+    cos = np.einsum("ij,ij->i", a, b)
+    return np.arctan2(sin, cos)
+
+
+# -- the four sides ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Side:
+    """One side of a structured grid on a face.
+
+    Attributes
+    ----------
+    edges : tuple of int
+        Loop positions of the side's edges, in loop order; empty for a side collapsed
+        to a vertex.
+    vertex : int
+        The loop vertex where the side starts.
+    """
+
+    edges: tuple[int, ...]
+    vertex: int
+
+
+@dataclass(frozen=True)
+class GridLayout:
+    """How a face's loop maps to the four sides of a structured grid.
+
+    The sides run around the loop: ``sides[0]`` is the grid's line ``j = 0`` (i
+    increasing), ``sides[1]`` is ``i = ni - 1`` (j increasing), ``sides[2]`` runs
+    back along ``j = nj - 1`` and ``sides[3]`` back along ``i = 0``.
+
+    Attributes
+    ----------
+    sides : tuple of 4 Side
+    corners : tuple of 4 int
+        Loop vertices at the grid corners (0, 0), (ni-1, 0), (ni-1, nj-1), (0, nj-1)
+        — before any reversal for orientation.
+    collapsed : tuple of 4 bool
+        Which sides are one point in space (a vertex or a degenerate edge).
+    periodic : bool
+        True when sides 1 and 3 are the two occurrences of a seam edge: the grid
+        wraps around in i (its first and last i-lines, ``i = 0`` and ``i = ni - 1``,
+        are the seam).
+    """
+
+    sides: tuple[Side, Side, Side, Side]
+    corners: tuple[int, int, int, int]
+    collapsed: tuple[bool, bool, bool, bool]
+    periodic: bool
+
+
+def grid_layout(loop: FaceLoop, corners: Sequence[int] | None = None) -> GridLayout:
+    """Choose the four sides of a structured grid on a face's loop.
+
+    Parameters
+    ----------
+    loop : FaceLoop
+    corners : sequence of 4 int, optional
+        Loop vertices at the grid's corners, in loop order (cyclically
+        non-decreasing); two equal consecutive entries collapse the side between them
+        to that vertex. By default they are chosen: the two occurrences of a seam
+        edge become opposite sides; otherwise the corners are the vertices that best
+        split the outline into four sides that turn little, meeting at corners that
+        turn by about 90 degrees (a collapsed side at a vertex that turns by about
+        180 degrees), with each degenerate edge a side of its own.
+
+    Returns
+    -------
+    GridLayout
+
+    Raises
+    ------
+    FaceError
+        If the face cannot be split into four sides (fewer than 2 usable sides, a
+        seam that does not split the outline in two, several seams in one direction).
+    InputError
+        If ``corners`` is malformed.
+    """
+    n = loop.n
+    label = loop.name
+    usable = sum(not e.degenerate for e in loop.edges)
+    if corners is not None:
+        return _layout(loop, _check_corners(corners, n, label), explicit=True)
+    pairs = loop.seam_pairs()
+    if pairs:
+        return _seam_layout(loop, pairs)
+    if usable < 2:
+        what = "a single edge" if usable == 1 else "no edges that are not collapsed"
+        raise FaceError(
+            f"{label}: its boundary has {what} ({usable} usable side"
+            f"{'' if usable == 1 else 's'}); a structured grid needs at least 2"
+        )
+    phi = corner_angles(loop)
+    best, best_cost = None, math.inf
+    for cand in _candidates(loop, phi):
+        cost = _cost(loop, cand, phi)
+        if cost < best_cost - 1e-12:
+            best, best_cost = cand, cost
+    if best is None:
+        raise FaceError(f"{label}: no choice of four corners makes a valid structured grid")
+    layout = _layout(loop, best, explicit=False)
+    hidden = [k for s in layout.sides if len(s.edges) > 1 for k in s.edges if loop.edges[k].degenerate]
+    if hidden:
+        poles = sum(e.degenerate for e in loop.edges)
+        raise FaceError(
+            f"{label}: has {poles} collapsed (degenerate) edges that cannot all be "
+            "sides of one structured grid (at most two opposite sides can collapse)"
+        )
+    return layout
+
+
+def _check_corners(corners: Sequence[int], n: int, label: str) -> tuple[int, int, int, int]:
+    try:
+        ks = tuple(int(k) for k in corners)
+        ok = len(ks) == 4 and all(float(a) == int(a) for a in corners)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InputError(f"{label}: corners must be 4 vertex indices; got {corners!r}")
+    if any(k < 0 or k >= n for k in ks):
+        raise InputError(f"{label}: corners {ks} must be vertex indices 0 to {n - 1}")
+    gaps = [(ks[(s + 1) % 4] - ks[s]) % n for s in range(4)]
+    if sum(gaps) != n:
+        raise InputError(
+            f"{label}: corners {ks} must run once around the outer wire in its order "
+            "(cyclically non-decreasing)"
+        )
+    if sum(g > 0 for g in gaps) < 2:
+        raise InputError(f"{label}: corners {ks} leave fewer than 2 sides that are not collapsed")
+    return ks  # type: ignore[return-value]
+
+
+def _sides(n: int, corners: tuple[int, int, int, int]) -> tuple[Side, Side, Side, Side]:
+    """The four sides between ``corners``; ValueError unless they run once around."""
+    gaps = [(corners[(s + 1) % 4] - corners[s]) % n for s in range(4)]
+    if sum(gaps) != n:
+        raise ValueError(f"corners {corners} do not run once around a loop of {n} edges")
+    return tuple(  # type: ignore[return-value]
+        Side(tuple((corners[s] + k) % n for k in range(gaps[s])), corners[s]) for s in range(4)
+    )
+
+
+def _collapsed(loop: FaceLoop, side: Side) -> bool:
+    return all(loop.edges[k].degenerate for k in side.edges)
+
+
+def _layout(loop: FaceLoop, corners: tuple[int, int, int, int], *, explicit: bool) -> GridLayout:
+    sides = _sides(loop.n, corners)
+    collapsed = tuple(_collapsed(loop, s) for s in sides)
+    for s in range(4):
+        if collapsed[s] and collapsed[(s + 1) % 4]:
+            raise FaceError(
+                f"{loop.name}: corners {corners} collapse two adjacent sides; "
+                "only opposite sides can collapse"
+            )
+    periodic = False
+    for a, b in ((1, 3), (0, 2)):
+        ea, eb = sides[a].edges, sides[b].edges
+        if len(ea) == 1 and len(eb) == 1:
+            x, y = loop.edges[ea[0]], loop.edges[eb[0]]
+            if x.seam and y.seam and (x.edge is None or x.edge.IsSame(y.edge)):
+                if (a, b) == (0, 2):
+                    # The seam must be sides 1 and 3 (the grid wraps around in i).
+                    corners = corners[3:] + corners[:3]
+                    sides = sides[3:] + sides[:3]
+                    collapsed = collapsed[3:] + collapsed[:3]
+                periodic = True
+                break
+    return GridLayout(sides, corners, collapsed, periodic)  # type: ignore[arg-type]
+
+
+def _seam_layout(loop: FaceLoop, pairs: list[tuple[int, int]]) -> GridLayout:
+    label = loop.name
+    if len(pairs) > 1:
+        directions = {_seam_direction(loop.edges[a]) for a, _ in pairs}
+        if len(pairs) > 2 or len(directions) < len(pairs):
+            raise FaceError(
+                f"{label}: its boundary crosses the seam {len(pairs)} times (a face that "
+                "wraps around with a hole or notch); it cannot be one structured grid"
+            )
+    a, b = pairs[0]
+    n = loop.n
+    if (b - a) % n < 2 or (a - b) % n < 2:
+        raise FaceError(
+            f"{label}: its seam edge does not split the boundary into two sides"
+        )
+    return _layout(loop, ((b + 1) % n, a, (a + 1) % n, b), explicit=False)
+
+
+def _seam_direction(e: LoopEdge) -> int:
+    d = np.abs(e.end - e.start)
+    return int(d[1] > d[0])
+
+
+def corner_angles(loop: FaceLoop) -> np.ndarray:
+    """The turning angle each vertex brings to a corner choice, (n,) float radians.
+
+    The vertex's own turning where the outline has at least three sharp vertices
+    (turning by 30 degrees or more); on a tangent-continuous outline (a filleted
+    rectangle) each vertex also gets half the turning of the edges on either side
+    (each edge's share limited to 90 degrees), so that the turning of the fillet arcs
+    counts at their vertices. NaN next to a degenerate edge.
+    """
+    theta = loop.turning
+    if np.sum(np.nan_to_num(theta) >= _SHARP) >= 3:
+        return theta.copy()
+    half = 0.5 * np.clip(loop.edge_turning, -math.pi, math.pi)
+    return theta + half + np.roll(half, 1)
+
+
+def _candidates(loop: FaceLoop, phi: np.ndarray):
+    """Corner tuples to try: cyclically sorted, two equal entries for a pole."""
+    n = loop.n
+    forced = set()
+    for k, e in enumerate(loop.edges):
+        if e.degenerate:
+            forced.update((k, (k + 1) % n))
+    if n > _CANDIDATES:
+        score = np.nan_to_num(phi, nan=-np.inf)
+        top = sorted(range(n), key=lambda k: -score[k])[:_CANDIDATES]
+        pool = sorted(set(top) | forced)
+    else:
+        pool = list(range(n))
+    # Sides collapse at vertices only on 2- and 3-edge outlines, or at cusps.
+    cusps = set(range(n)) if n < 4 else {k for k in range(n) if phi[k] >= _CUSP}
+    for cand in itertools.combinations_with_replacement(pool, 4):
+        gaps = [(cand[(s + 1) % 4] - cand[s]) % n for s in range(4)]
+        if sum(gaps) != n or sum(g > 0 for g in gaps) < 2:
+            continue
+        if all(g > 0 or cand[s] in cusps for s, g in enumerate(gaps)):
+            yield cand
+
+
+def _cost(loop: FaceLoop, corners: tuple[int, int, int, int], phi: np.ndarray) -> float:
+    """How badly ``corners`` split the outline into four sides (0 for a rectangle).
+
+    The corners should turn by 90 degrees and a side collapsed to a vertex by 180;
+    the vertices inside a side should add up to no turning; opposite sides should
+    have similar lengths (a weak tie-break); a degenerate edge must be a side alone.
+    """
+    n = loop.n
+    sides = _sides(n, corners)
+    collapsed = [_collapsed(loop, side) for side in sides]
+    for s in range(4):
+        if collapsed[s] and collapsed[(s + 1) % 4]:
+            return math.inf
+    cost = 0.0
+    for s in range(4):
+        side, nxt = sides[s], sides[(s + 1) % 4]
+        if not side.edges:
+            cost += _sq(phi[side.vertex] - math.pi)
+        elif nxt.edges:
+            cost += _sq(phi[nxt.vertex] - math.pi / 2)
+    lengths = []
+    for side in sides:
+        turn = sum(0.0 if np.isnan(phi[k]) else phi[k] for k in side.edges[1:])
+        cost += turn * turn
+        if len(side.edges) > 1 and any(loop.edges[k].degenerate for k in side.edges):
+            cost += _HIDDEN_POLE
+        lengths.append(sum(loop.edges[k].length for k in side.edges))
+    for a, b in ((0, 2), (1, 3)):
+        if lengths[a] > 0 and lengths[b] > 0:
+            cost += _BALANCE * math.log(lengths[a] / lengths[b]) ** 2
+    return cost
+
+
+def _sq(x: float) -> float:
+    return 0.0 if np.isnan(x) else float(x) * float(x)
