@@ -235,6 +235,16 @@ def test_missing_directory_is_a_format_error(tmp_path, blocks):
         ng.write(tmp_path / "missing" / "grid.x", blocks)
 
 
+@pytest.mark.parametrize("ext, module", [(".stl", "trimesh"), (".msh", "meshio"),
+                                         (".cgns", "h5py")])
+def test_missing_optional_library_is_a_format_error_naming_it(tmp_path, blocks, monkeypatch,
+                                                             ext, module):
+    monkeypatch.setitem(sys.modules, module, None)  # makes "import module" fail
+    with pytest.raises(ng.FormatError, match=f"needs the {module} package"):
+        ng.write(tmp_path / f"grid{ext}", blocks)
+    assert not list(tmp_path.iterdir())
+
+
 def test_import_nurbsgrid_does_not_import_the_format_libraries():
     code = (
         "import sys, nurbsgrid; "

@@ -8,6 +8,7 @@ an unknown option is refused before any file is touched.
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import os
 import tempfile
@@ -33,6 +34,7 @@ __all__ = [
     "atomic_file",
     "unique_names",
     "format_values",
+    "require",
 ]
 
 
@@ -128,6 +130,14 @@ def check_options(fmt: Format, options: dict[str, Any]) -> None:
         raise OptionError(
             f"{fmt.name} takes no option {', '.join(map(repr, unknown))}; its options: {allowed}"
         )
+
+
+def require(module: str, what: str) -> Any:
+    """Import an optional dependency, or say which format needs it."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise FormatError(f"writing {what} needs the {module} package: pip install {module}") from None
 
 
 def unique_names(names: Sequence[str]) -> list[str]:

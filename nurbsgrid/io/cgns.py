@@ -30,7 +30,7 @@ import numpy as np
 
 from .._validate import option
 from ..errors import FormatError
-from ._base import Block, register, unique_names
+from ._base import Block, register, require, unique_names
 
 __all__ = ["write", "LIBRARY_VERSION"]
 
@@ -42,7 +42,7 @@ _LENGTH = np.array([0.0, 1.0, 0.0, 0.0, 0.0], dtype=np.float32)
 
 
 def _str_attr(obj, key: str, value: str, size: int) -> None:
-    import h5py
+    import h5py  # already imported by write
 
     tid = h5py.h5t.C_S1.copy()
     tid.set_size(size)
@@ -108,8 +108,7 @@ def write(
     base : str
         The name of the CGNSBase_t node.
     """
-    import h5py
-
+    h5py = require("h5py", "CGNS")
     option("precision", precision, ("double", "single"))
     base_name = str(base).strip()
     if not base_name or "/" in base_name or len(base_name) > _NAME_LENGTH or not base_name.isascii():

@@ -25,7 +25,8 @@ from typing import Literal
 import numpy as np
 
 from .._validate import option
-from ._base import Block, format_values, register
+from ..errors import FormatError
+from ._base import Block, format_values, register, require
 
 __all__ = ["quads", "triangles"]
 
@@ -90,11 +91,15 @@ def triangles(blocks: list[Block]) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------- triangles
 
 
-def _trimesh(blocks: list[Block]):
-    import trimesh
-
+def _export_trimesh(path: str | os.PathLike, blocks: list[Block], file_type: str,
+                    what: str, **options) -> None:
+    trimesh = require("trimesh", what)
     points, faces = triangles(blocks)
-    return trimesh.Trimesh(vertices=points, faces=faces, process=False, validate=False)
+    mesh = trimesh.Trimesh(vertices=points, faces=faces, process=False, validate=False)
+    try:
+        mesh.export(file_obj=str(path), file_type=file_type, **options)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise FormatError(f"trimesh could not write {what}: {exc}") from exc
 
 
 def write_stl(
@@ -111,26 +116,24 @@ def write_stl(
         Binary STL stores 4-byte floats; ASCII STL keeps every digit of a double.
     """
     option("encoding", encoding, ("binary", "ascii"))
-    mesh = _trimesh(blocks)
-    mesh.export(file_obj=str(path), file_type="stl" if encoding == "binary" else "stl_ascii")
+    file_type = "stl" if encoding == "binary" else "stl_ascii"
+    _export_trimesh(path, blocks, file_type, "STL")
 
 
 def write_obj(path: str | os.PathLike, blocks: list[Block]) -> None:
     """Write the triangles of the blocks as Wavefront OBJ (17 decimals)."""
-    _trimesh(blocks).export(
-        file_obj=str(path), file_type="obj", digits=17, include_texture=False,
-        include_normals=False,
-    )
+    _export_trimesh(path, blocks, "obj", "OBJ", digits=17, include_texture=False,
+                    include_normals=False)
 
 
 def write_off(path: str | os.PathLike, blocks: list[Block]) -> None:
     """Write the triangles of the blocks as OFF (17 decimals)."""
-    _trimesh(blocks).export(file_obj=str(path), file_type="off", digits=17)
+    _export_trimesh(path, blocks, "off", "OFF", digits=17)
 
 
 def write_glb(path: str | os.PathLike, blocks: list[Block]) -> None:
     """Write the triangles of the blocks as binary glTF (GLB: 4-byte floats)."""
-    _trimesh(blocks).export(file_obj=str(path), file_type="glb")
+    _export_trimesh(path, blocks, "glb", "GLB")
 
 
 def write_ply(
@@ -176,31 +179,38 @@ def write_ply(
 # --------------------------------------------------------------------------- quads
 
 
-def _meshio(blocks: list[Block], tags: bool):
-    import meshio
-
+def _write_meshio(path: str | os.PathLike, blocks: list[Block], file_format: str,
+                  what: str, **options) -> None:
+    """Write the quads of the blocks with meshio; Gmsh tags when ``file_format`` is gmsh."""
+    meshio = require("meshio", what)
     points, cells = quads(blocks)
     cell_data: dict[str, list[np.ndarray]] = {}
     point_data: dict[str, np.ndarray] = {}
     field_data: dict[str, np.ndarray] = {}
     ids = [np.full(len(c), k + 1, dtype=np.int32) for k, c in enumerate(cells)]
-    if tags:
+    if file_format == "gmsh":
         # Gmsh: block k is surface entity k and physical surface k, named after it.
         cell_data["gmsh:physical"] = ids
         cell_data["gmsh:geometrical"] = ids
         sizes = [b.points.shape[0] * b.points.shape[1] for b in blocks]
         entity = np.repeat(np.arange(1, len(blocks) + 1), sizes)
         point_data["gmsh:dim_tags"] = np.column_stack([np.full_like(entity, 2), entity])
-        field_data = {b.name: np.array([k + 1, 2]) for k, b in enumerate(blocks)}
+        # $PhysicalNames quotes each name: a quote inside would end it.
+        field_data = {b.name.replace('"', "'"): np.array([k + 1, 2])
+                      for k, b in enumerate(blocks)}
     else:
         cell_data["block"] = ids
-    return meshio.Mesh(
+    mesh = meshio.Mesh(
         points,
         [("quad", c) for c in cells],
         point_data=point_data,
         cell_data=cell_data,
         field_data=field_data,
     )
+    try:
+        meshio.write(str(path), mesh, file_format=file_format, **options)
+    except (ValueError, TypeError, KeyError, meshio.WriteError) as exc:
+        raise FormatError(f"meshio could not write {what}: {exc}") from exc
 
 
 def write_vtu(path: str | os.PathLike, blocks: list[Block]) -> None:
@@ -209,9 +219,7 @@ def write_vtu(path: str | os.PathLike, blocks: list[Block]) -> None:
     Each cell carries a ``block`` number (1, 2, ...). There is no ASCII option:
     meshio writes ASCII VTU with 12 significant digits only.
     """
-    import meshio
-
-    meshio.write(str(path), _meshio(blocks, tags=False), file_format="vtu", binary=True)
+    _write_meshio(path, blocks, "vtu", "VTU", binary=True)
 
 
 def write_msh(
@@ -230,11 +238,8 @@ def write_msh(
     encoding : {"binary", "ascii"}
         meshio writes ASCII about ten times slower.
     """
-    import meshio
-
     option("encoding", encoding, ("binary", "ascii"))
-    meshio.write(str(path), _meshio(blocks, tags=True), file_format="gmsh",
-                 binary=encoding == "binary")
+    _write_meshio(path, blocks, "gmsh", "Gmsh .msh", binary=encoding == "binary")
 
 
 def write_su2(path: str | os.PathLike, blocks: list[Block]) -> None:
