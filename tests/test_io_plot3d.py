@@ -353,6 +353,15 @@ def test_wrong_record_marker_is_rejected(tmp_path, blocks):
     assert_rejected(path, "block 1", "marker")
 
 
+def test_wrong_marker_of_the_first_record_is_rejected(tmp_path, blocks):
+    path = tmp_path / "grid.x"
+    ng.write(path, blocks, byteorder="big")
+    data = bytearray(path.read_bytes())
+    data[8:12] = np.array([5], dtype=">i4").tobytes()
+    path.write_bytes(bytes(data))
+    assert_rejected(path, "header", "ends with 5")
+
+
 def test_extra_bytes_after_the_last_block_are_rejected(tmp_path, blocks):
     path = tmp_path / "grid.x"
     ng.write(path, blocks)

@@ -300,12 +300,9 @@ def _probe_fortran(path: Path, f: BinaryIO, size: int) -> Plot3DLayout | None:
     """Walk the records of a Fortran unformatted file; None if it is not one."""
     if size < 8:
         return None
-    order = None
-    for o in ("<", ">"):
-        n = _read_ints(f, 0, 1, o)[0]
-        if n in (4, 8, 12) and n + 8 <= size and _read_ints(f, 4 + n, 1, o)[0] == n:
-            order = o
-            break
+    # The first record holds the block count (4 bytes) or, in a single-grid file,
+    # the dimensions (8 or 12 bytes); its markers are checked with the others.
+    order = next((o for o in ("<", ">") if _read_ints(f, 0, 1, o)[0] in (4, 8, 12)), None)
     if order is None:
         return None
 
