@@ -9,12 +9,12 @@ it named after the file (``case.vtm`` -> ``case/case_0.vts``, ...), as ParaView 
 from __future__ import annotations
 
 import base64
+import html
 import os
 import shutil
 import tempfile
 from pathlib import Path
 from typing import Literal
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -28,6 +28,11 @@ Encoding = Literal["raw", "base64", "ascii"]
 Precision = Literal["double", "single"]
 
 _HEADER = np.dtype("<u8")  # header_type="UInt64": each binary block starts with its size
+
+
+def _quoteattr(text: str) -> str:
+    """``text`` as a quoted XML attribute value (xml.sax.saxutils costs 14 ms to import)."""
+    return '"' + html.escape(text, quote=True) + '"'
 
 
 def _structured_grid(points: np.ndarray, encoding: str, precision: str) -> bytes:
@@ -159,8 +164,8 @@ def write_vtm(
         for k, block in enumerate(blocks):
             piece = f"{stem}_{k}.vts"
             (staging / piece).write_bytes(_structured_grid(block.points, encoding, precision))
-            file_attr = quoteattr(f"{folder.name}/{piece}")
-            lines.append(f'<DataSet index="{k}" name={quoteattr(block.name)} file={file_attr}/>\n')
+            file_attr = _quoteattr(f"{folder.name}/{piece}")
+            lines.append(f'<DataSet index="{k}" name={_quoteattr(block.name)} file={file_attr}/>\n')
         lines += ["</vtkMultiBlockDataSet>\n", "</VTKFile>\n"]
         with atomic_file(path) as tmp:
             tmp.write_text("".join(lines), encoding="utf-8")
