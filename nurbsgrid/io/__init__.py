@@ -15,7 +15,9 @@ from ..errors import FormatError
 from . import cgns, mesh, plot3d, tecplot, vtk  # noqa: F401  (each registers its format)
 from ._base import FORMATS, as_blocks, atomic_file, check_options, find_format
 
-__all__ = ["write", "read_plot3d", "formats"]
+# find_format and check_options let a caller (the CLI) refuse a bad output path or
+# option before the long work of meshing.
+__all__ = ["write", "read_plot3d", "formats", "find_format", "check_options"]
 
 
 def formats() -> dict[str, tuple[str, ...]]:

@@ -30,6 +30,7 @@ __all__ = [
     "FORMATS",
     "register",
     "find_format",
+    "check_options",
     "as_blocks",
     "atomic_file",
     "unique_names",
@@ -107,8 +108,15 @@ def _known() -> str:
     return "; ".join(f"{name} ({' '.join(exts)})" for name, exts in sorted(by_name.items()))
 
 
-def find_format(path: Path, format: str | None) -> Format:  # noqa: A002
-    """The format named ``format``, or else the one registered for ``path``'s extension."""
+def find_format(path: str | os.PathLike, format: str | None = None) -> Format:  # noqa: A002
+    """The format named ``format``, or else the one registered for ``path``'s extension.
+
+    Raises
+    ------
+    FormatError
+        For an unknown name or extension, listing the known formats.
+    """
+    path = Path(path)
     if format is not None:
         key = str(format).lower()
         for fmt in FORMATS.values():
@@ -123,7 +131,13 @@ def find_format(path: Path, format: str | None) -> Format:  # noqa: A002
 
 
 def check_options(fmt: Format, options: dict[str, Any]) -> None:
-    """Refuse an option ``fmt``'s writer does not take, naming the allowed ones."""
+    """Refuse an option ``fmt``'s writer does not take, naming the allowed ones.
+
+    Raises
+    ------
+    OptionError
+        Naming the unknown options and the format's options.
+    """
     unknown = sorted(set(options) - set(fmt.options))
     if unknown:
         allowed = ", ".join(fmt.options) if fmt.options else "none"
