@@ -32,12 +32,6 @@ def two_blocks() -> list[SurfaceGrid]:
     ]
 
 
-def grid_normals(points: np.ndarray) -> np.ndarray:
-    """(ni, nj, 3) unit normals d/di x d/dj of a grid."""
-    n = np.cross(np.gradient(points, axis=0), np.gradient(points, axis=1))
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
-
-
 def vtk_order(points: np.ndarray) -> np.ndarray:
     """(ni, nj, 3) -> (ni*nj, 3) with i varying fastest, as VTK stores points."""
     return points.transpose(1, 0, 2).reshape(-1, 3)
