@@ -55,11 +55,13 @@ class Mapper:
         self.exact = exact
         self.U, self.V = parameterize(bg.points, space)
         check_unfolded(self.U, self.V)
-        field = bg.uv if exact else bg.points
-        if interpolation == "bicubic":
-            self.data = hermite_data(field, bg.points, derivatives, scale, periodic=bg.periodic)
+        if interpolation == "bicubic" and exact:
+            # native (u, v) by monotone patches: see nurbsgrid.patches, "pchip"
+            self.data = hermite_data(bg.uv, bg.points, "pchip", "average", periodic=bg.periodic)
+        elif interpolation == "bicubic":
+            self.data = hermite_data(bg.points, bg.points, derivatives, scale, periodic=bg.periodic)
         else:
-            self.data = field
+            self.data = bg.uv if exact else bg.points
 
     def locate(self, w: np.ndarray) -> Location:
         """Locate (n, 2) or (nl, nm, 2) parameter-space points; raise if any is off."""
@@ -122,7 +124,8 @@ def generate(
     derivative_scale : {"average", "spline"}
         dR/dE to dR/di by the mean spacing (eq. 17) or by a spline of E (eq. 18).
     exact : bool
-        Evaluate the true surface at the interpolated native (u, v).
+        Evaluate the true surface at the native (u, v) interpolated in the patches
+        (bilinear, or with bicubic patches monotone PCHIP ones, which cannot fold).
 
     Returns
     -------

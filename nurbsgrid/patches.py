@@ -11,6 +11,11 @@ Corner derivatives (with respect to the grid index, one index per patch):
 - ``"cubic"`` / ``"akima"`` (eqs. 16-17): R is splined against the arc length E of
   its line (scipy's ``CubicSpline`` / ``Akima1DInterpolator``), and dR/dE is scaled
   by the mean of the two neighbouring intervals.
+- ``"pchip"``: the same with scipy's monotone ``PchipInterpolator``, which never
+  overshoots its data: :func:`nurbsgrid.generate` uses it for the native (u, v) of
+  ``exact=True``, where a spline of u against arc length overshoots wherever the
+  native parameterization is far from arc length (OpenVSP tip caps) and would fold
+  the grid.
 - with ``scale="spline"`` (eq. 18): dR/dE is scaled by dE/di from a spline (of the
   same kind) of E against the index, which suits backgrounds whose spacing jumps.
 
@@ -26,15 +31,15 @@ from typing import Literal
 
 import numba
 import numpy as np
-from scipy.interpolate import Akima1DInterpolator, CubicSpline
+from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
 __all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate"]
 
 Interpolation = Literal["bilinear", "bicubic"]
-Derivatives = Literal["central", "cubic", "akima"]
+Derivatives = Literal["central", "cubic", "akima", "pchip"]
 Scale = Literal["average", "spline"]
 INTERPOLATIONS: tuple[str, ...] = ("bilinear", "bicubic")
-DERIVATIVES: tuple[str, ...] = ("central", "cubic", "akima")
+DERIVATIVES: tuple[str, ...] = ("central", "cubic", "akima", "pchip")
 SCALES: tuple[str, ...] = ("average", "spline")
 
 
@@ -113,7 +118,10 @@ def _index_derivative(
         slopes = np.empty_like(f[:, simple])
         _not_a_knot_slopes(np.ascontiguousarray(x[:, simple]), np.ascontiguousarray(f[:, simple]), slopes)
         out[:, simple] = slopes * dedi[:, simple, None]
-    spline = CubicSpline if method == "cubic" else Akima1DInterpolator
+    if method == "pchip":
+        simple = advancing & ~closed & (scale == "average")
+        out[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
+    spline = {"cubic": CubicSpline, "akima": Akima1DInterpolator, "pchip": PchipInterpolator}[method]
     for line in np.flatnonzero(~simple):
         if not advancing[line]:
             out[:, line] = spline(index, f[:, line], axis=0)(index, 1)
@@ -200,6 +208,35 @@ def _bicubic(D, pi, pj, ps, pt, out):
                     dj = b >> 1
                     acc += hs[a] * ht[b] * D[ii, jj, di + 2 * dj, k]
             out[n, k] = acc
+
+
+def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """dy/dx at the knots of scipy's PCHIP interpolants, every line at once.
+
+    x : (n, L) strictly increasing along axis 0; y : (n, L, k). The formulas of
+    ``PchipInterpolator`` (Fritsch-Butland weighted harmonic means, shape-preserving
+    three-point ends), with a different x per line; tests compare the two.
+    """
+    h = np.diff(x, axis=0)[..., None]
+    m = np.diff(y, axis=0) / h
+    if y.shape[0] == 2:
+        return np.broadcast_to(m[0], y.shape).copy()
+    d = np.zeros_like(y)
+    w1 = 2 * h[1:] + h[:-1]
+    w2 = h[1:] + 2 * h[:-1]
+    flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0) | (m[:-1] == 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mean = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
+        d[1:-1] = np.where(flat, 0.0, 1.0 / mean)
+
+    def end(h0, h1, m0, m1):
+        e = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        e = np.where(np.sign(e) != np.sign(m0), 0.0, e)
+        return np.where((np.sign(m0) != np.sign(m1)) & (np.abs(e) > 3 * np.abs(m0)), 3 * m0, e)
+
+    d[0] = end(h[0], h[1], m[0], m[1])
+    d[-1] = end(h[-1], h[-2], m[-1], m[-2])
+    return d
 
 
 @numba.njit(cache=True)

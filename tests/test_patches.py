@@ -49,3 +49,33 @@ def test_bilinear_patch_is_eq13():
     r = evaluate(p, np.array([1]), np.array([2]), s, t, "bilinear")[0]
     expect = 0.7 * 0.2 * p[1, 2] + 0.3 * 0.2 * p[2, 2] + 0.7 * 0.8 * p[1, 3] + 0.3 * 0.8 * p[2, 3]
     np.testing.assert_allclose(r, expect, atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 7, 30])
+def test_batched_pchip_slopes_match_scipy_pchip(n):
+    from scipy.interpolate import PchipInterpolator
+
+    rng = np.random.default_rng(10 + n)
+    p = np.cumsum(rng.random((n, 5, 3)) + 0.05, axis=0)
+    f = np.cumsum(rng.normal(size=(n, 5, 2)), axis=0)  # rises and falls: flat slopes too
+    f[1:3, 0] = f[1, 0]  # a repeated value
+    d = _index_derivative(f, p, 0, "pchip", "average", False)
+    for line in range(5):
+        e = np.linalg.norm(np.diff(p[:, line], axis=0), axis=1)
+        E = np.concatenate([[0], np.cumsum(e)])
+        ref = PchipInterpolator(E, f[:, line], axis=0)(E, 1)
+        scale = np.concatenate([[e[0]], 0.5 * (e[:-1] + e[1:]), [e[-1]]]) if n > 2 else np.array([e[0], e[0]])
+        np.testing.assert_allclose(d[:, line], ref * scale[:, None], rtol=1e-10, atol=1e-12)
+
+
+def test_pchip_patches_keep_a_monotone_field_monotone_where_splines_overshoot():
+    # a native parameter that jumps over one background interval (a near-collapsed strip)
+    x = np.linspace(0, 1, 9)
+    p = np.stack([*np.meshgrid(x, np.linspace(0, 1, 3), indexing="ij"), np.zeros((9, 3))], -1)
+    u = (x + (x > 0.45))[:, None] * np.ones((1, 3))
+    field = np.stack([u, np.zeros_like(u)], -1)
+    s = np.linspace(0, 1, 50)
+    for method, monotone in (("cubic", False), ("pchip", True)):
+        D = hermite_data(field, p, method)
+        vals = np.concatenate([evaluate(D, np.full(50, i), np.zeros(50, int), s, np.zeros(50), "bicubic")[:, 0] for i in range(8)])
+        assert (np.all(np.diff(vals) >= -1e-12)) == monotone, method
