@@ -198,8 +198,9 @@ class FaceSurface:
             raise InputError(f"order must be 0, 1 or 2; got {order!r}")
         u, v, lead = _split_uv(uv)
         d = self._eval.derivs(u, v, order)
-        d = d @ self._matrix.T
-        d[:, 0, 0, :] += self._shift
+        if self._matrix is not None:
+            d = d @ self._matrix.T
+            d[:, 0, 0, :] += self._shift
         return d.reshape(lead + (order + 1, order + 1, 3))
 
     def normal(self, uv: Any) -> np.ndarray:
@@ -226,7 +227,7 @@ class FaceSurface:
     # -- projection -------------------------------------------------------------
 
     def project(
-        self, points: Any, uv_guess: Any = None, *, iterations: int = 30
+        self, points: Any, uv_guess: Any = None, *, iterations: int = 50
     ) -> tuple[np.ndarray, np.ndarray]:
         """The nearest point of the surface within ``bounds``, by Newton iteration.
 
@@ -369,7 +370,9 @@ def _split_uv(uv: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     return np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), lead
 
 
-def _affine(location: TopLoc_Location) -> tuple[np.ndarray, np.ndarray]:
+def _affine(location: TopLoc_Location) -> tuple[np.ndarray | None, np.ndarray | None]:
+    if location.IsIdentity():
+        return None, None
     trsf = location.Transformation()
     m = np.array([[trsf.Value(r, c) for c in range(1, 5)] for r in range(1, 4)])
     return m[:, :3].copy(), m[:, 3].copy()

@@ -1,0 +1,427 @@
+"""Read the faces of a STEP, IGES or BREP file.
+
+The geometry keeps the file's own length unit: a model written in feet comes back in
+feet (OpenCASCADE's readers convert to millimetres unless told otherwise), and
+:attr:`CADModel.unit` says which unit that is.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import math
+import os
+import re
+import sys
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+import cadquery as cq
+from OCP.BRep import BRep_Builder
+from OCP.BRepTools import BRepTools
+from OCP.IFSelect import IFSelect_RetDone
+from OCP.IGESControl import IGESControl_Reader
+from OCP.Message import Message, Message_Gravity
+from OCP.STEPConstruct import STEPConstruct_UnitContext
+from OCP.STEPControl import STEPControl_Reader
+from OCP.StepData import StepData_Factors
+from OCP.TopAbs import TopAbs_FACE
+from OCP.TopExp import TopExp
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+from OCP.TopTools import TopTools_IndexedMapOfShape
+
+from ..errors import CADError
+
+__all__ = ["CADModel", "read_cad", "FORMATS", "UNITS"]
+
+#: File extensions (lower case) and the format each is read as.
+FORMATS = {".step": "step", ".stp": "step", ".igs": "iges", ".iges": "iges", ".brep": "brep", ".brp": "brep"}
+
+#: Length units by name, in millimetres.
+UNITS = {
+    "um": 1e-3,
+    "mil": 0.0254,
+    "mm": 1.0,
+    "cm": 10.0,
+    "inch": 25.4,
+    "foot": 304.8,
+    "yard": 914.4,
+    "m": 1000.0,
+    "km": 1e6,
+    "mile": 1609344.0,
+}
+
+
+class CADModel(list):
+    """The faces of a CAD file: a list of cadquery ``Face``, in a stable order.
+
+    Face ``k`` is the k-th distinct face met by ``TopExp_Explorer`` over the whole
+    shape the file holds (``TopExp.MapShapes_s`` order), so indices are stable from
+    one read to the next.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The file read.
+    unit : str or None
+        The length unit of the coordinates, a key of :data:`UNITS` (e.g. ``"mm"``,
+        ``"inch"``, ``"foot"``), or ``"<factor> mm"`` for an unnamed one; None for
+        BREP files, which carry no unit.
+    names : list of str
+        One name per face: the name the file gives the face's entity where it has
+        one, else ``f"face{k}"``; unique within the model.
+    shape : cadquery.Shape
+        Everything the file holds, as one shape.
+    """
+
+    def __init__(
+        self,
+        faces: Iterable[cq.Face],
+        *,
+        path: Path,
+        unit: str | None,
+        names: list[str],
+        shape: cq.Shape,
+    ) -> None:
+        super().__init__(faces)
+        if len(names) != len(self):
+            raise ValueError(f"{len(names)} names for {len(self)} faces")
+        self.path = path
+        self.unit = unit
+        self.names = names
+        self.shape = shape
+
+    def __repr__(self) -> str:
+        return f"CADModel({str(self.path)!r}, {len(self)} faces, unit={self.unit!r})"
+
+
+def read_cad(path: str | os.PathLike) -> CADModel:
+    """Read the faces of a STEP (.step, .stp), IGES (.igs, .iges) or BREP file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; its extension (any case) chooses the reader.
+
+    Returns
+    -------
+    CADModel
+        A list of cadquery ``Face`` (each ``face.wrapped`` is the ``TopoDS_Face``)
+        with ``.path``, ``.unit``, ``.names`` and ``.shape``. Coordinates are in the
+        file's own length unit.
+
+    Raises
+    ------
+    CADError
+        The file is missing, has an unknown extension, is not a file of its format,
+        is truncated or corrupt, or holds no faces. The message names the file.
+
+    Notes
+    -----
+    STEP files of bare, untrimmed surfaces (as OpenVSP writes them) read as faces
+    bounded by the surfaces' natural bounds. OpenCASCADE's reader messages are kept
+    off standard output while reading.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise CADError(f"{path}: no such file")
+    if not path.is_file():
+        raise CADError(f"{path}: not a file")
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        known = ", ".join(sorted(FORMATS))
+        raise CADError(f"{path}: unknown CAD file extension {path.suffix!r}; expected one of {known}")
+    if path.stat().st_size == 0:
+        raise CADError(f"{path}: empty file")
+    with _quiet() as output:
+        try:
+            if fmt == "step":
+                shape, unit, names = _read_step(path)
+            elif fmt == "iges":
+                shape, unit, names = _read_iges(path)
+            else:
+                shape, unit, names = _read_brep(path), None, _no_names
+        except CADError as exc:
+            error = exc
+        else:
+            error = None
+    if error is not None:
+        detail = _first_error(output.text)
+        raise CADError(f"{error}: {detail}" if detail else str(error)) from None
+    faces = _face_map(shape)
+    if not faces:
+        raise CADError(f"{path}: the file holds no faces")
+    face_names = _unique_names([names(f) for f in faces])
+    return CADModel(
+        (cq.Face(f) for f in faces), path=path, unit=unit, names=face_names, shape=cq.Shape.cast(shape)
+    )
+
+
+# -- readers ------------------------------------------------------------------------
+
+
+def _read_step(path: Path):
+    reader = STEPControl_Reader()
+    status = _read_file(reader, path, "STEP")
+    if status != IFSelect_RetDone:
+        raise CADError(f"{path}: not a readable STEP file ({_status(status)})")
+    model = reader.StepModel()
+    if model is None or model.NbEntities() == 0:
+        raise CADError(f"{path}: empty STEP file: no entities")
+    _check_load(reader, path, "STEP")
+    if reader.NbRootsForTransfer() == 0:
+        raise CADError(f"{path}: the STEP file holds no shapes to transfer")
+    factor = _step_length_factor(model)
+    if factor is not None:
+        # Transfer in the file's own unit rather than converting to millimetres.
+        reader.SetSystemLengthUnit(factor)
+    _transfer(reader, path, "STEP")
+    shape = reader.OneShape()
+    transfer = reader.WS().TransferReader()
+
+    def name(face) -> str | None:
+        entity = _entity(transfer, face)
+        if entity is None or not hasattr(entity, "Name"):
+            return None
+        value = entity.Name()
+        return None if value is None else value.ToCString()
+
+    return shape, _unit_name(1.0 if factor is None else factor), name
+
+
+def _read_iges(path: Path):
+    _check_iges_text(path)
+    reader = IGESControl_Reader()
+    status = _read_file(reader, path, "IGES")
+    if status != IFSelect_RetDone:
+        raise CADError(f"{path}: not a readable IGES file ({_status(status)})")
+    model = reader.IGESModel()
+    if model is None or model.NbEntities() == 0:
+        raise CADError(f"{path}: not an IGES file, or an empty one: no entities")
+    _check_load(reader, path, "IGES")
+    if reader.NbRootsForTransfer() == 0:
+        raise CADError(f"{path}: the IGES file holds no shapes to transfer")
+    section = model.GlobalSection()
+    factor = float(section.UnitValue())
+    if math.isfinite(factor) and factor > 0:
+        # The reader scales by UnitValue / CascadeUnit: equal, it keeps the file's unit.
+        section.SetCascadeUnit(factor)
+        model.SetGlobalSection(section)
+    else:
+        factor = float(section.CascadeUnit())
+    _transfer(reader, path, "IGES")
+    shape = reader.OneShape()
+    transfer = reader.WS().TransferReader()
+
+    def name(face) -> str | None:
+        entity = _entity(transfer, face)
+        if entity is None or not entity.HasName():
+            return None
+        return entity.NameValue().ToCString()
+
+    return shape, _unit_name(factor), name
+
+
+def _read_brep(path: Path) -> TopoDS_Shape:
+    _check_brep_text(path)
+    shape = TopoDS_Shape()
+    try:
+        ok = BRepTools.Read_s(shape, str(path), BRep_Builder())
+    except Exception as exc:  # OCP turns Standard_Failure into Python exceptions
+        raise CADError(f"{path}: not a readable BREP file ({exc})") from None
+    if not ok or shape.IsNull():
+        raise CADError(f"{path}: not a readable BREP file")
+    return shape
+
+
+def _read_file(reader, path: Path, kind: str):
+    try:
+        return reader.ReadFile(str(path))
+    except Exception as exc:
+        raise CADError(f"{path}: not a readable {kind} file ({exc})") from None
+
+
+def _transfer(reader, path: Path, kind: str) -> None:
+    try:
+        reader.TransferRoots()
+    except Exception as exc:
+        raise CADError(f"{path}: the {kind} file is corrupt: transfer failed ({exc})") from None
+    if reader.NbShapes() == 0:
+        raise CADError(f"{path}: the {kind} file is corrupt or empty: no shape could be transferred")
+
+
+def _check_load(reader, path: Path, kind: str) -> None:
+    """Raise CADError when entities of the file failed to load (a corrupt file)."""
+    checks = reader.WS().ModelCheckList(False)
+    failed, first = 0, ""
+    checks.Start()
+    while checks.More():
+        check = checks.Value()
+        if check.HasFailed():
+            failed += 1
+            if not first:
+                label = f"entity {checks.Number()}"
+                with contextlib.suppress(Exception):
+                    ident = reader.Model().IdentLabel(checks.Entity())
+                    label = f"#{ident}" if ident > 0 else label
+                first = f"{label}: {check.Fail(1, True).ToCString()}"
+        checks.Next()
+    if failed:
+        plural = "entity" if failed == 1 else "entities"
+        raise CADError(f"{path}: the {kind} file is corrupt: {failed} {plural} could not be read ({first})")
+
+
+def _check_iges_text(path: Path) -> None:
+    """Refuse IGES text without its Terminate line: the reader keeps what it can of a truncated one."""
+    with open(path, "rb") as f:
+        f.seek(max(0, path.stat().st_size - 400))
+        lines = [line.rstrip(b"\r") for line in f.read().splitlines() if line.strip()]
+    records = [line[72:73] for line in lines if len(line) >= 73]
+    if not records or not set(records) <= set(b"SGDPT"):
+        raise CADError(f"{path}: not a fixed-format IGES file (no 80-column records)")
+    if lines[-1][72:73] != b"T":
+        raise CADError(f"{path}: the IGES file is truncated (no Terminate section)")
+
+
+_BREP_ROOT = re.compile(rb"^[+\-]\d+\s+\d+\s*$")
+
+
+def _check_brep_text(path: Path) -> None:
+    """Refuse BREP text that is not complete: OpenCASCADE can loop forever on a truncated one."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if b"CASCADE Topology V" not in data[:400]:
+        raise CADError(f"{path}: not a BREP file (no 'CASCADE Topology' header)")
+    lines = [line for line in data[-400:].splitlines() if line.strip()]
+    if b"\nTShapes " not in data or not lines or not _BREP_ROOT.match(lines[-1]):
+        raise CADError(f"{path}: the BREP file is truncated (it does not end with its shape)")
+
+
+def _status(status) -> str:
+    return str(status).rsplit(".", 1)[-1].replace("IFSelect_Ret", "status ")
+
+
+# -- units --------------------------------------------------------------------------
+
+
+def _step_length_factor(model) -> float | None:
+    """The file's length unit in millimetres, when all its contexts agree on one."""
+    factors = set()
+    for i in range(1, model.NbEntities() + 1):
+        entity = model.Value(i)
+        context = getattr(entity, "GlobalUnitAssignedContext", None)
+        if context is None:
+            continue
+        context = context() if callable(context) else None
+        if context is None:
+            continue
+        units = STEPConstruct_UnitContext()
+        if units.ComputeFactors(context, StepData_Factors()) == 0 and units.LengthDone():
+            factors.add(round(float(units.LengthFactor()), 12))
+    if len(factors) != 1:
+        return None  # none, or several: let OpenCASCADE convert all to millimetres
+    factor = factors.pop()
+    return factor if math.isfinite(factor) and factor > 0 else None
+
+
+def _unit_name(factor: float) -> str:
+    for name, mm in UNITS.items():
+        if math.isclose(factor, mm, rel_tol=1e-9):
+            return name
+    return f"{factor:g} mm"
+
+
+# -- faces and names ----------------------------------------------------------------
+
+
+def _face_map(shape: TopoDS_Shape) -> list:
+    if shape is None or shape.IsNull():
+        return []
+    faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_FACE, faces)
+    return [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1)]
+
+
+def _entity(transfer, face):
+    # Mode 1 matches the face itself; -1 also finds faces the reader re-located.
+    for mode in (1, -1):
+        entity = transfer.EntityFromShapeResult(face, mode)
+        if entity is not None:
+            return entity
+    return None
+
+
+def _no_names(face) -> None:
+    return None
+
+
+def _unique_names(found: list[str | None]) -> list[str]:
+    names = []
+    for k, name in enumerate(found):
+        name = (name or "").strip()
+        if not name or name.upper() in ("NONE", "$"):
+            name = f"face{k}"
+        names.append(name)
+    counts: dict[str, int] = {}
+    for name in names:
+        counts[name] = counts.get(name, 0) + 1
+    return [f"{name}_{k}" if counts[name] > 1 else name for k, name in enumerate(names)]
+
+
+class _Output:
+    text = ""
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[_Output]:
+    """Keep OpenCASCADE's messages off standard output and error; keep them for errors.
+
+    Library code never prints, and OpenCASCADE's parsers write to the C++ streams
+    directly: file descriptors 1 and 2 point to a temporary file while reading.
+    """
+    output = _Output()
+    printers = list(Message.DefaultMessenger_s().Printers())
+    levels = [p.GetTraceLevel() for p in printers]
+    for p in printers:
+        p.SetTraceLevel(Message_Gravity.Message_Fail)
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    saved = []
+    with tempfile.TemporaryFile() as sink:
+        try:
+            try:
+                saved = [os.dup(1), os.dup(2)]
+                os.dup2(sink.fileno(), 1)
+                os.dup2(sink.fileno(), 2)
+            except OSError:
+                saved = []  # no file descriptors to redirect (an embedded interpreter)
+            yield output
+        finally:
+            if saved:
+                _flush_c_streams()
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+                for fd in saved:
+                    os.close(fd)
+            for p, level in zip(printers, levels):
+                p.SetTraceLevel(level)
+            sink.seek(0)
+            output.text = sink.read().decode("utf-8", "replace")
+
+
+def _flush_c_streams() -> None:
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None).fflush(None)
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def _first_error(text: str) -> str:
+    """The first error line OpenCASCADE wrote, without colours and asterisks."""
+    for line in _ANSI.sub("", text).splitlines():
+        if "ERR" in line or "rror" in line:
+            return line.strip(" *").replace("ERR StepFile : ", "").strip()
+    return ""
