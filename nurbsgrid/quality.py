@@ -33,7 +33,8 @@ class Quality:
     area_ratio : float
         Largest over smallest cell area.
     folded : int
-        Cells whose normal points against the normals of their neighbours.
+        Cells whose normal points against the normal of a neighbour across one of
+        their sides (a fold, or a crease sharper than a right angle).
     degenerate : int
         Cells with a side of zero length.
     distance_max, distance_mean : float or None
@@ -113,12 +114,15 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
     area = 0.5 * np.linalg.norm(normal, axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(area[..., None] > 0, normal / (2.0 * area[..., None]), 0.0)
-    around = np.zeros_like(unit)
-    around[1:] += unit[:-1]
-    around[:-1] += unit[1:]
-    around[:, 1:] += unit[:, :-1]
-    around[:, :-1] += unit[:, 1:]
-    folded = int(np.count_nonzero((np.einsum("...k,...k->...", unit, around) < 0) & ok))
+    # a fold: two cells across a common side whose normals point against each other
+    flip = np.zeros(unit.shape[:2], bool)
+    across_i = np.einsum("...k,...k->...", unit[1:], unit[:-1]) < 0
+    across_j = np.einsum("...k,...k->...", unit[:, 1:], unit[:, :-1]) < 0
+    flip[1:] |= across_i
+    flip[:-1] |= across_i
+    flip[:, 1:] |= across_j
+    flip[:, :-1] |= across_j
+    folded = int(np.count_nonzero(flip & ok))
 
     def neighbour_ratio(L: np.ndarray, axis: int) -> float:
         a = np.moveaxis(L, axis, 0)
