@@ -261,11 +261,7 @@ def _check_load(reader, path: Path, kind: str) -> None:
         if check.HasFailed():
             failed += 1
             if not first:
-                label = f"entity {checks.Number()}"
-                with contextlib.suppress(Exception):
-                    ident = reader.Model().IdentLabel(checks.Entity())
-                    label = f"#{ident}" if ident > 0 else label
-                first = f"{label}: {check.Fail(1, True).ToCString()}"
+                first = f"entity {checks.Number()}: {check.Fail(1, True).ToCString()}"
         checks.Next()
     if failed:
         plural = "entity" if failed == 1 else "entities"
@@ -274,11 +270,13 @@ def _check_load(reader, path: Path, kind: str) -> None:
 
 def _check_iges_text(path: Path) -> None:
     """Refuse IGES text without its Terminate line: the reader keeps what it can of a truncated one."""
+    start = max(0, path.stat().st_size - 400)
     with open(path, "rb") as f:
-        f.seek(max(0, path.stat().st_size - 400))
-        lines = [line.rstrip(b"\r") for line in f.read().splitlines() if line.strip()]
-    records = [line[72:73] for line in lines if len(line) >= 73]
-    if not records or not set(records) <= set(b"SGDPT"):
+        f.seek(start)
+        lines = f.read().splitlines()[1 if start else 0 :]  # the first may be a partial line
+    lines = [line.rstrip(b"\r") for line in lines if line.strip()]
+    records = {line[72] for line in lines if len(line) >= 73}
+    if not records or not records <= set(b"SGDPT"):
         raise CADError(f"{path}: not a fixed-format IGES file (no 80-column records)")
     if lines[-1][72:73] != b"T":
         raise CADError(f"{path}: the IGES file is truncated (no Terminate section)")

@@ -1,0 +1,338 @@
+"""read_cad: STEP, IGES and BREP faces, stable order and names, the file's unit, clear errors."""
+
+from __future__ import annotations
+
+import shutil
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Builder
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+from OCP.BRepTools import BRepTools
+from OCP.GeomAbs import GeomAbs_C2
+from OCP.GeomAPI import GeomAPI_PointsToBSplineSurface
+from OCP.gp import gp_Pnt
+from OCP.IGESControl import IGESControl_Writer
+from OCP.Interface import Interface_Static
+from OCP.Message import Message
+from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+from OCP.TColgp import TColgp_Array2OfPnt
+from OCP.TopoDS import TopoDS_Face
+
+import nurbsgrid as ng
+from nurbsgrid.errors import CADError
+from nurbsgrid.occ.read import CADModel, read_cad
+from nurbsgrid.occ.surface import FaceSurface
+from occ_helpers import corpus_file
+
+# faces and unit of each corpus file, as SOURCES.md lists them
+CORPUS = {
+    "afem/777-200LR.stp": (113, "foot"),
+    "afem/777-200LR_Onshape.step": (51, "m"),
+    "afem/777-200LR_nosplit.stp": (12, "foot"),
+    "afem/supersonic.stp": (282, "foot"),
+    "afem/simple_wing.stp": (13, "foot"),
+    "afem/uniform_wing.stp": (13, "foot"),
+    "occt/linkrods.step": (37, "mm"),
+    "build123d/M6-1x12-countersunk-screw.step": (28, "mm"),
+    "tmr/ucrm_final_surface.igs": (11, "inch"),
+}
+
+
+@pytest.fixture(scope="module")
+def box() -> cq.Solid:
+    return cq.Solid.makeBox(10, 20, 30)
+
+
+@pytest.fixture
+def box_step(tmp_path, box):
+    path = tmp_path / "box.step"
+    box.exportStep(str(path))
+    return path
+
+
+@pytest.fixture
+def box_iges(tmp_path, box):
+    path = tmp_path / "box.igs"
+    _write_iges(box, path, "MM")
+    return path
+
+
+@pytest.fixture
+def box_brep(tmp_path, box):
+    path = tmp_path / "box.brep"
+    box.exportBrep(str(path))
+    return path
+
+
+def _write_iges(shape: cq.Shape, path, unit: str) -> None:
+    writer = IGESControl_Writer(unit, 1)
+    writer.AddShape(shape.wrapped)
+    writer.ComputeModel()
+    assert writer.Write(str(path))
+
+
+def _write_step(shape: cq.Shape, path, unit: str) -> None:
+    writer = STEPControl_Writer()  # initializes the STEP statics
+    old = Interface_Static.CVal_s("write.step.unit") or "MM"
+    assert Interface_Static.SetCVal_s("write.step.unit", unit)
+    try:
+        writer.Transfer(shape.wrapped, STEPControl_AsIs)
+        writer.Write(str(path))
+    finally:
+        Interface_Static.SetCVal_s("write.step.unit", old)
+
+
+# -- what read_cad returns ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fixture", ["box_step", "box_iges", "box_brep"])
+def test_returns_a_list_of_cadquery_faces(fixture, request):
+    path = request.getfixturevalue(fixture)
+    model = read_cad(path)
+    assert isinstance(model, list) and isinstance(model, CADModel)
+    assert len(model) == 6
+    assert all(isinstance(f, cq.Face) and isinstance(f.wrapped, TopoDS_Face) for f in model)
+    assert model.path == path
+    assert model.names == [f"face{k}" for k in range(6)]
+    assert isinstance(model.shape, cq.Shape)
+    assert sum(f.Area() for f in model) == pytest.approx(2 * (200 + 300 + 600))
+
+
+def test_public_name_is_read_cad(box_step):
+    assert ng.read_cad is read_cad
+
+
+def test_face_order_is_stable_and_follows_the_file(box_step, box):
+    first = [f.Center().toTuple() for f in read_cad(box_step)]
+    second = [f.Center().toTuple() for f in read_cad(box_step)]
+    assert first == second
+    # the writer keeps the explorer order of the shape it wrote
+    assert first == pytest.approx([f.Center().toTuple() for f in box.Faces()])
+
+
+@pytest.mark.parametrize("suffix", [".STEP", ".Stp", ".stp", ".IGS", ".iges", ".IGES", ".BREP", ".brp"])
+def test_extension_is_case_insensitive(suffix, tmp_path, box_step, box_iges, box_brep):
+    source = {"s": box_step, "i": box_iges, "b": box_brep}[suffix[1].lower()]
+    target = tmp_path / f"copy{suffix}"
+    shutil.copy(source, target)
+    assert len(read_cad(target)) == 6
+
+
+def test_accepts_str_paths(box_step):
+    assert len(read_cad(str(box_step))) == 6
+
+
+# -- units -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("unit", "name", "mm"), [("MM", "mm", 1.0), ("INCH", "inch", 25.4), ("FT", "foot", 304.8), ("M", "m", 1000.0)])
+def test_step_keeps_the_files_unit(unit, name, mm, tmp_path):
+    # a 254 mm cube, written in `unit`: the numbers in the file are 254 / mm
+    path = tmp_path / "cube.step"
+    _write_step(cq.Solid.makeBox(254, 254, 254), path, unit)
+    model = read_cad(path)
+    assert model.unit == name
+    assert model.shape.BoundingBox().xlen == pytest.approx(254 / mm, rel=1e-9)
+
+
+@pytest.mark.parametrize(("unit", "name", "mm"), [("MM", "mm", 1.0), ("IN", "inch", 25.4), ("FT", "foot", 304.8)])
+def test_iges_keeps_the_files_unit(unit, name, mm, tmp_path):
+    path = tmp_path / "cube.igs"
+    _write_iges(cq.Solid.makeBox(254, 254, 254), path, unit)
+    model = read_cad(path)
+    assert model.unit == name
+    assert model.shape.BoundingBox().xlen == pytest.approx(254 / mm, rel=1e-9)
+
+
+def test_brep_has_no_unit(box_brep):
+    assert read_cad(box_brep).unit is None
+
+
+# -- faces as they come ---------------------------------------------------------------
+
+
+def _bspline_surface():
+    pts = TColgp_Array2OfPnt(1, 5, 1, 4)
+    for i in range(5):
+        for j in range(4):
+            pts.SetValue(i + 1, j + 1, gp_Pnt(i, j, 0.1 * i * j))
+    return GeomAPI_PointsToBSplineSurface(pts, 3, 3, GeomAbs_C2, 1e-9).Surface()
+
+
+def test_face_without_edges_reads_with_natural_bounds(tmp_path):
+    surface = _bspline_surface()
+    face = TopoDS_Face()
+    BRep_Builder().MakeFace(face, surface, 1e-7)  # no wire at all
+    path = tmp_path / "bare.brep"
+    BRepTools.Write_s(face, str(path))
+    model = read_cad(path)
+    assert len(model) == 1
+    assert len(model[0].Edges()) == 0
+    assert FaceSurface(model[0]).bounds == pytest.approx(surface.Bounds())
+
+
+def test_untrimmed_surface_face_round_trips_through_step(tmp_path):
+    surface = _bspline_surface()
+    face = cq.Face(BRepBuilderAPI_MakeFace(surface, 1e-7).Face())
+    path = tmp_path / "surface.step"
+    face.exportStep(str(path))
+    (read,) = read_cad(path)
+    uv = np.array([[0.1, 0.2], [0.5, 0.5], [0.9, 0.7]]) * [[surface.Bounds()[1], surface.Bounds()[3]]]
+    assert FaceSurface(read).evaluate(uv) == pytest.approx(FaceSurface(face).evaluate(uv), abs=1e-9)
+
+
+def test_duplicate_names_are_made_unique():
+    from nurbsgrid.occ.read import _unique_names
+
+    assert _unique_names(["wing", None, "wing", "", "NONE", "tail"]) == ["wing_0", "face1", "wing_2", "face3", "face4", "tail"]
+
+
+@pytest.mark.corpus
+@pytest.mark.parametrize("name", sorted(CORPUS))
+def test_corpus_faces_and_units(name):
+    faces, unit = CORPUS[name]
+    model = read_cad(corpus_file(name))
+    assert len(model) == faces
+    assert model.unit == unit
+    assert len(set(model.names)) == len(model)
+
+
+@pytest.mark.corpus
+def test_openvsp_777_reads_in_feet():
+    model = read_cad(corpus_file("afem/777-200LR.stp"))
+    # The 777-200LR is 63.7 m (209 ft 1 in) long.
+    assert model.shape.BoundingBox().xlen == pytest.approx(209.1, rel=0.01)
+
+
+# -- bad input ------------------------------------------------------------------------
+
+
+def _step_text(box_step) -> str:
+    return box_step.read_text()
+
+
+def test_missing_file(tmp_path):
+    path = tmp_path / "nothing.step"
+    with pytest.raises(CADError, match=r"nothing\.step: no such file"):
+        read_cad(path)
+
+
+def test_directory_is_not_a_file(tmp_path):
+    folder = tmp_path / "model.step"
+    folder.mkdir()
+    with pytest.raises(CADError, match="not a file"):
+        read_cad(folder)
+
+
+def test_unknown_extension(tmp_path):
+    path = tmp_path / "picture.png"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(100))
+    with pytest.raises(CADError, match=r"picture\.png: unknown CAD file extension '\.png'; expected one of"):
+        read_cad(path)
+
+
+def test_empty_file(tmp_path):
+    path = tmp_path / "empty.step"
+    path.write_bytes(b"")
+    with pytest.raises(CADError, match=r"empty\.step: empty file"):
+        read_cad(path)
+
+
+@pytest.mark.parametrize(
+    "content",
+    [b"hello world\nthis is not a STEP file\n", b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4],
+    ids=["text", "png"],
+)
+def test_not_a_step_file(content, tmp_path):
+    path = tmp_path / "model.step"
+    path.write_bytes(content)
+    with pytest.raises(CADError, match=r"model\.step: not a readable STEP file .*Line \d+"):
+        read_cad(path)
+
+
+def test_step_without_data_is_empty(tmp_path, box_step):
+    text = _step_text(box_step)
+    path = tmp_path / "header.step"
+    path.write_text(text[: text.index("DATA;")] + "DATA;\nENDSEC;\nEND-ISO-10303-21;\n")
+    with pytest.raises(CADError, match=r"header\.step: empty STEP file"):
+        read_cad(path)
+
+
+def test_step_with_only_points_has_no_shapes(tmp_path, box_step):
+    text = _step_text(box_step)
+    path = tmp_path / "points.step"
+    path.write_text(
+        text[: text.index("DATA;")]
+        + "DATA;\n#1 = CARTESIAN_POINT('',(0.,0.,0.));\nENDSEC;\nEND-ISO-10303-21;\n"
+    )
+    with pytest.raises(CADError, match=r"points\.step: the STEP file holds no shapes"):
+        read_cad(path)
+
+
+@pytest.mark.parametrize("fraction", [0.1, 0.5, 0.9, 0.999])
+def test_truncated_step(fraction, tmp_path, box_step):
+    data = box_step.read_bytes()
+    path = tmp_path / "cut.step"
+    path.write_bytes(data[: int(len(data) * fraction)])
+    with pytest.raises(CADError, match=r"cut\.step: not a readable STEP file .*(end of file|expecting)"):
+        read_cad(path)
+
+
+def test_corrupt_step_entity(tmp_path, box_step):
+    text = _step_text(box_step)
+    path = tmp_path / "corrupt.step"
+    path.write_text(text.replace("ADVANCED_FACE", "ADVANCED_FAXE", 1))
+    with pytest.raises(CADError, match=r"corrupt\.step: the STEP file is corrupt: 1 entity could not be read \(entity \d+: .*illegal type"):
+        read_cad(path)
+
+
+def test_not_an_iges_file(tmp_path):
+    path = tmp_path / "model.igs"
+    path.write_text("hello\nworld\n")
+    with pytest.raises(CADError, match=r"model\.igs: not a fixed-format IGES file"):
+        read_cad(path)
+
+
+@pytest.mark.parametrize("fraction", [0.3, 0.9, 0.999])
+def test_truncated_iges(fraction, tmp_path, box_iges):
+    data = box_iges.read_bytes()
+    path = tmp_path / "cut.igs"
+    path.write_bytes(data[: int(len(data) * fraction)])
+    with pytest.raises(CADError, match=r"cut\.igs: .*(truncated|not a fixed-format)"):
+        read_cad(path)
+
+
+def test_not_a_brep_file(tmp_path):
+    path = tmp_path / "model.brep"
+    path.write_text("hello\n")
+    with pytest.raises(CADError, match=r"model\.brep: not a BREP file"):
+        read_cad(path)
+
+
+@pytest.mark.parametrize("fraction", [0.2, 0.5, 0.9, 0.95, 0.999])
+def test_truncated_brep_does_not_hang(fraction, tmp_path, box_brep):
+    # OpenCASCADE's BREP reader loops forever on some truncated files.
+    data = box_brep.read_bytes()
+    path = tmp_path / "cut.brep"
+    path.write_bytes(data[: int(len(data) * fraction)])
+    with pytest.raises(CADError, match=r"cut\.brep: .*(truncated|not a readable BREP)"):
+        read_cad(path)
+
+
+def test_reading_prints_nothing(capfd, tmp_path, box_step):
+    path = tmp_path / "bad.step"
+    path.write_text("not a step file\n")
+    with pytest.raises(CADError):
+        read_cad(path)
+    read_cad(box_step)
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_reading_restores_message_levels(box_step):
+    printers = list(Message.DefaultMessenger_s().Printers())
+    levels = [p.GetTraceLevel() for p in printers]
+    read_cad(box_step)
+    assert [p.GetTraceLevel() for p in printers] == levels
