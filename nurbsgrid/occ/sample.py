@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
+from matplotlib.path import Path
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.GeomAbs import GeomAbs_BSplineSurface, GeomAbs_BezierSurface
@@ -47,12 +48,14 @@ from .. import _validate
 from ..errors import FaceError, InputError
 from ..grid import BackgroundGrid
 from .surface import FaceSurface, as_topods_face
-from .topology import FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout
+from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout
 
 __all__ = ["sample_face", "describe_face", "FaceInfo"]
 
 # A cell corner whose sine is below this (in (u, v)) is folded.
 _FOLD = -1e-6
+# The background describe_face tries.
+_CHECK_SHAPE = (21, 21)
 
 
 def sample_face(
@@ -117,6 +120,7 @@ def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name:
     bottom, right, top, left = sides[0], sides[1], sides[2][::-1], sides[3][::-1]
     uv = _coons(bottom, right, top, left)
     _check_folds(uv, loop.name, layout)
+    _check_inside(uv, loop, layout)
     surface = loop.surface
     points = surface.evaluate(uv)
     cells = np.cross(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
@@ -136,7 +140,13 @@ def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name:
 
 
 def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
-    """(n, 2) native (u, v) along a side, equidistant in 3-D arc length."""
+    """(n, 2) native (u, v) along a side, equidistant in 3-D arc length.
+
+    Where the side turns sharply at a vertex between two of its edges, that vertex
+    is a sample, and each stretch between such vertices gets its share of the
+    samples by length (equidistant within it), so that the background's boundary
+    follows the outline's corners.
+    """
     if not side.edges:
         return np.repeat(loop.edges[side.vertex].start[None], n, axis=0)
     edges = [loop.edges[k] for k in side.edges]
@@ -151,8 +161,8 @@ def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
             sel = k == m
             out[sel] = e.at(f[sel] - m)
         return out
-    s = np.linspace(0.0, total, n)
     ends = np.cumsum(lengths)
+    s = _arc_positions(ends, [abs(loop.turning[k]) >= _SHARP for k in side.edges[1:]], n)
     k = np.minimum(np.searchsorted(ends, s, side="left"), len(edges) - 1)
     out = np.empty((n, 2))
     for m, e in enumerate(edges):
@@ -162,6 +172,24 @@ def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
     out[0] = edges[0].start
     out[-1] = edges[-1].end
     return out
+
+
+def _arc_positions(ends: np.ndarray, sharp: Sequence[bool], n: int) -> np.ndarray:
+    """n arc lengths from 0 to ends[-1], hitting ends[m] wherever sharp[m] holds."""
+    breaks = [0.0] + [float(ends[m]) for m, flag in enumerate(sharp) if flag] + [float(ends[-1])]
+    pieces = np.diff(breaks)
+    keep = pieces > 0
+    breaks = [breaks[0]] + [b for b, k in zip(breaks[1:], keep) if k]
+    pieces = pieces[keep]
+    if len(pieces) > n - 1 or len(pieces) == 1:
+        return np.linspace(0.0, float(ends[-1]), n)
+    # Largest-remainder shares of the n - 1 intervals, at least one per stretch.
+    share = pieces / pieces.sum() * (n - 1 - len(pieces))
+    counts = 1 + np.floor(share).astype(int)
+    rest = n - 1 - counts.sum()
+    counts[np.argsort(-(share - np.floor(share)), kind="stable")[:rest]] += 1
+    parts = [np.linspace(breaks[m], breaks[m + 1], counts[m] + 1)[:-1] for m in range(len(pieces))]
+    return np.concatenate(parts + [[breaks[-1]]])
 
 
 def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndarray) -> np.ndarray:
@@ -227,6 +255,42 @@ def _check_folds(uv: np.ndarray, label: str, layout: GridLayout) -> None:
             f"cells, first at i={i}, j={j}): the outline between corners {layout.corners} is too "
             "concave for transfinite interpolation; try other corners="
         )
+
+
+def _check_inside(uv: np.ndarray, loop: FaceLoop, layout: GridLayout) -> None:
+    """Raise FaceError if interior samples fall outside the loop in (u, v).
+
+    An unfolded grid can still cut across a notch of the outline between two of its
+    samples; this catches it (the loop's dense (u, v) tables are the polygon).
+    """
+    if loop.natural or uv.shape[0] < 3 or uv.shape[1] < 3:
+        return
+    polygon = np.concatenate([e.uv for e in loop.edges])
+    inner = uv[1:-1, 1:-1].reshape(-1, 2)
+    outside = ~Path(polygon).contains_points(inner)
+    if not outside.any():
+        return
+    span = np.ptp(polygon, axis=0).max()
+    far = _distance_to_polyline(inner[outside], polygon) > 1e-6 * span
+    if far.any():
+        raise FaceError(
+            f"{loop.name}: {int(far.sum())} of {len(inner)} interior background samples fall "
+            f"outside the face: the outline between corners {layout.corners} is too concave "
+            "for transfinite interpolation; try other corners="
+        )
+
+
+def _distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance (n,) from each of ``points`` (n, 2) to a closed polyline (m, 2)."""
+    a = polyline
+    b = np.roll(polyline, -1, axis=0)
+    ab = b - a
+    length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    out = np.empty(len(points))
+    for k, p in enumerate(points):
+        t = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
+        out[k] = np.sqrt(np.min(np.sum((a + t[:, None] * ab - p) ** 2, axis=1)))
+    return out
 
 
 # -- face analysis ----------------------------------------------------------------------------
@@ -342,8 +406,9 @@ def describe_face(face: Any, corners: Sequence[int] | None = None, *, name: str 
     Returns
     -------
     FaceInfo
-        ``can_grid`` is True exactly when :func:`sample_face` succeeds (checked on a
-        coarse background); otherwise ``reason`` holds its error message.
+        ``can_grid`` is True when :func:`sample_face` succeeds on a 21 x 21
+        background; otherwise ``reason`` holds its error message. (Folds and samples
+        outside a concave outline depend a little on the resolution.)
     """
     label = _label(name)
     topo = as_topods_face(face)
@@ -362,7 +427,7 @@ def describe_face(face: Any, corners: Sequence[int] | None = None, *, name: str 
         bounds, size = tuple(float(b) for b in surface.bounds), float(surface.size)
         loop = face_loop(topo, surface, name=label)
         layout = grid_layout(loop, corners)
-        _sample(loop, layout, (9, 9), name=label)
+        _sample(loop, layout, _CHECK_SHAPE, name=label)
     except (FaceError, InputError) as exc:
         reason = str(exc)
     if loop is not None:

@@ -645,7 +645,8 @@ def _layout(loop: FaceLoop, corners: tuple[int, int, int, int], *, explicit: boo
     collapsed = tuple(_collapsed(loop, s) for s in sides)
     for s in range(4):
         if collapsed[s] and collapsed[(s + 1) % 4]:
-            raise FaceError(
+            error = InputError if explicit else FaceError
+            raise error(
                 f"{loop.name}: corners {corners} collapse two adjacent sides; "
                 "only opposite sides can collapse"
             )
