@@ -1,0 +1,112 @@
+"""Every face of every corpus file becomes a background grid or a specific reason why not."""
+
+from __future__ import annotations
+
+import re
+import time
+from collections import Counter
+
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+
+from nurbsgrid.errors import FaceError
+from nurbsgrid.occ.sample import sample_face
+from nurbsgrid.occ.topology import face_loop
+from occ_helpers import corpus_files
+from sample_helpers import corpus_faces, edge_distance, interior_inside, max_edge_tolerance, outward_fraction
+
+pytestmark = pytest.mark.corpus
+
+SHAPE = (21, 21)
+
+# Every reason sample_face gives, each naming what is wrong with the face.
+REASONS = {
+    "holes": r"has \d+ holes? \(\d+ wires\); a structured grid needs one outer boundary",
+    "point": r"its surface collapses to a point \(size .*, within its tolerance .*\)",
+    "zero area": r"has zero area \(its surface collapses to a curve\)",
+    "one edge": r"its boundary has a single edge \(1 usable side\)",
+    "no edges": r"its boundary has no edges that are not collapsed",
+    "folds": r"the background folds in \(u, v\) \(\d+ of \d+ cells, first at i=\d+, j=\d+\)",
+    "outside": r"\d+ of \d+ interior background samples fall outside the face",
+    "seam crossings": r"its boundary crosses the seam \d+ times",
+    "seam split": r"its seam edge does not split the boundary into two sides",
+    "poles": r"has \d+ collapsed \(degenerate\) edges that cannot all be sides",
+    "not closed": r"its boundary does not close in \(u, v\)",
+    "unbounded": r"the face's \(u, v\) bounds are unbounded",
+}
+
+# Faces sampled per file when this test was written: fewer is a regression.
+SAMPLED = {
+    "afem/777-200LR.stp": 67,
+    "afem/777-200LR_Onshape.step": 51,
+    "afem/777-200LR_nosplit.stp": 12,
+    "afem/simple_wing.stp": 7,
+    "afem/supersonic.stp": 234,
+    "afem/uniform_wing.stp": 7,
+    "build123d/M6-1x12-countersunk-screw.step": 25,
+    "occt/linkrods.step": 31,
+    "tmr/ucrm_final_surface.igs": 11,
+}
+
+FILES = corpus_files()
+
+
+def reason_of(message: str, name: str) -> str:
+    """The kind of a FaceError message (a key of REASONS); fails on any other message."""
+    assert message.startswith(f"{name}: "), f"the message does not name the face: {message!r}"
+    body = message[len(name) + 2 :]
+    for kind, pattern in REASONS.items():
+        if re.match(pattern, body):
+            return kind
+    raise AssertionError(f"{name}: not a known specific reason: {body!r}")
+
+
+def check_background(face, bg, name: str, boundary_check: bool) -> None:
+    size = bg.surface.size
+    assert bg.points.shape == SHAPE + (3,) and bg.uv.shape == SHAPE + (2,), name
+    assert np.isfinite(bg.points).all() and np.isfinite(bg.uv).all(), name
+    # The samples are the exact surface at the recorded (u, v).
+    assert np.abs(bg.surface.evaluate(bg.uv) - bg.points).max() <= 1e-12 * size, name
+    assert outward_fraction(bg) == 1.0, f"{name}: grid normal against the face normal"
+    if bg.periodic:
+        np.testing.assert_array_equal(bg.points[-1], bg.points[0], err_msg=name)
+    assert interior_inside(face, bg), f"{name}: interior samples outside the trim"
+    # Some files flag an edge degenerate where the surface is a line: that side of the
+    # background follows the surface, and has no 3-D edge to be on.
+    line_edges = any(
+        e.edge is not None and BRep_Tool.Degenerated_s(e.edge) and not e.degenerate
+        for e in face_loop(face).edges
+    )
+    if boundary_check and not line_edges:
+        ring = np.concatenate([bg.points[::4, 0], bg.points[-1, ::4], bg.points[::4, -1], bg.points[0, ::4]])
+        tol = max_edge_tolerance(face) + 1e-9 * size
+        assert edge_distance(ring, face).max() <= tol, f"{name}: boundary off the edges"
+
+
+@pytest.mark.parametrize("file", FILES or [None])
+def test_every_corpus_face_is_sampled_or_skipped_with_a_specific_reason(file, capsys):
+    if file is None:
+        pytest.skip("no CAD corpus: set NURBSGRID_CORPUS or put it at ../shared/corpus")
+    faces = corpus_faces(file)
+    start = time.perf_counter()
+    sampled, reasons = 0, Counter()
+    for k, face in enumerate(faces):
+        name = f"face {k}"
+        try:
+            bg = sample_face(face, SHAPE, name=name)
+        except FaceError as exc:
+            reasons[reason_of(str(exc), name)] += 1
+            continue
+        check_background(face, bg, name, boundary_check=k % 3 == 0)
+        sampled += 1
+    elapsed = time.perf_counter() - start
+    skipped = ", ".join(f"{n} {kind}" for kind, n in reasons.most_common()) or "none"
+    with capsys.disabled():
+        print(
+            f"\n{file}: {len(faces)} faces, {sampled} sampled, {sum(reasons.values())} skipped "
+            f"({skipped}) in {elapsed:.1f} s"
+        )
+    assert sampled + sum(reasons.values()) == len(faces)
+    assert sampled >= SAMPLED.get(file, 0), f"{file}: {sampled} sampled, {SAMPLED[file]} before"
+    assert elapsed < 20.0
