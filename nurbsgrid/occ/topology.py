@@ -53,7 +53,7 @@ _BALANCE = 0.05
 # A vertex turning by at least this much is a sharp corner.
 _SHARP = math.radians(30.0)
 # A vertex turning by at least this much is a cusp, where a side may collapse.
-_CUSP = math.radians(150.0)
+_CUSP = math.radians(160.0)
 # Above this many vertices, only the sharpest ones are tried as corners.
 _CANDIDATES = 14
 
@@ -555,10 +555,12 @@ def grid_layout(loop: FaceLoop, corners: Sequence[int] | None = None) -> GridLay
         Loop vertices at the grid's corners, in loop order (cyclically
         non-decreasing); two equal consecutive entries collapse the side between them
         to that vertex. By default they are chosen: the two occurrences of a seam
-        edge become opposite sides; otherwise the corners are the vertices that best
-        split the outline into four sides that turn little, meeting at corners that
-        turn by about 90 degrees (a collapsed side at a vertex that turns by about
-        180 degrees), with each degenerate edge a side of its own.
+        edge become opposite sides; four edges are the four sides; otherwise the
+        corners are the vertices that best split the outline into four sides that
+        turn little, meeting at corners that turn by about 90 degrees, with each
+        degenerate edge a side of its own (see :func:`corner_angles`). On 2- and
+        3-edge outlines, and at cusps (a vertex turning by 160 degrees or more) of
+        longer ones, a side may collapse to a vertex that turns by about 180 degrees.
 
     Returns
     -------
@@ -586,6 +588,10 @@ def grid_layout(loop: FaceLoop, corners: Sequence[int] | None = None) -> GridLay
             f"{label}: its boundary has {what} ({usable} usable side"
             f"{'' if usable == 1 else 's'}); a structured grid needs at least 2"
         )
+    if n == 4:
+        # Four edges are the four sides (for a natural boundary, the surface's own
+        # parameter rectangle), however sharp or flat their vertices.
+        return _layout(loop, (0, 1, 2, 3), explicit=False)
     phi = corner_angles(loop)
     best, best_cost = None, math.inf
     for cand in _candidates(loop, phi):
