@@ -34,6 +34,8 @@ REASONS = {
     "poles": r"has \d+ collapsed \(degenerate\) edges that cannot all be sides",
     "not closed": r"its boundary does not close in \(u, v\)",
     "unbounded": r"the face's \(u, v\) bounds are unbounded",
+    "gap": r"its outer wire is not connected in \(u, v\)",
+    "pcurve": r"edge \d+ of its wire has no usable pcurve",
 }
 
 # Faces sampled per file when this test was written: fewer is a regression.

@@ -299,6 +299,18 @@ def test_corners_are_the_sharpest_vertices_of_a_five_sided_face():
     assert corners == {(0, 0), (4, 0), (2, 4), (0, 2)} or corners == {(0, 0), (4, 0), (4, 2), (2, 4)}
 
 
+def test_a_sharp_vertex_inside_a_side_is_a_boundary_sample():
+    house = polygon([(0, 0), (4, 0), (4, 2), (2, 4), (0, 2)])
+    info = describe_face(house)
+    bg = sample_face(house, (12, 12))
+    ring = boundary(bg.points)[:, :2]
+    # The vertex that is not a corner still lies on the background's boundary.
+    vertices = np.array([(0, 0), (4, 0), (4, 2), (2, 4), (0, 2)], dtype=float)
+    inside = [v for k, v in enumerate(vertices) if k not in info.corners]
+    assert len(inside) == 1
+    assert np.linalg.norm(ring - inside[0], axis=1).min() < 1e-12
+
+
 def test_a_vertex_inside_a_straight_side_is_not_a_corner():
     split = polygon([(0, 0), (1.5, 0), (3, 0), (3, 2), (0, 2)])
     info = describe_face(split)

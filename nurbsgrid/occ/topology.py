@@ -27,9 +27,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-from OCP.BRepGProp import BRepGProp
 from OCP.BRepTools import BRepTools_WireExplorer
-from OCP.GProp import GProp_GProps
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
@@ -46,6 +44,9 @@ _ZERO = 1e-9
 # A degenerate edge spanning less than this fraction of the loop's (u, v) extent is a
 # sliver left by an exporter at a vertex, not a collapsed side: it is dropped.
 _SLIVER = 1e-4
+# A gap between consecutive pcurves larger than this fraction of the loop's extent
+# is a broken wire.
+_GAP = 1e-3
 # Penalty for a corner choice that hides a collapsed edge inside a longer side.
 _HIDDEN_POLE = 100.0
 # Weight of the balance of opposite sides' lengths against the turning terms.
@@ -331,9 +332,12 @@ def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopE
         every.append(TopoDS.Edge_s(ex.Current()))
         ex.Next()
     raw = []
-    for edge in ordered if len(ordered) == len(every) else every:
-        curve, t0, t1 = _pcurve(edge, topo)
-        t, uv, s = _arc_table(curve, t0, t1, surface, False)
+    for k, edge in enumerate(ordered if len(ordered) == len(every) else every):
+        try:
+            curve, t0, t1 = _pcurve(edge, topo)
+            t, uv, s = _arc_table(curve, t0, t1, surface, False)
+        except Exception as exc:  # OpenCASCADE's Standard_Failure, as Python sees it
+            raise FaceError(f"{label}: edge {k} of its wire has no usable pcurve ({exc})") from None
         degenerate = bool(BRep_Tool.Degenerated_s(edge))
         if degenerate and s[-1] <= max(_ZERO * surface.size, 10.0 * BRep_Tool.Tolerance_s(edge)):
             s = np.zeros_like(s)
@@ -350,6 +354,13 @@ def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopE
     span = np.ptp(np.concatenate([e.uv for e in raw]), axis=0).max()
     edges = [e for e in raw if not (e.degenerate and np.ptp(e.uv, axis=0).max() <= _SLIVER * span)]
     edges = _join(edges, surface, label)
+    for k in range(len(edges)):
+        gap = float(np.linalg.norm(edges[k - 1].end - edges[k].start))
+        if gap > _GAP * span:
+            raise FaceError(
+                f"{label}: its outer wire is not connected in (u, v) (a gap of {gap:.3g} "
+                f"before edge {k})"
+            )
     return edges, len(raw) - len(edges)
 
 
