@@ -2,17 +2,19 @@
 
 :func:`sample_face` makes the :class:`~nurbsgrid.grid.BackgroundGrid` the method
 starts from: the four sides of the face (see :mod:`nurbsgrid.occ.topology`) are
-sampled by 3-D arc length along their edges, the interior is filled by transfinite
-interpolation (linear Coons blending) of the four sides' pcurves in the face's native
-(u, v), and every sample is evaluated on the face's exact surface. The background
-therefore lies inside the trim of a trimmed face, its boundary lines lie on the
-face's edges, and ``points == surface.evaluate(uv)``.
+sampled by 3-D arc length along their edges (a sharp vertex inside a side is a
+sample), the interior is filled by transfinite interpolation (linear Coons
+blending) of the four sides' pcurves in the face's native (u, v), and every sample
+is evaluated on the face's exact surface. The background therefore lies inside the
+trim of a trimmed face, its boundary lines lie on the face's edges (on the surface
+at the pcurves, so within each edge's tolerance of its 3-D curve), and
+``points == surface.evaluate(uv)``.
 
 The faces real files hold, and what each becomes:
 
 - untrimmed faces (the wire is the natural boundary) and faces with no edges at all:
   the natural (u, v) bounds, their four iso-lines as sides;
-- trimmed 4-sided faces: the four edges as sides;
+- trimmed faces with four edges: the four edges as sides;
 - 3-sided faces: a side collapsed to the vertex where the outline turns most
   sharply (a pole, as at a wing tip or a nose); 2-sided faces: poles at both
   vertices; degenerate edges: collapsed sides of their own;
@@ -22,8 +24,9 @@ The faces real files hold, and what each becomes:
   shifted by the period, or on the other side of a closed surface's seam);
 - faces with more than 4 edges: four corners chosen automatically, or ``corners=``;
 - faces with holes, seams that do not split the outline, too few sides, or an
-  outline whose interpolation folds: :class:`~nurbsgrid.errors.FaceError` naming
-  the face and the reason.
+  outline too concave for one structured grid (the interpolation folds, or cuts
+  across a notch): :class:`~nurbsgrid.errors.FaceError` naming the face and the
+  reason.
 
 A collapsed side is one whole grid line of equal points; the grid's (u, v) along it
 follows the degenerate edge's pcurve (or stays at the vertex). The grid's normal,
@@ -47,7 +50,7 @@ from OCP.TopoDS import TopoDS
 from .. import _validate
 from ..errors import FaceError, InputError
 from ..grid import BackgroundGrid
-from .surface import FaceSurface, as_topods_face
+from .surface import as_topods_face
 from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout
 
 __all__ = ["sample_face", "describe_face", "FaceInfo"]
