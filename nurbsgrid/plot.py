@@ -38,6 +38,7 @@ __all__ = [
     "figure_face",
     "plot_case",
     "save",
+    "MAX_LINES",
 ]
 
 #: The paper's names of the four parameter spaces.
@@ -53,6 +54,8 @@ _PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 _BACKGROUND_COLOR = "0.25"
 _GRID_COLOR = "tab:blue"
 _DPI = 150
+#: Default most lines drawn of each family.
+MAX_LINES = 100
 
 
 def plot_background(
@@ -60,6 +63,7 @@ def plot_background(
     ax: Axes | None = None,
     *,
     view: View = "auto",
+    max_lines: int | None = MAX_LINES,
     title: str | None = None,
     path: str | os.PathLike | None = None,
 ) -> Figure:
@@ -72,9 +76,15 @@ def plot_background(
     ax : matplotlib Axes, optional
         Where to draw; a 3-D axes for a 3-D view. A new figure when not given.
     view : {"auto", "3d", "xy", "xz", "yz"} or (elev, azim)
-        ``"auto"`` draws a planar grid in the plane of its two largest extents and a
-        curved one in 3-D; ``"3d"`` or ``(elev, azim)`` in degrees project in 3-D;
+        ``"auto"`` draws a planar grid in the coordinate plane it lies in, and a
+        curved one in 3-D seen from the side its mean normal points to, tilted by
+        25 degrees (matplotlib's default view for a closed surface);
+        ``"3d"`` is matplotlib's default 3-D view and ``(elev, azim)`` one in degrees;
         ``"xy"``, ``"xz"``, ``"yz"`` project onto a coordinate plane.
+    max_lines : int or None
+        Draw at most this many lines of each family (every k-th line, always with
+        the last one), so that a dense grid stays readable; None draws them all.
+        The title says when lines were left out.
     title : str, optional
     path : path, optional
         Save the figure there.
@@ -84,7 +94,7 @@ def plot_background(
     matplotlib.figure.Figure
     """
     points = _points("bg", bg)
-    return _draw_lines(points, ax, view, _BACKGROUND_COLOR, 0.6, title, path)
+    return _draw_lines(points, ax, view, _BACKGROUND_COLOR, 0.6, max_lines, title, path)
 
 
 def plot_grid(
@@ -92,6 +102,7 @@ def plot_grid(
     ax: Axes | None = None,
     *,
     view: View = "auto",
+    max_lines: int | None = MAX_LINES,
     title: str | None = None,
     path: str | os.PathLike | None = None,
 ) -> Figure:
@@ -101,7 +112,7 @@ def plot_grid(
     ----------
     grid : SurfaceGrid or (nl, nm, 3) float
         The CFD grid.
-    ax, view, title, path
+    ax, view, max_lines, title, path
         As for :func:`plot_background`.
 
     Returns
@@ -109,7 +120,7 @@ def plot_grid(
     matplotlib.figure.Figure
     """
     points = _points("grid", grid)
-    return _draw_lines(points, ax, view, _GRID_COLOR, 0.8, title, path)
+    return _draw_lines(points, ax, view, _GRID_COLOR, 0.8, max_lines, title, path)
 
 
 def plot_parameter_space(
@@ -118,6 +129,7 @@ def plot_parameter_space(
     ax: Axes | None = None,
     *,
     uv: np.ndarray | None = None,
+    max_lines: int | None = MAX_LINES,
     title: str | None = None,
     path: str | os.PathLike | None = None,
 ) -> Figure:
@@ -131,6 +143,8 @@ def plot_parameter_space(
         A 2-D axes; a new figure when not given.
     uv : (nl, nm, 2) float, optional
         A CFD grid in the same space (``SurfaceGrid.uv``), drawn over it.
+    max_lines : int or None
+        As for :func:`plot_background`, for the background's lines and the grid's.
     title : str, optional
     path : path, optional
         Save the figure there.
@@ -145,10 +159,13 @@ def plot_parameter_space(
         raise InputError(f"U and V must be (ni, nj) arrays of one shape; got {U.shape} and {V.shape}")
     W = _validate.grid_array("U, V", np.stack([U, V], axis=-1), 2)
     fig, ax = _axes(ax, three_d=False)
-    ax.add_collection(_line_collection(W, _BACKGROUND_COLOR, 0.6))
+    lines, thinned = _grid_lines(W, max_lines)
+    # under a CFD grid the background's lines are lighter, so that both show
+    color, width = ("0.6", 0.4) if uv is not None else (_BACKGROUND_COLOR, 0.6)
+    ax.add_collection(_collection(lines, color, width))
     if uv is not None:
         w = _validate.grid_array("uv", uv, 2)
-        ax.add_collection(_line_collection(w, _GRID_COLOR, 0.8))
+        ax.add_collection(_collection(_grid_lines(w, max_lines)[0], _GRID_COLOR, 0.8))
     lo = np.minimum(W.reshape(-1, 2).min(axis=0), 0.0)
     hi = np.maximum(W.reshape(-1, 2).max(axis=0), 1.0)
     pad = 0.02 * (hi - lo)
@@ -157,8 +174,7 @@ def plot_parameter_space(
     ax.set_aspect("equal")
     ax.set_xlabel("U")
     ax.set_ylabel("V")
-    if title:
-        ax.set_title(title)
+    _title(ax, title, thinned)
     return _finish(fig, path)
 
 
@@ -169,6 +185,7 @@ def figure_face(
     path: str | os.PathLike | None = None,
     *,
     view: View = "auto",
+    max_lines: int | None = MAX_LINES,
     title: str | None = None,
 ) -> Figure:
     """Background, parameter space and CFD grid side by side.
@@ -183,8 +200,8 @@ def figure_face(
         The CFD grid; when it has ``uv`` it is drawn in the parameter space too.
     path : path, optional
         Save the figure there.
-    view : as for :func:`plot_background`
-        Applies to the background and the CFD grid.
+    view, max_lines : as for :func:`plot_background`
+        The view applies to the background and the CFD grid.
     title : str, optional
         A title over the three panels.
 
@@ -206,9 +223,10 @@ def figure_face(
     ]
     U, V = parameterize(points, space)
     label = LABELS[space]
-    plot_background(points, axes[0], view=view, title="background grid")
-    plot_parameter_space(U, V, axes[1], uv=_uv(grid), title=f"parameter space ({label})")
-    plot_grid(grid_points, axes[2], view=view, title=f"CFD grid ({label})")
+    plot_background(points, axes[0], view=view, max_lines=max_lines, title="background grid")
+    plot_parameter_space(U, V, axes[1], uv=_uv(grid), max_lines=max_lines,
+                         title=f"parameter space ({label})")  # fmt: skip
+    plot_grid(grid_points, axes[2], view=view, max_lines=max_lines, title=f"CFD grid ({label})")
     if title:
         fig.suptitle(title)
     return _finish(fig, path)
@@ -220,6 +238,7 @@ def plot_case(
     path: str | os.PathLike | None = None,
     *,
     view: View = "auto",
+    max_lines: int | None = MAX_LINES,
     title: str | None = None,
 ) -> Figure:
     """One test case on one page: the background, then each space above its CFD grid.
@@ -237,7 +256,7 @@ def plot_case(
         or ``"foley"``; drawn in the mapping's order.
     path : path, optional
         Save the figure there.
-    view : as for :func:`plot_background`
+    view, max_lines : as for :func:`plot_background`
     title : str, optional
 
     Returns
@@ -255,13 +274,15 @@ def plot_case(
     n = len(grids_by_space)
     fig = _new_figure((4.0 * (n + 1), 8.0))
     spec = fig.add_gridspec(2, n + 1)
-    plot_background(points, _add_axes(fig, spec[:, 0], three_d), view=view, title="background grid")
+    plot_background(points, _add_axes(fig, spec[:, 0], three_d), view=view, max_lines=max_lines,
+                    title="background grid")  # fmt: skip
     for k, (space, grid) in enumerate(grids_by_space.items(), start=1):
         label = LABELS[space]
         U, V = parameterize(points, space)
-        plot_parameter_space(U, V, _add_axes(fig, spec[0, k], False), title=label)
+        plot_parameter_space(U, V, _add_axes(fig, spec[0, k], False), max_lines=max_lines,
+                             title=label)  # fmt: skip
         plot_grid(_points(f"grid {space!r}", grid), _add_axes(fig, spec[1, k], three_d),
-                  view=view, title=f"CFD grid ({label})")  # fmt: skip
+                  view=view, max_lines=max_lines, title=f"CFD grid ({label})")  # fmt: skip
     if title:
         fig.suptitle(title)
     return _finish(fig, path)
@@ -326,12 +347,75 @@ def _flat_plane(points: np.ndarray) -> tuple[int, int] | None:
     return None
 
 
-def _line_collection(w: np.ndarray, color: str, width: float) -> Any:
-    """The i-lines and j-lines of a (n, m, 2) grid as one LineCollection."""
+def _stride(n: int, max_lines: int | None) -> int:
+    if max_lines is None or n <= max_lines:
+        return 1
+    return -(-(n - 1) // max(max_lines - 1, 1))
+
+
+def _grid_lines(a: np.ndarray, max_lines: int | None) -> tuple[list[np.ndarray], int]:
+    """The i-lines and j-lines of an (n, m, k) grid, thinned to ``max_lines`` a family.
+
+    Returns the polylines and the stride used (1: every line).
+    """
+    if max_lines is not None and (int(max_lines) != max_lines or max_lines < 2):
+        raise InputError(f"max_lines must be None or an integer of at least 2; got {max_lines!r}")
+    n, m = a.shape[:2]
+    k = max(_stride(n, max_lines), _stride(m, max_lines))
+
+    def keep(count: int) -> list[int]:
+        idx = list(range(0, count, k))
+        return idx if idx[-1] == count - 1 else idx + [count - 1]
+
+    # every line is drawn through all its points: only whole lines are left out
+    lines = [a[:, j] for j in keep(m)] + [a[i, :] for i in keep(n)]
+    return lines, k
+
+
+def _collection(lines: list[np.ndarray], color: str, width: float) -> Any:
     from matplotlib.collections import LineCollection
 
-    lines = [w[:, j] for j in range(w.shape[1])] + [w[i, :] for i in range(w.shape[0])]
     return LineCollection(lines, colors=color, linewidths=width)
+
+
+def _title(ax: Axes, title: str | None, stride: int) -> None:
+    if stride > 1:
+        suffix = "every 2nd line" if stride == 2 else f"every {_ordinal(stride)} line"
+        title = f"{title} ({suffix})" if title else suffix
+    if title:
+        ax.set_title(title)
+
+
+def _ordinal(k: int) -> str:
+    if 10 <= k % 100 <= 20:
+        return f"{k}th"
+    return f"{k}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(k % 10, 'th')}"
+
+
+def _auto_view(points: np.ndarray) -> tuple[float, float] | None:
+    """(elev, azim) looking at a surface from the side its mean normal points to.
+
+    Tilted by 25 degrees so that the surface's relief shows. None (matplotlib's
+    default view) when the normals cancel out, as on a closed or wrapped surface.
+    """
+    d1 = points[1:, 1:] - points[:-1, :-1]
+    d2 = points[:-1, 1:] - points[1:, :-1]
+    normals = np.cross(d1, d2)
+    total = float(np.linalg.norm(normals, axis=-1).sum())
+    mean = normals.reshape(-1, 3).sum(axis=0)
+    if not total > 0 or np.linalg.norm(mean) < 0.3 * total:
+        return None
+    n = mean / np.linalg.norm(mean)
+    elev = float(np.degrees(np.arcsin(np.clip(n[2], -1.0, 1.0))))
+    horizontal = float(np.hypot(n[0], n[1]))
+    azim = float(np.degrees(np.arctan2(n[1], n[0]))) if horizontal > 1e-6 else -90.0
+    if abs(elev) > 45.0:  # seen from above or below: tilt towards the horizon
+        elev -= np.sign(elev) * 25.0
+        if horizontal <= 0.2:
+            azim = -90.0  # x to the right, as in a plan view
+    else:  # seen from the side: tilt upwards
+        elev += 25.0
+    return elev, azim
 
 
 def _draw_lines(
@@ -340,6 +424,7 @@ def _draw_lines(
     view: View,
     color: str,
     width: float,
+    max_lines: int | None,
     title: str | None,
     path: str | os.PathLike | None,
 ) -> Figure:
@@ -348,8 +433,7 @@ def _draw_lines(
     if three_d:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-        lines = [points[:, j] for j in range(points.shape[1])]
-        lines += [points[i, :] for i in range(points.shape[0])]
+        lines, stride = _grid_lines(points, max_lines)
         ax.add_collection3d(Line3DCollection(lines, colors=color, linewidths=width))
         lo = points.reshape(-1, 3).min(axis=0)
         hi = points.reshape(-1, 3).max(axis=0)
@@ -359,20 +443,21 @@ def _draw_lines(
         ax.set_ylim(mid[1] - span[1] / 2, mid[1] + span[1] / 2)
         ax.set_zlim(mid[2] - span[2] / 2, mid[2] + span[2] / 2)
         ax.set_box_aspect(tuple(span))  # equal scale on the three axes
-        if isinstance(view, tuple):
-            ax.view_init(elev=view[0], azim=view[1])
+        angles = view if isinstance(view, tuple) else _auto_view(points) if view == "auto" else None
+        if angles is not None:
+            ax.view_init(elev=angles[0], azim=angles[1])
         # as in the paper's figures: the surface alone; ticks crowd a thin axis
         ax.set_axis_off()
     else:
         a, b = _PLANES[view] if view in _PLANES else (_flat_plane(points) or (0, 1))
         w = np.ascontiguousarray(points[..., [a, b]])
-        ax.add_collection(_line_collection(w, color, width))
+        lines, stride = _grid_lines(w, max_lines)
+        ax.add_collection(_collection(lines, color, width))
         ax.autoscale_view()
         ax.set_aspect("equal")
         ax.set_xlabel("xyz"[a])
         ax.set_ylabel("xyz"[b])
-    if title:
-        ax.set_title(title)
+    _title(ax, title, stride)
     return _finish(fig, path)
 
 

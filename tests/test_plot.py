@@ -142,3 +142,26 @@ def test_save_writes_the_extension_s_format(tmp_path, ext):
     plot.plot_background(_plane(), path=path)
     assert path.stat().st_size > 500
     assert [p.name for p in tmp_path.iterdir()] == [path.name]
+
+
+def test_dense_grids_are_thinned_to_max_lines_and_the_title_says_so():
+    x, y = np.meshgrid(np.linspace(0, 1, 201), np.linspace(0, 1, 51), indexing="ij")
+    points = np.stack([x, y, np.zeros_like(x)], axis=-1)
+    ax = plot.plot_background(points, max_lines=100, title="bg").axes[0]
+    segments = ax.collections[0].get_segments()
+    # every 3rd line of 201 (0, 3, ..., 198, and 200) and of 51 (0, 3, ..., 48, and 50)
+    assert len(segments) == (67 + 1) + (17 + 1)
+    assert ax.get_title() == "bg (every 3rd line)"
+    assert all(len(s) in (201, 51) for s in segments)  # whole lines, every point
+    ax = plot.plot_background(points, max_lines=None).axes[0]
+    assert _lines(ax) == 201 + 51 and ax.get_title() == ""
+
+
+def test_auto_view_looks_at_a_surface_from_its_normal_side():
+    x, y = np.meshgrid(np.linspace(0, 2, 9), np.linspace(0, 1, 7), indexing="ij")
+    bump = np.stack([x, y, 0.1 * np.sin(np.pi * x / 2) * np.sin(np.pi * y)], axis=-1)
+    ax = plot.plot_background(bump).axes[0]
+    assert ax.name == "3d"
+    assert ax.elev == pytest.approx(65.0, abs=5.0)  # from above (normal +z), tilted
+    ax = plot.plot_background(bump[:, ::-1]).axes[0]  # the same surface, normal -z
+    assert ax.elev == pytest.approx(-65.0, abs=5.0)
