@@ -328,8 +328,14 @@ class FaceSurface:
             ridge = 1e-14 * scale
             a, c = a + ridge, c + ridge
             det = a * c - b * b
-            step = -np.stack([c * g[:, 0] - b * g[:, 1], a * g[:, 1] - b * g[:, 0]], axis=-1)
-            step /= det[:, None]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                step = -np.stack([c * g[:, 0] - b * g[:, 1], a * g[:, 1] - b * g[:, 0]], axis=-1)
+                step /= det[:, None]
+                # where the system is singular (a point on a pole), a gradient step
+                bad = ~np.isfinite(step).all(axis=-1)
+                if bad.any():
+                    step[bad] = -g[bad] / scale[bad, None]
+            step[~np.isfinite(step)] = 0.0
             old = dist[active]
             base = uv[active]
             accepted = np.zeros(active.size, dtype=bool)

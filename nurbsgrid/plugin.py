@@ -1,0 +1,91 @@
+"""cadquery plugin: ``import nurbsgrid.plugin`` adds ``Workplane.surfaceGrid``.
+
+cadquery's plugin convention: a plain function attached to ``cq.Workplane``, working
+on the objects on the stack (``self.vals()``)::
+
+    import cadquery as cq
+    import nurbsgrid.plugin
+
+    grids = cq.Workplane().box(2, 1, 1).faces(">Z").surfaceGrid(shape=(21, 11))
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cadquery as cq
+
+from .errors import FaceError, InputError
+from .grid import SurfaceGrid
+from .occ.mesh import check_options, grid_faces
+
+__all__ = ["surfaceGrid"]
+
+
+def surfaceGrid(
+    self: cq.Workplane,
+    shape: tuple[int, int] = (41, 41),
+    *,
+    background: tuple[int, int] = (101, 101),
+    skip: bool = False,
+    **options: Any,
+) -> list[SurfaceGrid]:
+    """Structured surface grids on the selected faces.
+
+    Parameters
+    ----------
+    shape : (nl, nm) int
+        Points of each grid along i and j.
+    background : (ni, nj) int
+        Samples of each face's background grid.
+    skip : bool
+        Leave out the faces that cannot be gridded instead of raising.
+    **options
+        Keyword options of :func:`nurbsgrid.generate`.
+
+    Returns
+    -------
+    list of SurfaceGrid
+        One grid per face, in the order of the stack; the faces of a selected solid,
+        shell or compound in its own order. Grids are named ``face0``, ``face1``, ...
+        after their position among the faces gridded.
+
+    Raises
+    ------
+    InputError
+        Nothing on the stack has faces (e.g. edges or vertices selected), or a bad
+        shape or option.
+    FaceError
+        A face cannot be gridded (unless ``skip``); the message says which and why.
+    """
+    shape, background = check_options(shape, background, options)
+    faces = _selected_faces(self)
+    names = [f"face{k}" for k in range(len(faces))]
+    grids, skipped, _ = grid_faces(faces, names, shape, background=background, **options)
+    if skipped and not skip:
+        n, reason = skipped[0]
+        more = f" ({len(skipped) - 1} more faces cannot be gridded)" if len(skipped) > 1 else ""
+        raise FaceError(f"{reason}{more}")
+    return grids
+
+
+def _selected_faces(wp: cq.Workplane) -> list[cq.Face]:
+    faces: list[cq.Face] = []
+    for obj in wp.vals():
+        if isinstance(obj, cq.Face):
+            found = [obj]
+        elif isinstance(obj, cq.Shape) and not isinstance(obj, (cq.Edge, cq.Wire, cq.Vertex)):
+            found = obj.Faces()
+        else:
+            raise InputError(
+                f"surfaceGrid grids faces, shells and solids; the stack holds a {type(obj).__name__}"
+            )
+        for face in found:
+            if not any(face.isSame(f) for f in faces):
+                faces.append(face)
+    if not faces:
+        raise InputError("surfaceGrid: no faces selected")
+    return faces
+
+
+cq.Workplane.surfaceGrid = surfaceGrid  # type: ignore[attr-defined]

@@ -1,0 +1,286 @@
+"""mesh_cad: whole files to named grids, faces selected or skipped with a reason, on the true surface."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+from OCP.gp import gp_Pnt
+
+import nurbsgrid as ng
+from nurbsgrid.errors import CADError, InputError, OptionError
+from nurbsgrid.occ.mesh import MeshResult, mesh_cad
+from nurbsgrid.occ.read import read_cad
+from nurbsgrid.occ.surface import FaceSurface
+from occ_helpers import REPO, corpus_file
+
+MODELS = REPO / "models"
+SMALL = dict(background=(21, 21))
+
+
+def model(name: str) -> Path:
+    path = MODELS / name
+    if not path.is_file():
+        pytest.skip(f"{path} missing: run examples/make_models.py")
+    return path
+
+
+@pytest.fixture(scope="module")
+def box_step(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("cad") / "box.step"
+    cq.Solid.makeBox(2, 3, 4).exportStep(str(path))
+    return path
+
+
+@pytest.fixture(scope="module")
+def cylinder_step(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("cad") / "cylinder.step"
+    cq.Solid.makeCylinder(1, 2).exportStep(str(path))
+    return path
+
+
+def test_public_name_is_mesh_cad():
+    assert ng.mesh_cad is mesh_cad
+
+
+def test_one_named_grid_per_face(box_step):
+    result = mesh_cad(box_step, (7, 5), **SMALL)
+    assert isinstance(result, MeshResult)
+    assert len(result.grids) == 6 and result.skipped == []
+    assert [g.name for g in result.grids] == read_cad(box_step).names
+    assert result.indices == list(range(6))
+    assert all(g.shape == (7, 5) for g in result.grids)
+    assert result.unit == "mm"
+
+
+def test_result_is_frozen(box_step):
+    result = mesh_cad(box_step, (3, 3), faces=[0], **SMALL)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.unit = "m"  # type: ignore[misc]
+
+
+def test_grids_lie_on_their_faces(box_step):
+    faces = read_cad(box_step)
+    result = mesh_cad(box_step, (9, 9), **SMALL)
+    for k, grid in zip(result.indices, result.grids):
+        surface = FaceSurface(faces[k])
+        assert surface.distance(grid.points).max() < 1e-12 * surface.size
+
+
+@pytest.mark.parametrize("faces, indices", [([0, 2], [0, 2]), ([5, 1], [5, 1]), (3, [3]), (range(2), [0, 1])])
+def test_faces_selects_by_index(faces, indices, box_step):
+    result = mesh_cad(box_step, (3, 3), faces=faces, **SMALL)
+    assert result.indices == indices
+    assert [g.name for g in result.grids] == [f"face{k}" for k in indices]
+
+
+@pytest.mark.parametrize("faces", [[6], [0, 7], [-1]])
+def test_face_index_out_of_range_names_it_and_the_count(faces, box_step):
+    bad = next(k for k in faces if not 0 <= k < 6)
+    with pytest.raises(InputError, match=rf"face index {bad} out of range: the file has 6 faces \(0 to 5\)"):
+        mesh_cad(box_step, (3, 3), faces=faces, **SMALL)
+
+
+@pytest.mark.parametrize(
+    "faces, match",
+    [([1, 1], "listed twice"), (["a"], "not an integer"), ([1.5], "not an integer"), (object(), "faces must be")],
+)
+def test_bad_face_lists(faces, match, box_step):
+    with pytest.raises(InputError, match=match):
+        mesh_cad(box_step, (3, 3), faces=faces, **SMALL)
+
+
+def test_faces_that_cannot_be_gridded_are_skipped_with_the_reason(cylinder_step):
+    result = mesh_cad(cylinder_step, (5, 5), **SMALL)
+    assert len(result.grids) == 1 and result.indices == [0]
+    assert [k for k, _ in result.skipped] == [1, 2]
+    for k, reason in result.skipped:
+        assert reason.startswith(f"face{k}: ") and "single edge" in reason
+
+
+@pytest.mark.parametrize(
+    "options, error, match",
+    [
+        (dict(space="nope"), OptionError, "space='nope' is not one of"),
+        (dict(interpolation="cubic"), OptionError, "interpolation="),
+        (dict(speed=3), OptionError, "unknown grid option 'speed'"),
+        (dict(exact="yes"), InputError, "exact must be True or False"),
+        (dict(distribution=3), InputError, "distribution must be"),
+        (dict(background=(1, 5)), InputError, "background"),
+    ],
+)
+def test_bad_options_fail_before_reading_the_file(options, error, match, tmp_path):
+    # the file does not exist: the options are checked first
+    with pytest.raises(error, match=match):
+        mesh_cad(tmp_path / "missing.step", (5, 5), **options)
+
+
+def test_bad_shape(box_step):
+    with pytest.raises(InputError, match="shape"):
+        mesh_cad(box_step, (1, 5))
+
+
+def test_unreadable_file_is_a_cad_error(tmp_path):
+    path = tmp_path / "text.step"
+    path.write_text("not step\n")
+    with pytest.raises(CADError, match="not a readable STEP file"):
+        mesh_cad(path, (5, 5))
+
+
+def test_progress_is_called_after_each_face(box_step):
+    calls = []
+    mesh_cad(box_step, (3, 3), faces=[1, 3, 4], progress=lambda done, total: calls.append((done, total)), **SMALL)
+    assert calls == [(1, 3), (2, 3), (3, 3)]
+
+
+def test_generate_options_are_passed_on(box_step):
+    uniform = mesh_cad(box_step, (9, 9), faces=[0], interpolation="bilinear", distribution=ng.Geometric(1.2), **SMALL)
+    default = mesh_cad(box_step, (9, 9), faces=[0], **SMALL)
+    assert not np.allclose(uniform.grids[0].points, default.grids[0].points)
+
+
+# -- the demo models ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "name, shape",
+    [
+        ("hsct_wing_body.step", (17, 13)),
+        ("wing.step", (17, 13)),
+        ("distorted_patch.step", (17, 13)),
+        # around the section: fewer points leave a crease sharper than a right angle
+        # between the cells on either side of the thin trailing edge
+        ("closed_wing.step", (129, 9)),
+    ],
+)
+def test_models_grid_without_folds(name, shape):
+    result = mesh_cad(model(name), shape, background=(41, 41))
+    assert result.grids
+    for grid in result.grids:
+        q = grid.quality()
+        assert q.folded == 0, (name, grid.name)
+    # every face is gridded, but the closed wing's one-edge caps
+    assert len(result.skipped) == (2 if name == "closed_wing.step" else 0)
+
+
+def test_hsct_is_in_metres():
+    result = mesh_cad(model("hsct_wing_body.step"), (5, 5), faces=[0], background=(21, 21))
+    assert result.unit == "m"
+    x = result.grids[0].points[..., 0]
+    assert x.max() - x.min() == pytest.approx(90.0, rel=1e-6)
+
+
+def test_closed_wing_side_is_one_wrap_around_grid():
+    result = mesh_cad(model("closed_wing.step"), (33, 9), faces=[0], background=(65, 21))
+    (grid,) = result.grids
+    assert np.abs(grid.points[0] - grid.points[-1]).max() < 1e-9
+
+
+@pytest.mark.parametrize("name", ["wing.step", "hsct_wing_body.step"])
+def test_exact_points_lie_on_the_surface_within_1e_9_of_its_size(name):
+    path = model(name)
+    faces = read_cad(path)
+    result = mesh_cad(path, (41, 31), exact=True, background=(61, 61))
+    for k, grid in zip(result.indices, result.grids):
+        surface = FaceSurface(faces[k])
+        assert surface.distance(grid.points, uv_guess=grid.native_uv).max() <= 1e-9 * surface.size
+        # and by OpenCASCADE's own projection, on a sample of the points
+        geom = BRep_Tool.Surface_s(faces[k].wrapped)
+        for p in grid.points.reshape(-1, 3)[::97]:
+            proj = GeomAPI_ProjectPointOnSurf(gp_Pnt(*p), geom)
+            if proj.NbPoints():
+                assert proj.LowerDistance() <= 1e-9 * surface.size, (name, k)
+
+
+@pytest.mark.parametrize("name", ["wing.step", "distorted_patch.step"])
+def test_bicubic_is_far_closer_to_the_surface_than_bilinear(name):
+    path = model(name)
+    surface = FaceSurface(read_cad(path)[0])
+    distances = {}
+    for interpolation in ("bilinear", "bicubic"):
+        (grid,) = mesh_cad(path, (81, 41), interpolation=interpolation, background=(101, 101)).grids
+        distances[interpolation] = surface.distance(grid.points)
+    assert distances["bicubic"].max() < distances["bilinear"].max() / 10
+    assert distances["bicubic"].mean() < distances["bilinear"].mean() / 30
+
+
+# -- the method's point: a face whose native (u, v) is far from arc length -------------------
+
+
+def _quads(points: np.ndarray) -> np.ndarray:
+    return np.stack([points[:-1, :-1], points[1:, :-1], points[1:, 1:], points[:-1, 1:]], axis=2).reshape(-1, 4, 3)
+
+
+def _area_ratio_and_skewness(quads: np.ndarray) -> tuple[float, float]:
+    """Cell-area ratio (max / min) and maximum equiangle skewness of (n, 4, 3) quads."""
+    before = np.roll(quads, 1, axis=1) - quads
+    after = np.roll(quads, -1, axis=1) - quads
+    cos = (before * after).sum(-1) / np.linalg.norm(before, axis=-1) / np.linalg.norm(after, axis=-1)
+    angle = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+    skew = np.maximum((angle.max(1) - 90) / 90, (90 - angle.min(1)) / 90)
+    area = 0.5 * np.linalg.norm(np.cross(quads[:, 2] - quads[:, 0], quads[:, 3] - quads[:, 1]), axis=-1)
+    return float(area.max() / area.min()), float(skew.max())
+
+
+def _gmsh_transfinite_quads(path: Path, n: int) -> np.ndarray:
+    gmsh = pytest.importorskip("gmsh")
+    gmsh.initialize(["", "-v", "0"])
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.occ.importShapes(str(path))
+        gmsh.model.occ.synchronize()
+        for _, c in gmsh.model.getEntities(1):
+            gmsh.model.mesh.setTransfiniteCurve(c, n)
+        for _, s in gmsh.model.getEntities(2):
+            gmsh.model.mesh.setTransfiniteSurface(s)
+            gmsh.model.mesh.setRecombine(2, s)
+        gmsh.model.mesh.generate(2)
+        tags, coords, _ = gmsh.model.mesh.getNodes()
+        xyz = coords.reshape(-1, 3)
+        index = {t: i for i, t in enumerate(tags)}
+        _, _, nodes = gmsh.model.mesh.getElements(2)
+        quads = np.array([index[t] for t in nodes[0]]).reshape(-1, 4)
+        assert len(tags) == n * n
+        return xyz[quads]
+    finally:
+        gmsh.finalize()
+
+
+def test_arclength_space_is_near_uniform_where_native_parameterization_and_gmsh_are_not():
+    path = model("distorted_patch.step")
+    n = 41
+    ours = {
+        space: _area_ratio_and_skewness(_quads(mesh_cad(path, (n, n), space=space, exact=True).grids[0].points))
+        for space in ("arclength", "uniform")
+    }
+    gmsh = _area_ratio_and_skewness(_gmsh_transfinite_quads(path, n))
+    # arc length: near-uniform cells, near-right angles
+    assert ours["arclength"][0] < 1.2 and ours["arclength"][1] < 0.1
+    # the face's own (u, v) (the uniform space of a natural-bounds background) and Gmsh
+    for area, skew in (ours["uniform"], gmsh):
+        assert area > 1.5 and skew > 0.2
+    print(f"\narea ratio / max skewness, {n}x{n}: arclength {ours['arclength']}, "
+          f"native {ours['uniform']}, gmsh {gmsh}")  # fmt: skip
+
+
+# -- the corpus ---------------------------------------------------------------------------
+
+
+@pytest.mark.corpus
+@pytest.mark.slow
+def test_openvsp_777_in_feet_grids_or_says_why():
+    path = corpus_file("afem/777-200LR.stp")
+    result = mesh_cad(path, (9, 9), background=(31, 31))
+    assert result.unit == "foot"
+    assert len(result.grids) + len(result.skipped) == 113
+    assert len(result.grids) > 50
+    names = read_cad(path).names
+    for k, reason in result.skipped:
+        assert reason.startswith(names[k] + ":") and len(reason) > len(names[k]) + 10
+    for grid in result.grids:
+        assert grid.quality().folded == 0, grid.name
