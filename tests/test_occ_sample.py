@@ -394,11 +394,13 @@ def test_face_with_holes_names_the_face_and_counts_the_holes():
     [
         (lambda: cq.Face.makeFromWires(cq.Wire.makeCircle(1.0, cq.Vector(), cq.Vector(0, 0, 1))), "single edge"),
         (lambda: polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)]), "folds in"),
+        (lambda: polygon([(0, 0), (3, 0), (3, 1), (1, 1), (1, 3), (0, 3)]), "too concave"),
     ],
+    ids=["disc", "U-shape", "L-shape"],
 )
 def test_faces_that_cannot_be_mapped_raise_a_specific_reason(make, match):
-    with pytest.raises(FaceError, match=f"^disc: .*{match}"):
-        sample_face(make(), (21, 21), name="disc")
+    with pytest.raises(FaceError, match=f"^face 3: .*{match}"):
+        sample_face(make(), (21, 21), name="face 3")
 
 
 @pytest.mark.corpus
