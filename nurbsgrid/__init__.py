@@ -8,15 +8,15 @@ bicubic patches, or onto the exact surface.
 
 Grids are ``(ni, nj, 3) float64`` arrays, ij-indexed (axis 0 is i, axis 1 is j).
 
-``import nurbsgrid`` needs only numpy and scipy; the CAD functions (``read_cad``,
-``sample_face``, ``mesh_cad``) import cadquery/OCP on first use.
+``import nurbsgrid`` loads nothing heavy: each name loads its module on first use;
+the CAD functions (``read_cad``, ``sample_face``, ``describe_face``, ``mesh_cad``)
+import cadquery/OCP then.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .distribution import Distribution, Geometric, Tanh, Uniform
 from .errors import (
     CADError,
     FaceError,
@@ -27,11 +27,6 @@ from .errors import (
     OffSurfaceError,
     OptionError,
 )
-from .generate import generate
-from .grid import BackgroundGrid, SearchStats, Surface, SurfaceGrid
-from .io import read_plot3d, write
-from .parameter_space import parameterize
-from .quality import Quality, quality
 
 __version__ = "0.1.0"
 
@@ -39,6 +34,7 @@ __all__ = [
     "BackgroundGrid",
     "CADError",
     "Distribution",
+    "Explicit",
     "FaceError",
     "FoldedParameterSpaceError",
     "FormatError",
@@ -53,6 +49,7 @@ __all__ = [
     "SurfaceGrid",
     "Tanh",
     "Uniform",
+    "describe_face",
     "generate",
     "mesh_cad",
     "parameterize",
@@ -63,11 +60,39 @@ __all__ = [
     "write",
 ]
 
-# The CAD entry points live in nurbsgrid.occ, which imports cadquery (about 2 s):
-# they are loaded on first use so that the numerics import without OpenCASCADE.
+# Everything but the errors is loaded on first use: the command line's --help must
+# not pay for scipy and numba, and the CAD entry points in nurbsgrid.occ import
+# cadquery (about 2 s), which the numerics never need.
+if TYPE_CHECKING:
+    from .distribution import Distribution, Explicit, Geometric, Tanh, Uniform
+    from .pipeline import generate
+    from .grid import BackgroundGrid, SearchStats, Surface, SurfaceGrid
+    from .io import read_plot3d, write
+    from .occ.mesh import mesh_cad
+    from .occ.read import read_cad
+    from .occ.sample import describe_face, sample_face
+    from .parameter_space import parameterize
+    from .metrics import Quality, quality
+
 _LAZY = {
+    "BackgroundGrid": ("nurbsgrid.grid", "BackgroundGrid"),
+    "SearchStats": ("nurbsgrid.grid", "SearchStats"),
+    "Surface": ("nurbsgrid.grid", "Surface"),
+    "SurfaceGrid": ("nurbsgrid.grid", "SurfaceGrid"),
+    "Distribution": ("nurbsgrid.distribution", "Distribution"),
+    "Explicit": ("nurbsgrid.distribution", "Explicit"),
+    "Geometric": ("nurbsgrid.distribution", "Geometric"),
+    "Tanh": ("nurbsgrid.distribution", "Tanh"),
+    "Uniform": ("nurbsgrid.distribution", "Uniform"),
+    "generate": ("nurbsgrid.pipeline", "generate"),
+    "parameterize": ("nurbsgrid.parameter_space", "parameterize"),
+    "Quality": ("nurbsgrid.metrics", "Quality"),
+    "quality": ("nurbsgrid.metrics", "quality"),
+    "read_plot3d": ("nurbsgrid.io", "read_plot3d"),
+    "write": ("nurbsgrid.io", "write"),
     "read_cad": ("nurbsgrid.occ.read", "read_cad"),
     "sample_face": ("nurbsgrid.occ.sample", "sample_face"),
+    "describe_face": ("nurbsgrid.occ.sample", "describe_face"),
     "mesh_cad": ("nurbsgrid.occ.mesh", "mesh_cad"),
 }
 

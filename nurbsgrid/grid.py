@@ -14,7 +14,7 @@ import numpy as np
 from . import _validate
 
 if TYPE_CHECKING:
-    from .quality import Quality
+    from .metrics import Quality
 
 __all__ = ["Surface", "BackgroundGrid", "SearchStats", "SurfaceGrid"]
 
@@ -46,7 +46,8 @@ class BackgroundGrid:
     name : str
         A name for the grid, carried to the CFD grid made on it.
     periodic : bool
-        True when the last i-line is the first one again (a face closed by a seam).
+        True when the grid closes on itself along i: ``points[-1] == points[0]``
+        (a face closed by a seam; its ``uv[-1]`` is ``uv[0]`` shifted by a period).
     """
 
     points: np.ndarray
@@ -141,7 +142,7 @@ class SurfaceGrid:
 
     def quality(self) -> Quality:
         """Grid metrics; the distance to the surface is included when it is known."""
-        from .quality import quality
+        from .metrics import quality
 
         surface = self.surface if callable(getattr(self.surface, "distance", None)) else None
         return quality(self.points, surface=surface)

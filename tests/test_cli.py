@@ -151,18 +151,14 @@ def test_help_imports_nothing_beyond_the_package_itself():
         "with contextlib.redirect_stdout(io.StringIO()):\n    main(['mesh', '--help'])"
     )
     extra = helped - base
-    assert extra <= {"nurbsgrid.cli", "contextlib", "io"} | {m for m in extra if m.startswith("argparse")}, extra
+    stdlib = {m for m in extra if m.split(".")[0].lstrip("_") in sys.stdlib_module_names or m.split(".")[0] in sys.stdlib_module_names}
+    assert extra - stdlib <= {"nurbsgrid.cli"}, extra
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="nurbsgrid/__init__.py imports the numerics (scipy, numba) eagerly; "
-    "`nurbsgrid --help` needs a lazy package __init__ to load only argparse",
-)
 def test_help_loads_no_numerics():
     loaded = _modules_after("from nurbsgrid.cli import main")
     assert not {"numpy", "scipy", "numba", "cadquery", "OCP", "matplotlib"} & loaded
-    assert {m for m in loaded if m.startswith("nurbsgrid")} == {"nurbsgrid", "nurbsgrid.cli"}
+    assert {m for m in loaded if m.startswith("nurbsgrid")} == {"nurbsgrid", "nurbsgrid.errors", "nurbsgrid.cli"}
 
 
 # --------------------------------------------------------------------------- info

@@ -11,7 +11,7 @@ from typing import Any
 from .. import _validate
 from ..edges import EDGE_MEASURES, side_distributions
 from ..errors import GridError, InputError, OptionError
-from ..generate import generate
+from ..pipeline import generate
 from ..grid import SurfaceGrid
 from ..parameter_space import SPACES
 from ..patches import DERIVATIVES, INTERPOLATIONS, SCALES

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import nurbsgrid as ng
-from nurbsgrid.generate import Mapper
+from nurbsgrid.pipeline import Mapper
 
 from backgrounds import SphereDistance, angle_jumps, cylinder_patch, plane, sphere_patch, spacing_jumps
 
