@@ -65,6 +65,24 @@ def _bezier_rational() -> cq.Face:
     return _face(Geom_BezierSurface(_grid(4, 3), weights))
 
 
+def _unclamped_bspline() -> cq.Face:
+    # uniform knots of multiplicity 1 in u: the surface does not reach its end poles
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+
+    def array(values, cls):
+        out = cls(1, len(values))
+        for k, v in enumerate(values):
+            out.SetValue(k + 1, v)
+        return out
+
+    uknots = array([float(k) for k in range(11)], TColStd_Array1OfReal)
+    umults = array([1] * 11, TColStd_Array1OfInteger)
+    vknots = array([0.0, 0.5, 1.0], TColStd_Array1OfReal)
+    vmults = array([4, 2, 4], TColStd_Array1OfInteger)
+    return _face(Geom_BSplineSurface(_grid(7, 6), uknots, vknots, umults, vmults, 3, 3, False, False))
+
+
 def _offset() -> cq.Face:
     base = GeomAPI_PointsToBSplineSurface(_grid(6, 5), 3, 3, GeomAbs_C2, 1e-9).Surface()
     return _face(Geom_OffsetSurface(base, 0.05))
@@ -98,6 +116,7 @@ def _moved_torus() -> cq.Face:
 
 FACES = {
     "bspline": (_bspline, "Geom_BSplineSurface"),
+    "unclamped_bspline": (_unclamped_bspline, "Geom_BSplineSurface"),
     "nurbs_sphere": (lambda: _nurbs(cq.Solid.makeSphere(2).Faces()[0]), "Geom_BSplineSurface"),
     "nurbs_torus": (lambda: _nurbs(cq.Solid.makeTorus(3, 1).Faces()[0]), "Geom_BSplineSurface"),
     "rational_bezier": (_bezier_rational, "Geom_BezierSurface"),

@@ -196,8 +196,8 @@ class FaceSurface:
         """
         if order not in (0, 1, 2):
             raise InputError(f"order must be 0, 1 or 2; got {order!r}")
-        u, v, lead = _split_uv(uv)
-        d = self._eval.derivs(u, v, order)
+        uv, lead = _flat_uv(uv)
+        d = self._eval.derivs(uv, order)
         if self._matrix is not None:
             d = d @ self._matrix.T
             d[:, 0, 0, :] += self._shift
@@ -367,13 +367,11 @@ class FaceSurface:
 # -- helpers ------------------------------------------------------------------------
 
 
-def _split_uv(uv: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+def _flat_uv(uv: Any) -> tuple[np.ndarray, tuple[int, ...]]:
     a = np.asarray(uv, dtype=np.float64)
     if a.shape[-1:] != (2,):
         raise InputError(f"uv must have shape (..., 2); got {a.shape}")
-    lead = a.shape[:-1]
-    a = a.reshape(-1, 2)
-    return np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]), lead
+    return np.ascontiguousarray(a.reshape(-1, 2)), a.shape[:-1]
 
 
 def _affine(location: TopLoc_Location) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -507,11 +505,16 @@ class _BSplineSurface:
         self.spline = NdBSpline((tu, tv), coef, (geom.UDegree(), geom.VDegree()), extrapolate=True)
         self.degrees = (geom.UDegree(), geom.VDegree())
 
-    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
-        u = _wrap(u, self.firsts[0], self.periods[0])
-        v = _wrap(v, self.firsts[1], self.periods[1])
-        x = np.stack([u, v], axis=-1)
-        n = len(u)
+    def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
+        if self.periods[0] is not None or self.periods[1] is not None:
+            uv = np.stack(
+                [_wrap(uv[:, 0], self.firsts[0], self.periods[0]), _wrap(uv[:, 1], self.firsts[1], self.periods[1])],
+                axis=-1,
+            )
+        x = uv
+        n = len(uv)
+        if order == 0 and not self.rational:
+            return self.spline(x)[:, None, None, :]
         h = np.zeros((n, order + 1, order + 1, self.spline.c.shape[-1]))
         for k in range(order + 1):
             for l in range(order + 1):
@@ -539,7 +542,8 @@ class _Plane:
     def __init__(self, geom: Geom_Plane) -> None:
         self.o, self.x, self.y, _ = _frame(geom.Position())
 
-    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+    def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
+        u, v = uv[:, 0], uv[:, 1]
         d = np.zeros((len(u), order + 1, order + 1, 3))
         d[:, 0, 0] = self.o + u[:, None] * self.x + v[:, None] * self.y
         if order >= 1:
@@ -558,7 +562,8 @@ class _Rotational:
         self.o, self.x, self.y, self.z = _frame(ax3)
         self.f, self.g = f, g
 
-    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+    def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
+        u, v = uv[:, 0], uv[:, 1]
         d = np.zeros((len(u), order + 1, order + 1, 3))
         for k in range(order + 1):
             cu, su = _trig(u, k)
@@ -582,7 +587,8 @@ class _Revolution:
         self.a = _xyz(axis.Direction())
         self.curve = curve
 
-    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+    def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
+        u, v = uv[:, 0], uv[:, 1]
         c = self.curve.derivs(v, order)  # (n, order + 1, 3)
         q = c.copy()
         q[:, 0] -= self.o
@@ -606,7 +612,8 @@ class _Extrusion:
         self.dir = _xyz(geom.Direction())
         self.curve = curve
 
-    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+    def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
+        u, v = uv[:, 0], uv[:, 1]
         d = np.zeros((len(u), order + 1, order + 1, 3))
         d[:, :, 0] = self.curve.derivs(u, order)
         d[:, 0, 0] += v[:, None] * self.dir
@@ -621,7 +628,8 @@ class _LoopSurface:
     def __init__(self, geom: Geom_Surface) -> None:
         self.geom = geom
 
-    def derivs(self, u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+    def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
+        u, v = uv[:, 0], uv[:, 1]
         d = np.zeros((len(u), order + 1, order + 1, 3))
         geom = self.geom
         p = gp_Pnt()
