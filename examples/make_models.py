@@ -28,11 +28,15 @@ from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
 from OCP.GeomAPI import GeomAPI_PointsToBSplineSurface
 from OCP.gp import gp_Pnt, gp_Trsf
 from OCP.Interface import Interface_Static
+from OCP.STEPConstruct import STEPConstruct
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+from OCP.TCollection import TCollection_HAsciiString
+from OCP.TopLoc import TopLoc_Location
 from OCP.TColgp import TColgp_Array2OfPnt
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 _STAMP = "2024-01-01T00:00:00"
+_CRANK_Y = 9.0  # the HSCT wing's crank, metres from the plane of symmetry
 
 
 # -- airfoils ---------------------------------------------------------------------------
@@ -154,7 +158,7 @@ def hsct_wing_body() -> cq.Shape:
     fuselage = cq.Shape.cast(loft.Shape())
 
     # cranked delta: (x of leading edge, semi-span y, chord); a straight trailing edge
-    root, crank, tip = (30.0, 0.0, 52.0), (58.0, 9.0, 24.0), (76.0, 21.0, 6.0)
+    root, crank, tip = (30.0, 0.0, 52.0), (58.0, _CRANK_Y, 24.0), (76.0, 21.0, 6.0)
     stations = [(x, -y, c) for x, y, c in (tip, crank)] + [root, crank, tip]
     wing = cq.Solid.makeLoft([_section(x, y, c, 0.03) for x, y, c in stations], ruled=True)
     return cq.Compound.makeCompound([fuselage, wing])
@@ -169,16 +173,40 @@ def _scaled(shape: cq.Shape, factor: float) -> cq.Shape:
     return cq.Shape.cast(BRepBuilderAPI_Transform(shape.wrapped, trsf, True).Shape())
 
 
-def write_step(shape: cq.Shape, path: Path, *, unit: str = "MM") -> int:
+def hsct_face_name(face: cq.Face) -> str:
+    """fuselage, wing_{upper,lower}_{left,right}_{inboard,outboard}, wing_tip_{left,right}.
+
+    For the model as written (millimetres): the crank is at |y| = 9 m.
+    """
+    centre = face.Center()
+    half = "left" if centre.y < 0 else "right"
+    if face.geomType() == "PLANE":
+        return f"wing_tip_{half}"
+    if abs(centre.y) < 1.0:  # the only face symmetric about y = 0
+        return "fuselage"
+    side = "upper" if centre.z > 0 else "lower"
+    panel = "inboard" if abs(centre.y) < _CRANK_Y * 1000.0 else "outboard"
+    return f"wing_{side}_{half}_{panel}"
+
+
+def write_step(shape: cq.Shape, path: Path, *, unit: str = "MM", names=None) -> int:
     """Write ``shape`` to a STEP file in ``unit`` with a fixed time stamp; returns its size.
 
     OpenCASCADE takes the shape as millimetres and writes it in ``unit``.
+    ``names(face) -> str`` names each face's ADVANCED_FACE entity (read back by
+    :func:`nurbsgrid.read_cad` as the face's name).
     """
     writer = STEPControl_Writer()
     old = Interface_Static.CVal_s("write.step.unit") or "MM"
     Interface_Static.SetCVal_s("write.step.unit", unit)
     try:
         writer.Transfer(shape.wrapped, STEPControl_AsIs)
+        if names is not None:
+            finder = writer.WS().TransferWriter().FinderProcess()
+            for face in shape.Faces():
+                entity = STEPConstruct.FindEntity_s(finder, face.wrapped, TopLoc_Location())
+                if entity is not None:
+                    entity.SetName(TCollection_HAsciiString(names(face)))
         tmp = path.with_suffix(".tmp")
         writer.Write(str(tmp))
     finally:
@@ -196,15 +224,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-o", "--out", type=Path, default=MODELS, help="folder to write (default: models/)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    def closed_wing_name(face: cq.Face) -> str:
+        if face.geomType() != "PLANE":
+            return "wing"
+        return "root" if abs(face.Center().y) < 1e-9 else "tip"
+
     models = {
         # metres: built in metres, handed over as millimetres, written in metres
-        "hsct_wing_body.step": (lambda: _scaled(hsct_wing_body(), 1000.0), "M"),
-        "wing.step": (wing_upper_surface, "MM"),
-        "distorted_patch.step": (distorted_patch, "MM"),
-        "closed_wing.step": (closed_wing, "MM"),
+        "hsct_wing_body.step": (lambda: _scaled(hsct_wing_body(), 1000.0), "M", hsct_face_name),
+        "wing.step": (wing_upper_surface, "MM", lambda face: "wing_upper"),
+        "distorted_patch.step": (distorted_patch, "MM", lambda face: "patch"),
+        "closed_wing.step": (closed_wing, "MM", closed_wing_name),
     }
-    for name, (build, unit) in models.items():
-        size = write_step(build(), args.out / name, unit=unit)
+    for name, (build, unit, names) in models.items():
+        size = write_step(build(), args.out / name, unit=unit, names=names)
         print(f"{args.out / name}: {size / 1024:.0f} kB")
     return 0
 

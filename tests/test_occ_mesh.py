@@ -168,6 +168,14 @@ def test_models_grid_without_folds(name, shape):
     assert len(result.skipped) == (2 if name == "closed_wing.step" else 0)
 
 
+def test_hsct_blocks_are_named_after_the_components():
+    result = mesh_cad(model("hsct_wing_body.step"), (5, 5), background=(21, 21))
+    names = [g.name for g in result.grids]
+    assert names[0] == "fuselage"
+    assert {"wing_upper_left_inboard", "wing_lower_right_outboard", "wing_tip_left"} <= set(names)
+    assert len(set(names)) == len(names) == 11
+
+
 def test_hsct_is_in_metres():
     result = mesh_cad(model("hsct_wing_body.step"), (5, 5), faces=[0], background=(21, 21))
     assert result.unit == "m"

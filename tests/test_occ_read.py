@@ -183,6 +183,23 @@ def test_untrimmed_surface_face_round_trips_through_step(tmp_path):
     assert FaceSurface(read).evaluate(uv) == pytest.approx(FaceSurface(face).evaluate(uv), abs=1e-9)
 
 
+def test_step_face_names_are_read(tmp_path, box):
+    from OCP.STEPConstruct import STEPConstruct
+    from OCP.TCollection import TCollection_HAsciiString
+    from OCP.TopLoc import TopLoc_Location
+
+    writer = STEPControl_Writer()
+    writer.Transfer(box.wrapped, STEPControl_AsIs)
+    finder = writer.WS().TransferWriter().FinderProcess()
+    for k, face in enumerate(box.Faces()):
+        if k != 3:  # one face left without a name
+            entity = STEPConstruct.FindEntity_s(finder, face.wrapped, TopLoc_Location())
+            entity.SetName(TCollection_HAsciiString("side" if k in (1, 4) else f"wall {k}"))
+    path = tmp_path / "named.step"
+    writer.Write(str(path))
+    assert read_cad(path).names == ["wall 0", "side_1", "wall 2", "face3", "side_4", "wall 5"]
+
+
 def test_duplicate_names_are_made_unique():
     from nurbsgrid.occ.read import _unique_names
 

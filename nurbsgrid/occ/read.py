@@ -178,10 +178,10 @@ def _read_step(path: Path):
         reader.SetSystemLengthUnit(factor)
     _transfer(reader, path, "STEP")
     shape = reader.OneShape()
-    transfer = reader.WS().TransferReader()
 
     def name(face) -> str | None:
-        entity = _entity(transfer, face)
+        # through the reader: it must outlive its transfer results
+        entity = _entity(reader.WS().TransferReader(), face)
         if entity is None or not hasattr(entity, "Name"):
             return None
         value = entity.Name()
@@ -212,10 +212,10 @@ def _read_iges(path: Path):
         factor = float(section.CascadeUnit())
     _transfer(reader, path, "IGES")
     shape = reader.OneShape()
-    transfer = reader.WS().TransferReader()
 
     def name(face) -> str | None:
-        entity = _entity(transfer, face)
+        # through the reader: it must outlive its transfer results
+        entity = _entity(reader.WS().TransferReader(), face)
         if entity is None or not entity.HasName():
             return None
         return entity.NameValue().ToCString()
