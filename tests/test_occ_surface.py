@@ -345,7 +345,18 @@ def test_bounded_plane_from_surface():
 
 @pytest.mark.corpus
 @pytest.mark.parametrize(
-    "name", ["occt/linkrods.step", "build123d/M6-1x12-countersunk-screw.step", "afem/simple_wing.stp"]
+    "name",
+    [
+        "afem/777-200LR.stp",
+        "afem/777-200LR_Onshape.step",
+        "afem/777-200LR_nosplit.stp",
+        "afem/supersonic.stp",
+        "afem/simple_wing.stp",
+        "afem/uniform_wing.stp",
+        "occt/linkrods.step",
+        "build123d/M6-1x12-countersunk-screw.step",
+        "tmr/ucrm_final_surface.igs",
+    ],
 )
 def test_corpus_faces_match_brepadaptor(name):
     faces = read_cad(corpus_file(name))
