@@ -114,6 +114,18 @@ def sample_face(
 
 
 def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name: str) -> BackgroundGrid:
+    return _sample_oriented(loop, layout, shape, name=name)[0]
+
+
+def _sample_oriented(
+    loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name: str
+) -> tuple[BackgroundGrid, bool]:
+    """The background and whether its j was reversed to make the normal point out.
+
+    With ``flipped`` False the grid's line j = 0 is ``layout.sides[0]`` (i increasing)
+    and i = ni - 1 is ``layout.sides[1]`` (j increasing); with ``flipped`` True, j = 0
+    is ``layout.sides[2]`` and j runs the other way (see :mod:`nurbsgrid.occ.shell`).
+    """
     ni, nj = shape
     counts = (ni, nj, ni, nj)
     sides = [_side_uv(loop, layout.sides[s], counts[s]) for s in range(4)]
@@ -139,7 +151,10 @@ def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name:
     if _signed_area(uv) * outward < 0:
         # The wire runs clockwise about the outward normal: reverse j.
         uv, points = uv[:, ::-1], points[:, ::-1]
-    return BackgroundGrid(points, uv, surface, name=name, periodic=layout.periodic)
+        flipped = True
+    else:
+        flipped = False
+    return BackgroundGrid(points, uv, surface, name=name, periodic=layout.periodic), flipped
 
 
 def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:

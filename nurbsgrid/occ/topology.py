@@ -35,7 +35,10 @@ from OCP.TopoDS import TopoDS
 from ..errors import FaceError, InputError
 from .surface import FaceSurface
 
-__all__ = ["LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "grid_layout", "corner_angles"]
+__all__ = [
+    "LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "split_loop", "grid_layout",
+    "corner_angles",
+]
 
 # Dense samples per edge for its arc-length table (twice this after refinement).
 _TABLE = 65
@@ -309,6 +312,53 @@ def face_loop(face: Any, surface: FaceSurface | None = None, *, name: str | None
     return FaceLoop(
         label, surface, tuple(edges), natural, orientation, turning, edge_turning,
         len(wires), dropped,
+    )
+
+
+def split_loop(loop: FaceLoop, pieces: dict[int, int]) -> FaceLoop:
+    """The loop with some edges split into pieces of equal 3-D arc length.
+
+    A cap bounded by one closed edge (a cylinder's end, a wing tip) has no corners:
+    split into 4 pieces, its edge makes the four sides of a grid. The pieces keep
+    their edge (``piece.edge`` is the edge split), in loop direction; on an edge
+    that the loop runs reversed, loop piece ``q`` is piece ``k - 1 - q`` of ``k``
+    counted along the edge's own direction. Equal pieces are the same set either way.
+
+    Parameters
+    ----------
+    loop : FaceLoop
+    pieces : dict of int to int
+        Loop position of an edge -> the number of pieces (>= 1) to split it into.
+
+    Returns
+    -------
+    FaceLoop
+
+    Raises
+    ------
+    FaceError
+        If a degenerate or seam edge is to be split.
+    """
+    edges: list[LoopEdge] = []
+    for k, e in enumerate(loop.edges):
+        count = int(pieces.get(k, 1))
+        if count <= 1:
+            edges.append(e)
+            continue
+        if e.degenerate or e.seam or e.length <= 0.0:
+            raise FaceError(f"{loop.name}: edge {k} is collapsed or a seam and cannot be split")
+        bounds = np.linspace(0.0, e.length, count + 1)
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            inside = (e.s > a) & (e.s < b)
+            s = np.concatenate([[a], e.s[inside], [b]])
+            t = np.interp(s, e.s, e.t)
+            uv = e.curve(t) + e.shift
+            edges.append(LoopEdge(e.edge, e.curve, t, uv, s - a, e.shift, False, False))
+    orientation = _orientation(edges)
+    turning, edge_turning = _turning(edges, loop.surface, orientation)
+    return FaceLoop(
+        loop.name, loop.surface, tuple(edges), loop.natural, orientation, turning,
+        edge_turning, loop.wires, loop.dropped,
     )
 
 

@@ -1,0 +1,525 @@
+"""Watertight multi-block grids: one block per face, conformal on every shared edge.
+
+Every edge of the faces gets one interval count and one set of points, computed once
+on its true 3-D curve and used by every face it bounds, so neighbouring blocks meet
+point for point (bitwise) and a triangulation of all blocks is watertight.
+
+1. **Topology.** Each face's outer loop is split into the four sides of a grid as
+   :func:`~nurbsgrid.occ.sample.sample_face` does (corners, poles, seams); a cap
+   bounded by one closed edge (a cylinder's end, a wing tip) has that edge split into
+   four pieces of equal arc length, its four sides. Edges are identified across faces
+   with ``IsSame`` (an indexed map of the faces' edges); an edge split for one face
+   is split the same way for all (its *segments*).
+2. **Counts.** Each segment starts from ``ceil(length / spacing)`` intervals; opposite
+   sides of every block must have equal totals, so the smaller side's coarsest
+   segment is raised until nothing changes (a fixed point: the least counts that
+   satisfy every block). Sides collapsed to a vertex impose nothing.
+3. **Points.** Each segment's points are placed by 3-D arc length along the edge
+   curve (``BRepAdaptor_Curve``), uniform or clustered by a
+   :class:`~nurbsgrid.distribution.Tanh` toward chosen vertices; the ends are the
+   edge's vertices (``BRep_Tool.Pnt``), shared exactly by the edges meeting there;
+   a degenerate edge is its vertex repeated.
+4. **Blocks.** Each face's grid is generated with its sides' distributions set to
+   the shared points' normalized arc-length positions (``Explicit``), then its four
+   boundary lines are overwritten with the shared points themselves.
+
+The block sides follow :func:`nurbsgrid.generate`: ``jmin`` is the line m = 0 (l
+increasing), ``jmax`` m = nm - 1, ``imin`` the line l = 0 (m increasing), ``imax``
+l = nl - 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED
+from OCP.TopExp import TopExp
+from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS
+
+from ..distribution import Explicit, Tanh, Uniform
+from ..errors import FaceError, GridError, InputError
+from ..grid import SurfaceGrid
+from ..pipeline import generate
+from .sample import _sample_oriented
+from .surface import as_topods_face
+from .topology import FaceLoop, GridLayout, face_loop, grid_layout, split_loop
+
+__all__ = ["SideRun", "ShellGrid", "grid_shell", "edge_mismatch", "GRID_SIDES"]
+
+#: The four sides of a block, in the names of :func:`nurbsgrid.generate`.
+GRID_SIDES: tuple[str, ...] = ("imin", "imax", "jmin", "jmax")
+# Dense parameters per edge for its 3-D arc-length table.
+_TABLE = 257
+# Fixed-point sweeps of the count propagation before it is declared inconsistent.
+_SWEEPS = 10000
+# Fewest intervals on a closed edge that is not split.
+_CLOSED_MIN = 4
+
+
+# -- results ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SideRun:
+    """A stretch of a block side that lies on one edge segment.
+
+    Attributes
+    ----------
+    edge : int
+        The edge (index into :attr:`ShellGrid.edge_points`); -1 for a side collapsed
+        to a vertex.
+    forward : bool
+        The side runs along the edge's own direction.
+    start, stop : int
+        Point indices along the side (``stop`` inclusive) covered by this run.
+    first, last : int
+        Point indices along the edge (in the edge's direction) at ``start`` and
+        ``stop``.
+    """
+
+    edge: int
+    forward: bool
+    start: int
+    stop: int
+    first: int
+    last: int
+
+
+@dataclass(frozen=True, eq=False)
+class ShellGrid:
+    """Conformal grids of a set of faces.
+
+    Attributes
+    ----------
+    grids : list of SurfaceGrid
+        One block per face, in the faces' order, named after them.
+    sides : list of dict of str to tuple of SideRun
+        Per block, for each side name (``imin``, ``imax``, ``jmin``, ``jmax``) the
+        edge stretches it runs over.
+    edge_points : list of (n_e, 3) float
+        The shared points of each edge, in the edge's direction.
+    edge_faces : list of tuple of int
+        The blocks each edge bounds (a seam's face twice).
+    boundary_shift : float
+        Largest distance between a generated boundary point and the shared edge
+        point that replaced it (how closely the per-face generation already agreed).
+    """
+
+    grids: list[SurfaceGrid]
+    sides: list[dict[str, tuple[SideRun, ...]]]
+    edge_points: list[np.ndarray]
+    edge_faces: list[tuple[int, ...]]
+    boundary_shift: float
+
+    @property
+    def points(self) -> int:
+        """Total grid points of all blocks."""
+        return int(sum(g.points.shape[0] * g.points.shape[1] for g in self.grids))
+
+
+# -- edges ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Edge:
+    """One edge of the shell: its curve, length, vertices and segments."""
+
+    edge: Any  # TopoDS_Edge, FORWARD
+    degenerate: bool
+    closed: bool
+    length: float
+    first: np.ndarray  # (3,) start vertex
+    last: np.ndarray  # (3,) end vertex
+    params: np.ndarray | None = None  # arc-length table: curve parameters
+    arcs: np.ndarray | None = None  # cumulative 3-D arc length at params
+    segments: int = 1
+    counts: list[int] | None = None
+
+
+def _curve_values(curve, params: np.ndarray) -> np.ndarray:
+    """(n, 3) points of a BRepAdaptor_Curve at (n,) parameters."""
+    out = np.empty((len(params), 3))
+    for k, t in enumerate(params.tolist()):
+        p = curve.Value(t)
+        out[k] = (p.X(), p.Y(), p.Z())
+    return out
+
+
+def _pnt(vertex) -> np.ndarray:
+    p = BRep_Tool.Pnt_s(vertex)
+    return np.array([p.X(), p.Y(), p.Z()])
+
+
+def _make_edge(edge) -> _Edge:
+    fwd = TopoDS.Edge_s(edge).Oriented(TopAbs_FORWARD)
+    fwd = TopoDS.Edge_s(fwd)
+    first = _pnt(TopExp.FirstVertex_s(fwd))
+    last = _pnt(TopExp.LastVertex_s(fwd))
+    closed = bool(TopExp.FirstVertex_s(fwd).IsSame(TopExp.LastVertex_s(fwd)))
+    if BRep_Tool.Degenerated_s(fwd):
+        return _Edge(fwd, True, closed, 0.0, first, last)
+    curve = BRepAdaptor_Curve(fwd)
+    params = np.linspace(curve.FirstParameter(), curve.LastParameter(), _TABLE)
+    pts = _curve_values(curve, params)
+    arcs = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    if arcs[-1] > 0:
+        # refine once: parameters equidistant in the first pass's arc length
+        extra = np.interp(np.linspace(0.0, arcs[-1], _TABLE)[1:-1], arcs, params)
+        params = np.unique(np.concatenate([params, extra]))
+        pts = _curve_values(curve, params)
+        arcs = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    return _Edge(fwd, False, closed, float(arcs[-1]), first, last, params, arcs)
+
+
+def _segment_points(e: _Edge, curve, p: int, n: int, dist) -> tuple[np.ndarray, np.ndarray]:
+    """Points (n+1, 3) and their arc positions (n+1,) of segment p with n intervals."""
+    if e.degenerate or e.length <= 0.0:
+        return np.repeat(e.first[None], n + 1, axis=0), np.zeros(n + 1)
+    a = e.length * p / e.segments
+    b = e.length * (p + 1) / e.segments
+    s = a + (b - a) * dist(n + 1, b - a)
+    params = np.interp(s, e.arcs, e.params)
+    pts = _curve_values(curve, params)
+    return pts, s
+
+
+# -- faces ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Face:
+    name: str
+    loop: FaceLoop
+    layout: GridLayout
+    # per loop edge: (edge index, [segments in loop direction], forward)
+    runs: list[tuple[int, list[int], bool]]
+
+
+def _face_runs(loop: FaceLoop, emap, edges: list[_Edge], pieces: set[int]) -> list:
+    """Per loop edge its shell edge, the segments it covers (loop order), direction.
+
+    ``pieces``: the edges this loop holds split (one loop edge a segment).
+    """
+    runs = []
+    seen_piece: dict[int, int] = {}
+    for le in loop.edges:
+        if le.edge is None:
+            raise FaceError(f"{loop.name}: a face without edges cannot join a shell")
+        g = emap.FindIndex(le.edge) - 1
+        forward = le.edge.Orientation() != TopAbs_REVERSED
+        k = edges[g].segments
+        if g in pieces:
+            q = seen_piece.get(g, 0)
+            seen_piece[g] = q + 1
+            runs.append((g, [q if forward else k - 1 - q], forward))
+        else:
+            order = list(range(k)) if forward else list(range(k - 1, -1, -1))
+            runs.append((g, order, forward))
+    return runs
+
+
+def _grid_sides(layout: GridLayout, flipped: bool) -> dict[str, tuple[int, bool]]:
+    """For each block side: the layout side it is and whether it runs against it.
+
+    The layout's sides run around the loop: 0 along j = 0 (i increasing), 1 along
+    i = ni - 1 (j increasing), 2 back along j = nj - 1, 3 back along i = 0; a flipped
+    background has j reversed.
+    """
+    if not flipped:
+        return {"jmin": (0, False), "imax": (1, False), "jmax": (2, True), "imin": (3, True)}
+    return {"jmin": (2, True), "imax": (1, True), "jmax": (0, False), "imin": (3, False)}
+
+
+def grid_shell(
+    faces: Sequence[Any],
+    names: Sequence[str] | None = None,
+    *,
+    spacing: float,
+    cluster: Mapping[int, float] | None = None,
+    background: tuple[int, int] | None = None,
+    **generate_options: Any,
+) -> ShellGrid:
+    """Grid faces conformally: one block per face, identical points on shared edges.
+
+    Parameters
+    ----------
+    faces : sequence of cadquery.Face or TopoDS_Face
+        The faces (e.g. of a solid or a whole file); edges they share are found with
+        ``IsSame``.
+    names : sequence of str, optional
+        Block names (default ``face0``, ``face1``, ...).
+    spacing : float
+        Target point spacing along the edges, in model units: each edge segment gets
+        ``ceil(length / spacing)`` intervals, raised where a block's opposite sides
+        need equal counts.
+    cluster : mapping of int to float, optional
+        Edge index (the order of :attr:`ShellGrid.edge_points`, i.e. the faces'
+        edges as ``TopExp.MapShapes`` meets them) -> first spacing: the edges that
+        meet the chosen edge's vertices are clustered toward them by a
+        :class:`~nurbsgrid.distribution.Tanh` with that first interval.
+    background : (ni, nj) int, optional
+        Background samples per face (default: about twice the block's points, 41 to
+        301 a direction).
+    **generate_options
+        Options of :func:`nurbsgrid.generate` (``space``, ``interpolation``,
+        ``exact``, ...); ``distribution`` is set here.
+
+    Returns
+    -------
+    ShellGrid
+
+    Raises
+    ------
+    FaceError
+        A face cannot be gridded (the message names it), or the counts cannot be
+        made equal on opposite sides (naming the faces and edges).
+    InputError
+        A bad spacing, cluster or option.
+    """
+    if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing > 0):
+        raise InputError(f"spacing must be a positive length; got {spacing!r}")
+    if "distribution" in generate_options:
+        raise InputError("grid_shell sets the distributions itself; do not pass distribution=")
+    topo = [as_topods_face(f) for f in faces]
+    names = list(names) if names is not None else [f"face{k}" for k in range(len(topo))]
+    emap = TopTools_IndexedMapOfShape()
+    for f in topo:
+        TopExp.MapShapes_s(f, TopAbs_EDGE, emap)
+    edges = [_make_edge(emap.FindKey(k)) for k in range(1, emap.Extent() + 1)]
+    cluster = dict(cluster or {})
+    for g, h in cluster.items():
+        if not (0 <= int(g) < len(edges)) or not h > 0:
+            raise InputError(f"cluster edge {g!r} (spacing {h!r}): edges are 0 to {len(edges) - 1}")
+
+    # 1. loops, caps split in four, layouts
+    loops = []
+    split: dict[int, int] = {}
+    own: list[set[int]] = []
+    for f, name in zip(topo, names, strict=True):
+        loop = face_loop(f, name=name)
+        usable = [k for k, e in enumerate(loop.edges) if not e.degenerate]
+        if len(usable) == 1 and not loop.edges[usable[0]].seam and loop.edges[usable[0]].edge is not None:
+            k = usable[0]
+            g = emap.FindIndex(loop.edges[k].edge) - 1
+            split[g] = 4
+            loop = split_loop(loop, {k: 4})
+            own.append({g})
+        else:
+            own.append(set())
+        loops.append(loop)
+    for g, k in split.items():
+        edges[g].segments = k
+    blocks: list[_Face] = []
+    for loop, mine in zip(loops, own):
+        layout = grid_layout(loop)
+        blocks.append(_Face(loop.name, loop, layout, _face_runs(loop, emap, edges, mine)))
+
+    # 2. counts
+    for e in edges:
+        n = 1 if e.degenerate else max(1, math.ceil(e.length / e.segments / spacing))
+        if e.closed and e.segments == 1 and not e.degenerate:
+            n = max(n, _CLOSED_MIN)
+        e.counts = [n] * e.segments
+    constraints = []
+    for b, face in enumerate(blocks):
+        segs = [_side_segments(face, s) for s in range(4)]
+        for a, c in ((0, 2), (1, 3)):
+            if segs[a] and segs[c]:
+                constraints.append((b, segs[a], segs[c]))
+    _propagate(constraints, edges, blocks)
+
+    # 3. points
+    points, arcs = [], []
+    for g, e in enumerate(edges):
+        curve = None if e.degenerate or e.length <= 0 else BRepAdaptor_Curve(e.edge)
+        pts, pos = [], []
+        for p in range(e.segments):
+            dist = _cluster_dist(g, p, e, edges, emap, cluster)
+            x, s = _segment_points(e, curve, p, e.counts[p], dist)
+            pts.append(x if p == 0 else x[1:])
+            pos.append(s if p == 0 else s[1:])
+        x, s = np.concatenate(pts), np.concatenate(pos)
+        x[0], x[-1] = e.first, e.last
+        points.append(x)
+        arcs.append(s)
+
+    # 4. blocks
+    grids, all_sides = [], []
+    shift = 0.0
+    edge_faces: list[list[int]] = [[] for _ in edges]
+    for b, face in enumerate(blocks):
+        for g, _, _ in face.runs:
+            edge_faces[g].append(b)
+        grid, sides, moved = _block(face, edges, points, arcs, background, generate_options)
+        grids.append(grid)
+        all_sides.append(sides)
+        shift = max(shift, moved)
+    return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift)
+
+
+def _side_segments(face: _Face, s: int) -> list[tuple[int, int]]:
+    return [(face.runs[k][0], p) for k in face.layout.sides[s].edges for p in face.runs[k][1]]
+
+
+def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
+    """Raise segment counts until opposite sides of every block have equal totals."""
+
+    def total(segs):
+        return sum(edges[g].counts[p] for g, p in segs)
+
+    for _ in range(_SWEEPS):
+        changed = None
+        for b, sa, sc in constraints:
+            na, nc = total(sa), total(sc)
+            if na == nc:
+                continue
+            low = sa if na < nc else sc
+            for _ in range(abs(na - nc)):
+                g, p = max(low, key=lambda gp: edges[gp[0]].length / edges[gp[0]].segments / edges[gp[0]].counts[gp[1]])
+                edges[g].counts[p] += 1
+            changed = (b, sa, sc)
+        if changed is None:
+            return
+        if sum(sum(e.counts) for e in edges) > 10_000_000:
+            break
+    b, sa, sc = changed
+    raise FaceError(
+        f"{blocks[b].name}: opposite sides on edges {sorted({g for g, _ in sa})} and "
+        f"{sorted({g for g, _ in sc})} cannot get equal point counts (the counts other "
+        "faces force on these edges conflict)"
+    )
+
+
+def _cluster_dist(g: int, p: int, e: _Edge, edges, emap, cluster: dict[int, float]):
+    """Tanh toward an end of segment p that is a vertex of a clustered edge, else uniform."""
+    if not cluster or e.degenerate or g in cluster:
+        return Uniform()
+    start = end = None
+    for c, h in cluster.items():
+        ce = edges[c].edge
+        vs = (TopExp.FirstVertex_s(ce), TopExp.LastVertex_s(ce))
+        if p == 0 and any(TopExp.FirstVertex_s(e.edge).IsSame(v) for v in vs):
+            start = h if start is None else min(start, h)
+        if p == e.segments - 1 and any(TopExp.LastVertex_s(e.edge).IsSame(v) for v in vs):
+            end = h if end is None else min(end, h)
+    if start is None and end is None:
+        return Uniform()
+    return Tanh(start=start, end=end)
+
+
+def _block(face: _Face, edges, points, arcs, background, options):
+    """Generate one face's block on the shared edge points; return grid, side runs, shift."""
+    layout = face.layout
+    side_pts, side_pos, side_runs = [], [], []
+    for s in range(4):
+        side = layout.sides[s]
+        x, t, runs = _layout_side(face, side, edges, points, arcs)
+        side_pts.append(x)
+        side_pos.append(t)
+        side_runs.append(runs)
+    # collapsed sides take the count of the opposite side and the corner's point
+    for s in range(4):
+        if side_pts[s] is None:
+            n = len(side_pts[(s + 2) % 4])
+            corner = side_pts[(s - 1) % 4][-1]
+            side_pts[s] = np.repeat(corner[None], n, axis=0)
+            side_pos[s] = np.linspace(0.0, 1.0, n)
+            side_runs[s] = [SideRun(-1, True, 0, n - 1, 0, 0)]
+    n_i, n_j = len(side_pts[0]), len(side_pts[1])
+    if background is None:
+        bg_shape = tuple(int(min(max(2 * n + 1, 41), 301)) for n in (n_i, n_j))
+    else:
+        bg_shape = background
+    bg, flipped = _sample_oriented(face.loop, layout, bg_shape, name=face.name)
+    mapping = _grid_sides(layout, flipped)
+    dist, lines, runs = {}, {}, {}
+    for name, (s, rev) in mapping.items():
+        x, t, r = side_pts[s], side_pos[s], side_runs[s]
+        if rev:
+            x, t = x[::-1], 1.0 - t[::-1]
+            m = len(x) - 1
+            r = [SideRun(q.edge, not q.forward, m - q.stop, m - q.start, q.last, q.first) for q in r][::-1]
+        lines[name], dist[name], runs[name] = x, Explicit(tuple(t.tolist())), tuple(r)
+    nl, nm = len(lines["jmin"]), len(lines["imin"])
+    try:
+        grid = generate(bg, (nl, nm), distribution=dist, **options)
+    except GridError as exc:
+        raise FaceError(f"{face.name}: {exc}") from None
+    pts = grid.points.copy()
+    views = {"imin": pts[0, :], "imax": pts[-1, :], "jmin": pts[:, 0], "jmax": pts[:, -1]}
+    moved = 0.0
+    for name, view in views.items():
+        moved = max(moved, float(np.abs(view - lines[name]).max()))
+        view[...] = lines[name]
+    return replace(grid, points=pts), runs, moved
+
+
+def _layout_side(face: _Face, side, edges, points, arcs):
+    """Points (n, 3), normalized arc positions (n,) and runs of a layout side, loop direction."""
+    if not side.edges:
+        return None, None, None
+    xs, ss, runs = [], [], []
+    offset, index = 0.0, 0
+    for k in side.edges:
+        g, segs, forward = face.runs[k]
+        e = edges[g]
+        bounds = np.concatenate([[0], np.cumsum(e.counts)])
+        for p in segs:
+            a, b = int(bounds[p]), int(bounds[p + 1])
+            x, s = points[g][a:b + 1], arcs[g][a:b + 1]
+            if forward:
+                pos = s - s[0]
+                first, last = a, b
+            else:
+                x, pos = x[::-1], s[-1] - s[::-1]
+                first, last = b, a
+            start = index
+            if xs:
+                x, pos = x[1:], pos[1:]
+            else:
+                start = 0
+            xs.append(x)
+            ss.append(pos + offset)
+            offset += float(s[-1] - s[0])
+            index = start + (b - a)
+            runs.append(SideRun(g, forward, start, index, first, last))
+    x, t = np.concatenate(xs), np.concatenate(ss)
+    if offset > 0:
+        t = t / offset
+        if not np.all(np.diff(t) > 0):
+            raise FaceError(f"{face.name}: a side mixes collapsed and open edges; it cannot be distributed")
+    else:
+        t = np.linspace(0.0, 1.0, len(x))
+    return x, t, runs
+
+
+def edge_mismatch(shell: ShellGrid) -> float:
+    """Largest distance between a block's side points and its edges' shared points.
+
+    Every block side is compared with the points of the edges it runs over, so two
+    blocks on one edge agree to at most twice this (0 when they are identical).
+
+    Returns
+    -------
+    float
+    """
+    worst = 0.0
+    for grid, sides in zip(shell.grids, shell.sides):
+        p = grid.points
+        lines = {"imin": p[0, :], "imax": p[-1, :], "jmin": p[:, 0], "jmax": p[:, -1]}
+        for name, runs in sides.items():
+            for r in runs:
+                if r.edge < 0:
+                    continue
+                ref = shell.edge_points[r.edge]
+                step = 1 if r.last >= r.first else -1
+                want = ref[r.first:r.last + step if r.last + step >= 0 else None:step]
+                got = lines[name][r.start:r.stop + 1]
+                worst = max(worst, float(np.abs(got - want).max()))
+    return worst
