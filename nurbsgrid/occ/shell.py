@@ -37,7 +37,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.TopoDS import TopoDS
@@ -60,6 +60,8 @@ _TABLE = 257
 _SWEEPS = 10000
 # Fewest intervals on a closed edge that is not split.
 _CLOSED_MIN = 4
+# An edge shorter than this fraction of the longest is a sliver: it may get no interval.
+_TINY = 1e-6
 
 
 # -- results ---------------------------------------------------------------------------
@@ -140,6 +142,7 @@ class _Edge:
     arcs: np.ndarray | None = None  # cumulative 3-D arc length at params
     segments: int = 1
     counts: list[int] | None = None
+    tiny: bool = False
 
 
 def _curve_values(curve, params: np.ndarray) -> np.ndarray:
@@ -152,7 +155,7 @@ def _curve_values(curve, params: np.ndarray) -> np.ndarray:
 
 
 def _pnt(vertex) -> np.ndarray:
-    p = BRep_Tool.Pnt_s(vertex)
+    p = BRep_Tool.Pnt_s(TopoDS.Vertex_s(vertex))
     return np.array([p.X(), p.Y(), p.Z()])
 
 
@@ -179,10 +182,12 @@ def _make_edge(edge) -> _Edge:
 
 def _segment_points(e: _Edge, curve, p: int, n: int, dist) -> tuple[np.ndarray, np.ndarray]:
     """Points (n+1, 3) and their arc positions (n+1,) of segment p with n intervals."""
-    if e.degenerate or e.length <= 0.0:
-        return np.repeat(e.first[None], n + 1, axis=0), np.zeros(n + 1)
     a = e.length * p / e.segments
     b = e.length * (p + 1) / e.segments
+    if e.degenerate or e.length <= 0.0:
+        return np.repeat(e.first[None], n + 1, axis=0), np.zeros(n + 1)
+    if n == 0:
+        return e.first[None].copy(), np.array([a])
     s = a + (b - a) * dist(n + 1, b - a)
     params = np.interp(s, e.arcs, e.params)
     pts = _curve_values(curve, params)
@@ -291,7 +296,14 @@ def grid_shell(
     emap = TopTools_IndexedMapOfShape()
     for f in topo:
         TopExp.MapShapes_s(f, TopAbs_EDGE, emap)
+    vmap = TopTools_IndexedMapOfShape()
+    for f in topo:
+        TopExp.MapShapes_s(f, TopAbs_VERTEX, vmap)
+    vertex_points = np.array([_pnt(vmap.FindKey(k)) for k in range(1, vmap.Extent() + 1)]).reshape(-1, 3)
     edges = [_make_edge(emap.FindKey(k)) for k in range(1, emap.Extent() + 1)]
+
+    def vertex_index(v) -> int:
+        return vmap.FindIndex(v) - 1
     cluster = dict(cluster or {})
     for g, h in cluster.items():
         if not (0 <= int(g) < len(edges)) or not h > 0:
@@ -321,8 +333,15 @@ def grid_shell(
         blocks.append(_Face(loop.name, loop, layout, _face_runs(loop, emap, edges, mine)))
 
     # 2. counts
+    size = max((e.length for e in edges), default=0.0)
     for e in edges:
-        n = 1 if e.degenerate else max(1, math.ceil(e.length / e.segments / spacing))
+        tol = 10.0 * BRep_Tool.Tolerance_s(e.edge)
+        e.tiny = not e.degenerate and e.length <= max(_TINY * size, tol)
+        if e.degenerate or e.tiny:
+            # a pole or a sliver edge: no interval unless a block side is only that
+            n = 0
+        else:
+            n = max(1, math.ceil(e.length / e.segments / spacing))
         if e.closed and e.segments == 1 and not e.degenerate:
             n = max(n, _CLOSED_MIN)
         e.counts = [n] * e.segments
@@ -333,6 +352,7 @@ def grid_shell(
             if segs[a] and segs[c]:
                 constraints.append((b, segs[a], segs[c]))
     _propagate(constraints, edges, blocks)
+    _weld(edges, vertex_index, vertex_points)
 
     # 3. points
     points, arcs = [], []
@@ -356,7 +376,7 @@ def grid_shell(
     for b, face in enumerate(blocks):
         for g, _, _ in face.runs:
             edge_faces[g].append(b)
-        grid, sides, moved = _block(face, edges, points, arcs, background, generate_options)
+        grid, sides, moved = _block(face, edges, points, arcs, spacing, background, generate_options)
         grids.append(grid)
         all_sides.append(sides)
         shift = max(shift, moved)
@@ -368,11 +388,18 @@ def _side_segments(face: _Face, s: int) -> list[tuple[int, int]]:
 
 
 def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
-    """Raise segment counts until opposite sides of every block have equal totals."""
+    """Raise segment counts until opposite sides of every block have equal totals.
+
+    A greedy fixed point first (the smaller side's coarsest segment is raised); if it
+    runs away, the least total count that satisfies every block, as an integer
+    program (``scipy.optimize.milp``).
+    """
 
     def total(segs):
         return sum(edges[g].counts[p] for g, p in segs)
 
+    start = [list(e.counts) for e in edges]
+    changed = None
     for _ in range(_SWEEPS):
         changed = None
         for b, sa, sc in constraints:
@@ -381,13 +408,17 @@ def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
                 continue
             low = sa if na < nc else sc
             for _ in range(abs(na - nc)):
-                g, p = max(low, key=lambda gp: edges[gp[0]].length / edges[gp[0]].segments / edges[gp[0]].counts[gp[1]])
+                g, p = max(low, key=lambda gp: edges[gp[0]].length / edges[gp[0]].segments / (edges[gp[0]].counts[gp[1]] + 1))
                 edges[g].counts[p] += 1
             changed = (b, sa, sc)
         if changed is None:
             return
-        if sum(sum(e.counts) for e in edges) > 10_000_000:
+        if sum(sum(e.counts) for e in edges) > 100 * max(1, sum(map(sum, start))):
             break
+    for e, c in zip(edges, start):
+        e.counts = list(c)
+    if _solve_counts(constraints, edges):
+        return
     b, sa, sc = changed
     raise FaceError(
         f"{blocks[b].name}: opposite sides on edges {sorted({g for g, _ in sa})} and "
@@ -396,9 +427,62 @@ def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
     )
 
 
+def _solve_counts(constraints, edges: list[_Edge]) -> bool:
+    """Least counts >= the current ones meeting every constraint; False if there are none."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import lil_matrix
+
+    index = {}
+    for g, e in enumerate(edges):
+        for p in range(e.segments):
+            index[(g, p)] = len(index)
+    a = lil_matrix((len(constraints), len(index)))
+    for row, (_, sa, sc) in enumerate(constraints):
+        for gp in sa:
+            a[row, index[gp]] += 1.0
+        for gp in sc:
+            a[row, index[gp]] -= 1.0
+    low = np.array([edges[g].counts[p] for (g, p) in index], dtype=float)
+    weight = np.array([1.0 / max(edges[g].length, 1e-300) for (g, p) in index])
+    weight = weight / weight.max() + 1e-3
+    res = milp(
+        weight,
+        constraints=LinearConstraint(a.tocsr(), 0.0, 0.0),
+        integrality=np.ones(len(index)),
+        bounds=Bounds(low, low * 100 + 100),
+    )
+    if res.x is None:
+        return False
+    for (g, p), k in index.items():
+        edges[g].counts[p] = int(round(res.x[k]))
+    return True
+
+
+def _weld(edges: list[_Edge], vertex_index, vertex_points: np.ndarray) -> None:
+    """Vertex points of the edges; the two ends of an edge left without intervals are one."""
+    parent = list(range(len(vertex_points)))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    ends = []
+    for e in edges:
+        a = vertex_index(TopExp.FirstVertex_s(e.edge))
+        b = vertex_index(TopExp.LastVertex_s(e.edge))
+        ends.append((a, b))
+        if sum(e.counts) == 0:
+            parent[find(b)] = find(a)
+    for e, (a, b) in zip(edges, ends):
+        e.first = vertex_points[find(a)]
+        e.last = vertex_points[find(b)]
+
+
 def _cluster_dist(g: int, p: int, e: _Edge, edges, emap, cluster: dict[int, float]):
     """Tanh toward an end of segment p that is a vertex of a clustered edge, else uniform."""
-    if not cluster or e.degenerate or g in cluster:
+    if not cluster or e.degenerate or g in cluster or min(e.counts) < 2:
         return Uniform()
     start = end = None
     for c, h in cluster.items():
@@ -413,7 +497,7 @@ def _cluster_dist(g: int, p: int, e: _Edge, edges, emap, cluster: dict[int, floa
     return Tanh(start=start, end=end)
 
 
-def _block(face: _Face, edges, points, arcs, background, options):
+def _block(face: _Face, edges, points, arcs, spacing, background, options):
     """Generate one face's block on the shared edge points; return grid, side runs, shift."""
     layout = face.layout
     side_pts, side_pos, side_runs = [], [], []
@@ -426,7 +510,13 @@ def _block(face: _Face, edges, points, arcs, background, options):
     # collapsed sides take the count of the opposite side and the corner's point
     for s in range(4):
         if side_pts[s] is None:
-            n = len(side_pts[(s + 2) % 4])
+            if side_pts[(s + 2) % 4] is not None:
+                n = len(side_pts[(s + 2) % 4])
+            else:
+                # both poles: as many points as the width between the open sides needs
+                a, b = side_pts[(s + 1) % 4], side_pts[(s + 3) % 4]
+                width = float(np.linalg.norm(a[len(a) // 2] - b[len(b) // 2]))
+                n = max(3, math.ceil(width / spacing) + 1)
             corner = side_pts[(s - 1) % 4][-1]
             side_pts[s] = np.repeat(corner[None], n, axis=0)
             side_pos[s] = np.linspace(0.0, 1.0, n)
