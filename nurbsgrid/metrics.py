@@ -14,7 +14,9 @@ import numpy as np
 
 from . import _validate
 
-__all__ = ["Quality", "quality"]
+__all__ = ["Quality", "quality", "FOLD_COSINE"]
+
+FOLD_COSINE = -0.5  # cells whose normals turn by more than 120 degrees are folded
 
 
 @dataclass(frozen=True)
@@ -33,8 +35,8 @@ class Quality:
     area_ratio : float
         Largest over smallest cell area.
     folded : int
-        Cells whose normal points against the normal of a neighbour across one of
-        their sides (a fold, or a crease sharper than a right angle).
+        Cells whose normal is turned by more than 120 degrees from the normal of a
+        neighbour across one of their sides: the grid folds there.
     degenerate : int
         Cells with a side of zero length.
     distance_max, distance_mean : float or None
@@ -115,9 +117,11 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(area[..., None] > 0, normal / (2.0 * area[..., None]), 0.0)
     # a fold: two cells across a common side whose normals point against each other
+    # (turned by more than 120 degrees: a fold turns them by about 180, whereas a
+    # coarse grid on a round leading edge may turn them by 90 or a little more)
     flip = np.zeros(unit.shape[:2], bool)
-    across_i = np.einsum("...k,...k->...", unit[1:], unit[:-1]) < 0
-    across_j = np.einsum("...k,...k->...", unit[:, 1:], unit[:, :-1]) < 0
+    across_i = np.einsum("...k,...k->...", unit[1:], unit[:-1]) < FOLD_COSINE
+    across_j = np.einsum("...k,...k->...", unit[:, 1:], unit[:, :-1]) < FOLD_COSINE
     flip[1:] |= across_i
     flip[:-1] |= across_i
     flip[:, 1:] |= across_j

@@ -408,7 +408,8 @@ def test_mesh_the_models(model, tmp_path, capsys):
     import nurbsgrid as ng
 
     out = tmp_path / f"{model.stem}.x"
-    code, _, err = run(["mesh", model, "-o", out, "--shape", "9x9", "--background", "31x31"], capsys)
+    # 33 points around the closed wing's sections, a background that resolves its edges
+    code, _, err = run(["mesh", model, "-o", out, "--shape", "33x9", "--background", "61x61"], capsys)
     assert code == 0, err
     assert len(ng.read_plot3d(out)) >= 1
 

@@ -13,7 +13,7 @@ from OCP.BRep import BRep_Tool
 from nurbsgrid.errors import FaceError
 from nurbsgrid.occ.sample import sample_face
 from nurbsgrid.occ.topology import face_loop
-from occ_helpers import corpus_files
+from occ_helpers import corpus_file, corpus_files
 from sample_helpers import corpus_faces, edge_distance, interior_inside, max_edge_tolerance, outward_fraction
 
 pytestmark = pytest.mark.corpus
@@ -112,3 +112,51 @@ def test_every_corpus_face_is_sampled_or_skipped_with_a_specific_reason(file, ca
     assert sampled + sum(reasons.values()) == len(faces)
     assert sampled >= SAMPLED.get(file, 0), f"{file}: {sampled} sampled, {SAMPLED[file]} before"
     assert elapsed < 20.0
+
+
+# Faces gridded per file (41 x 41 background, 21 x 21 grid, exact surface) when this
+# test was written: fewer is a regression.
+GRIDDED = {
+    "afem/777-200LR.stp": 67,
+    "afem/777-200LR_Onshape.step": 51,
+    "afem/777-200LR_nosplit.stp": 7,
+    "afem/simple_wing.stp": 7,
+    "afem/supersonic.stp": 210,
+    "afem/uniform_wing.stp": 7,
+    "build123d/M6-1x12-countersunk-screw.step": 22,
+    "occt/linkrods.step": 31,
+    "tmr/ucrm_final_surface.igs": 11,
+}
+GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds, turning by more than 120 degrees between neighbouring cells \(\d+ of \d+ cells\); ")
+
+
+@pytest.mark.parametrize("key", FILES or [None])
+def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipped_with_a_reason(key):
+    from nurbsgrid.metrics import quality
+    from nurbsgrid.occ.mesh import mesh_cad
+    from nurbsgrid.occ.read import read_cad
+
+    if key is None:
+        pytest.skip("no CAD corpus: set NURBSGRID_CORPUS or put it at ../shared/corpus")
+    path = corpus_file(key)
+    t = time.perf_counter()
+    model = read_cad(path)
+    result = mesh_cad(path, (21, 21), background=(41, 41), exact=True)
+    assert len(result.grids) + len(result.skipped) == len(model)
+    for grid, k in zip(result.grids, result.indices):
+        assert grid.name == model.names[k]
+        assert quality(grid.points).folded == 0, grid.name
+        assert np.isfinite(grid.points).all()
+    kinds = Counter()
+    for k, reason in result.skipped:
+        name = model.names[k]
+        assert reason.startswith(f"{name}: "), reason
+        body = reason[len(name) + 2 :]
+        kind = [key_ for key_, pattern in GRID_REASONS.items() if re.match(pattern, body)]
+        assert kind, f"face {k}: unexpected reason {reason!r}"
+        kinds[kind[0]] += 1
+    assert len(result.grids) >= GRIDDED.get(key, 0), (key, len(result.grids))
+    print(
+        f"\n{key}: {len(model)} faces, {len(result.grids)} gridded, {len(result.skipped)} skipped "
+        f"({', '.join(f'{n} {k}' for k, n in kinds.most_common()) or 'none'}) in {time.perf_counter() - t:.1f} s"
+    )

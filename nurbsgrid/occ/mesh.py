@@ -10,7 +10,8 @@ from typing import Any
 
 from .. import _validate
 from ..edges import EDGE_MEASURES, side_distributions
-from ..errors import GridError, InputError, OptionError
+from ..errors import FaceError, GridError, InputError, OptionError
+from ..metrics import quality
 from ..pipeline import generate
 from ..grid import SurfaceGrid
 from ..parameter_space import SPACES
@@ -148,7 +149,9 @@ def grid_faces(
     for n, (face, name) in enumerate(zip(faces, names, strict=True)):
         try:
             bg = sample_face(face, background, name=name)
-            grids.append(generate(bg, shape, **generate_options))
+            grid = generate(bg, shape, **generate_options)
+            _check_unfolded(grid, bg)
+            grids.append(grid)
             indices.append(n)
         except GridError as exc:
             skipped.append((n, _reason(name, str(exc))))
@@ -160,6 +163,26 @@ def grid_faces(
         if progress is not None:
             progress(n + 1, total)
     return grids, skipped, indices
+
+
+def _check_unfolded(grid: SurfaceGrid, bg: Any) -> None:
+    """Refuse a grid that folds (see :class:`nurbsgrid.Quality`), saying whether its
+    background does too."""
+    folded = quality(grid.points).folded
+    if not folded:
+        return
+    cells = (grid.shape[0] - 1) * (grid.shape[1] - 1)
+    surface = quality(bg.points).folded
+    why = (
+        f"so does its {bg.shape[0]}x{bg.shape[1]} background ({surface} cells): the surface "
+        "doubles back on itself, or the background is too coarse for its curvature"
+        if surface
+        else "a finer grid or background may help"
+    )
+    raise FaceError(
+        f"its {grid.shape[0]}x{grid.shape[1]} grid folds, turning by more than 120 degrees "
+        f"between neighbouring cells ({folded} of {cells} cells); {why}"
+    )
 
 
 def check_options(
