@@ -11,7 +11,9 @@ normal is the grid normal. A quad is split into the triangles (i, j), (i+1, j),
 (i+1, j+1) and (i, j), (i+1, j+1), (i, j+1); a triangle with two coincident corners
 (at a pole, where a grid side collapses to a point) has no area and no normal and is
 left out (quads are kept as they are). Blocks are concatenated, each with its own points: shared edges are not
-merged.
+merged — unless ``merge=True``: then points that are bitwise equal (as the shared edges
+of :func:`nurbsgrid.occ.shell.grid_shell` are) become one, so that a conformal shell
+is one watertight mesh; a quad with two equal corners becomes a triangle.
 
 Precision: STL (binary) and GLB store 4-byte floats by their specifications; the
 other formats keep doubles.
@@ -28,7 +30,7 @@ from .._validate import option
 from ..errors import FormatError
 from ._base import Block, format_values, register, require
 
-__all__ = ["quads", "triangles"]
+__all__ = ["quads", "triangles", "merged_triangles", "merged_quads"]
 
 
 def _block_quads(ni: int, nj: int) -> np.ndarray:
@@ -88,13 +90,62 @@ def triangles(blocks: list[Block]) -> tuple[np.ndarray, np.ndarray]:
     return points, np.concatenate(faces)
 
 
+def _merge_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unique points (k, 3), the new index of each old point (n,), first old index (k,)."""
+    unique, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+    return unique, inverse.reshape(-1), first
+
+
+def merged_triangles(blocks: list[Block]) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles of all blocks on merged points (bitwise-equal points are one).
+
+    Returns
+    -------
+    points : (k, 3) float64
+    faces : (m, 3) int64
+        Triangles with three distinct corners.
+    """
+    points, faces = triangles(blocks)
+    unique, inverse, _ = _merge_points(points)
+    faces = inverse[faces]
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    return unique, faces[keep]
+
+
+def merged_quads(blocks: list[Block]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The cells of all blocks on merged points: quads, and triangles where a quad collapses.
+
+    Returns
+    -------
+    points : (k, 3) float64
+    quads : (m, 4) int64
+    quad_block : (m,) int32
+        Block number (1, 2, ...) of each quad.
+    tris : (t, 3) int64
+        Quads with two equal corners (at poles), as triangles.
+    tri_block : (t,) int32
+    """
+    points, cells = quads(blocks)
+    unique, inverse, _ = _merge_points(points)
+    q = inverse[np.concatenate(cells)]
+    block = np.concatenate([np.full(len(c), k + 1, dtype=np.int32) for k, c in enumerate(cells)])
+    nxt = np.roll(q, -1, axis=1)
+    same = q == nxt  # corner k equals corner k + 1
+    distinct = 4 - same.sum(axis=1)
+    full = distinct == 4
+    tri = (distinct == 3) & (same.sum(axis=1) == 1)
+    # drop the repeated corner of each collapsed quad, keeping the order
+    t = q[tri][~same[tri]].reshape(-1, 3)
+    return unique, q[full], block[full], t, block[tri]
+
+
 # --------------------------------------------------------------------------- triangles
 
 
 def _export_trimesh(path: str | os.PathLike, blocks: list[Block], file_type: str,
-                    what: str, **options) -> None:
+                    what: str, merge: bool = False, **options) -> None:
     trimesh = require("trimesh", what)
-    points, faces = triangles(blocks)
+    points, faces = merged_triangles(blocks) if merge else triangles(blocks)
     mesh = trimesh.Trimesh(vertices=points, faces=faces, process=False, validate=False)
     try:
         mesh.export(file_obj=str(path), file_type=file_type, **options)
@@ -107,6 +158,7 @@ def write_stl(
     blocks: list[Block],
     *,
     encoding: Literal["binary", "ascii"] = "binary",
+    merge: bool = False,
 ) -> None:
     """Write the triangles of the blocks as STL.
 
@@ -114,26 +166,28 @@ def write_stl(
     ----------
     encoding : {"binary", "ascii"}
         Binary STL stores 4-byte floats; ASCII STL keeps every digit of a double.
+    merge : bool
+        One mesh on merged points (see the module notes).
     """
     option("encoding", encoding, ("binary", "ascii"))
     file_type = "stl" if encoding == "binary" else "stl_ascii"
-    _export_trimesh(path, blocks, file_type, "STL")
+    _export_trimesh(path, blocks, file_type, "STL", merge=_flag(merge))
 
 
-def write_obj(path: str | os.PathLike, blocks: list[Block]) -> None:
-    """Write the triangles of the blocks as Wavefront OBJ (17 decimals)."""
-    _export_trimesh(path, blocks, "obj", "OBJ", digits=17, include_texture=False,
+def write_obj(path: str | os.PathLike, blocks: list[Block], *, merge: bool = False) -> None:
+    """Write the triangles of the blocks as Wavefront OBJ (17 decimals); ``merge`` as for STL."""
+    _export_trimesh(path, blocks, "obj", "OBJ", merge=_flag(merge), digits=17, include_texture=False,
                     include_normals=False)
 
 
-def write_off(path: str | os.PathLike, blocks: list[Block]) -> None:
-    """Write the triangles of the blocks as OFF (17 decimals)."""
-    _export_trimesh(path, blocks, "off", "OFF", digits=17)
+def write_off(path: str | os.PathLike, blocks: list[Block], *, merge: bool = False) -> None:
+    """Write the triangles of the blocks as OFF (17 decimals); ``merge`` as for STL."""
+    _export_trimesh(path, blocks, "off", "OFF", merge=_flag(merge), digits=17)
 
 
-def write_glb(path: str | os.PathLike, blocks: list[Block]) -> None:
-    """Write the triangles of the blocks as binary glTF (GLB: 4-byte floats)."""
-    _export_trimesh(path, blocks, "glb", "GLB")
+def write_glb(path: str | os.PathLike, blocks: list[Block], *, merge: bool = False) -> None:
+    """Write the triangles of the blocks as binary glTF (GLB: 4-byte floats); ``merge`` as for STL."""
+    _export_trimesh(path, blocks, "glb", "GLB", merge=_flag(merge))
 
 
 def write_ply(
@@ -141,6 +195,7 @@ def write_ply(
     blocks: list[Block],
     *,
     encoding: Literal["binary", "ascii"] = "binary",
+    merge: bool = False,
 ) -> None:
     """Write the triangles of the blocks as PLY with double-precision vertices.
 
@@ -148,9 +203,11 @@ def write_ply(
     ----------
     encoding : {"binary", "ascii"}
         ``binary_little_endian`` or ``ascii``.
+    merge : bool
+        One mesh on merged points (see the module notes).
     """
     option("encoding", encoding, ("binary", "ascii"))
-    points, faces = triangles(blocks)
+    points, faces = merged_triangles(blocks) if _flag(merge) else triangles(blocks)
     header = (
         "ply\n"
         f"format {'binary_little_endian' if encoding == 'binary' else 'ascii'} 1.0\n"
@@ -180,20 +237,29 @@ def write_ply(
 
 
 def _write_meshio(path: str | os.PathLike, blocks: list[Block], file_format: str,
-                  what: str, **options) -> None:
+                  what: str, merge: bool = False, **options) -> None:
     """Write the quads of the blocks with meshio; Gmsh tags when ``file_format`` is gmsh."""
     meshio = require("meshio", what)
-    points, cells = quads(blocks)
     cell_data: dict[str, list[np.ndarray]] = {}
     point_data: dict[str, np.ndarray] = {}
     field_data: dict[str, np.ndarray] = {}
-    ids = [np.full(len(c), k + 1, dtype=np.int32) for k, c in enumerate(cells)]
+    if merge:
+        points, q, qb, t, tb = merged_quads(blocks)
+        kinds = [("quad", q)] + ([("triangle", t)] if len(t) else [])
+        ids = [qb] + ([tb] if len(t) else [])
+    else:
+        points, cells = quads(blocks)
+        kinds = [("quad", c) for c in cells]
+        ids = [np.full(len(c), k + 1, dtype=np.int32) for k, c in enumerate(cells)]
     if file_format == "gmsh":
         # Gmsh: block k is surface entity k and physical surface k, named after it.
         cell_data["gmsh:physical"] = ids
         cell_data["gmsh:geometrical"] = ids
         sizes = [b.points.shape[0] * b.points.shape[1] for b in blocks]
         entity = np.repeat(np.arange(1, len(blocks) + 1), sizes)
+        if merge:
+            # a merged point belongs to the first block that has it
+            entity = entity[_merge_points(quads(blocks)[0])[2]]
         point_data["gmsh:dim_tags"] = np.column_stack([np.full_like(entity, 2), entity])
         # $PhysicalNames quotes each name: a quote inside would end it.
         field_data = {b.name.replace('"', "'"): np.array([k + 1, 2])
@@ -202,7 +268,7 @@ def _write_meshio(path: str | os.PathLike, blocks: list[Block], file_format: str
         cell_data["block"] = ids
     mesh = meshio.Mesh(
         points,
-        [("quad", c) for c in cells],
+        kinds,
         point_data=point_data,
         cell_data=cell_data,
         field_data=field_data,
@@ -213,13 +279,14 @@ def _write_meshio(path: str | os.PathLike, blocks: list[Block], file_format: str
         raise FormatError(f"meshio could not write {what}: {exc}") from exc
 
 
-def write_vtu(path: str | os.PathLike, blocks: list[Block]) -> None:
+def write_vtu(path: str | os.PathLike, blocks: list[Block], *, merge: bool = False) -> None:
     """Write the quads of the blocks as a VTK XML UnstructuredGrid (zlib binary).
 
     Each cell carries a ``block`` number (1, 2, ...). There is no ASCII option:
-    meshio writes ASCII VTU with 12 significant digits only.
+    meshio writes ASCII VTU with 12 significant digits only. ``merge``: one mesh on
+    merged points, quads collapsed at poles written as triangles.
     """
-    _write_meshio(path, blocks, "vtu", "VTU", binary=True)
+    _write_meshio(path, blocks, "vtu", "VTU", merge=_flag(merge), binary=True)
 
 
 def write_msh(
@@ -227,6 +294,7 @@ def write_msh(
     blocks: list[Block],
     *,
     encoding: Literal["binary", "ascii"] = "binary",
+    merge: bool = False,
 ) -> None:
     """Write the quads of the blocks as a Gmsh 4.1 mesh.
 
@@ -237,9 +305,11 @@ def write_msh(
     ----------
     encoding : {"binary", "ascii"}
         meshio writes ASCII about ten times slower.
+    merge : bool
+        One mesh on merged points, as for VTU.
     """
     option("encoding", encoding, ("binary", "ascii"))
-    _write_meshio(path, blocks, "gmsh", "Gmsh .msh", binary=encoding == "binary")
+    _write_meshio(path, blocks, "gmsh", "Gmsh .msh", merge=_flag(merge), binary=encoding == "binary")
 
 
 def write_su2(path: str | os.PathLike, blocks: list[Block]) -> None:
@@ -269,6 +339,12 @@ def write_su2(path: str | os.PathLike, blocks: list[Block]) -> None:
         f.write(f"NPOIN= {len(points)}\n")
         f.writelines(format_values(indexed, "%.17g", 4))
         f.write("NMARK= 0\n")
+
+
+def _flag(merge) -> bool:
+    if not isinstance(merge, (bool, np.bool_)):
+        raise FormatError(f"merge must be True or False; got {merge!r}")
+    return bool(merge)
 
 
 register("stl", (".stl",), write_stl)
