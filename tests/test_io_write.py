@@ -88,8 +88,8 @@ def test_unknown_option_names_itself_and_the_allowed_ones(tmp_path, blocks):
 
 
 def test_format_without_options_says_so(tmp_path, blocks):
-    with pytest.raises(ng.OptionError, match="obj takes no option 'precision'; its options: none"):
-        ng.write(tmp_path / "grid.obj", blocks, precision="single")
+    with pytest.raises(ng.OptionError, match="su2 takes no option 'precision'; its options: none"):
+        ng.write(tmp_path / "grid.su2", blocks, precision="single")
 
 
 # --------------------------------------------------------------------------- input
