@@ -37,10 +37,10 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_VERTEX
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from OCP.TopoDS import TopoDS
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 
 from ..distribution import Explicit, Tanh, Uniform
 from ..errors import FaceError, GridError, InputError
@@ -254,9 +254,10 @@ def grid_shell(
 
     Parameters
     ----------
-    faces : sequence of cadquery.Face or TopoDS_Face
-        The faces (e.g. of a solid or a whole file); edges they share are found with
-        ``IsSame``.
+    faces : sequence of cadquery.Face or TopoDS_Face, or a shape
+        The faces (e.g. of a solid or a whole file), or a cadquery Shape / OCP
+        TopoDS_Shape whose faces are taken (``TopExp.MapShapes`` order); edges they
+        share are found with ``IsSame``.
     names : sequence of str, optional
         Block names (default ``face0``, ``face1``, ...).
     spacing : float
@@ -291,7 +292,7 @@ def grid_shell(
         raise InputError(f"spacing must be a positive length; got {spacing!r}")
     if "distribution" in generate_options:
         raise InputError("grid_shell sets the distributions itself; do not pass distribution=")
-    topo = [as_topods_face(f) for f in faces]
+    topo = [as_topods_face(f) for f in _faces_of(faces)]
     names = list(names) if names is not None else [f"face{k}" for k in range(len(topo))]
     emap = TopTools_IndexedMapOfShape()
     for f in topo:
@@ -381,6 +382,15 @@ def grid_shell(
         all_sides.append(sides)
         shift = max(shift, moved)
     return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift)
+
+
+def _faces_of(faces: Any) -> list:
+    shape = getattr(faces, "wrapped", faces)
+    if isinstance(shape, TopoDS_Shape) and not isinstance(shape, TopoDS_Face):
+        fmap = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, TopAbs_FACE, fmap)
+        return [TopoDS.Face_s(fmap.FindKey(k)) for k in range(1, fmap.Extent() + 1)]
+    return list(faces)
 
 
 def _side_segments(face: _Face, s: int) -> list[tuple[int, int]]:

@@ -1,0 +1,198 @@
+"""Conformal multi-block grids of whole solids: shared edges point for point, watertight."""
+
+from __future__ import annotations
+
+import math
+
+import cadquery as cq
+import numpy as np
+import pytest
+import trimesh
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+
+import nurbsgrid as ng
+from nurbsgrid.errors import InputError
+from nurbsgrid.io.mesh import merged_quads
+from nurbsgrid.io._base import as_blocks
+from nurbsgrid.occ.read import read_cad
+from nurbsgrid.occ.shell import edge_mismatch, grid_shell
+from occ_helpers import REPO, corpus_file
+
+
+def _volume(shape) -> float:
+    # The adaptive integration: the default one is wrong by 20% on the closed wing's
+    # caps (planes bounded by a periodic spline).
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(getattr(shape, "wrapped", shape), props, 1e-6)
+    return props.Mass()
+
+
+def _diagonal(shape) -> float:
+    return shape.BoundingBox().DiagonalLength
+
+
+def _box():
+    return cq.Workplane().box(2.0, 1.0, 0.5).val()
+
+
+def _cylinder():
+    return cq.Workplane().cylinder(2.0, 0.5).val()
+
+
+def _filleted_box():
+    return cq.Workplane().box(2.0, 1.0, 0.5).edges().fillet(0.1).val()
+
+
+def _closed_wing():
+    model = read_cad(REPO / "models" / "closed_wing.step")
+    return model.shape.Solids()[0]
+
+
+SOLIDS = {
+    "box": (_box, 0.1),
+    "cylinder": (_cylinder, 0.1),
+    "filleted_box": (_filleted_box, 0.08),
+    "closed_wing": (_closed_wing, 0.25),
+}
+
+
+def _check_watertight(shell, solid, tmp_path, ext="ply"):
+    path = tmp_path / f"shell.{ext}"
+    ng.write(path, shell.grids, merge=True)
+    mesh = trimesh.load(path, force="mesh", process=True)
+    assert mesh.is_watertight
+    assert mesh.is_winding_consistent
+    volume = _volume(solid)
+    assert mesh.volume > 0  # normals out of the solid
+    assert abs(mesh.volume / volume - 1.0) < 0.02
+    return mesh
+
+
+def _shared_edges_agree(shell) -> float:
+    """Compare the two blocks on each shared edge directly, side point against side point."""
+    worst = 0.0
+    found = {}
+    for b, (grid, sides) in enumerate(zip(shell.grids, shell.sides)):
+        p = grid.points
+        lines = {"imin": p[0, :], "imax": p[-1, :], "jmin": p[:, 0], "jmax": p[:, -1]}
+        for name, runs in sides.items():
+            for r in runs:
+                if r.edge < 0:
+                    continue
+                x = lines[name][r.start:r.stop + 1]
+                lo = min(r.first, r.last)
+                x = x if r.first <= r.last else x[::-1]
+                for other, lo2, y in found.get(r.edge, []):
+                    a0, a1 = max(lo, lo2), min(lo + len(x), lo2 + len(y))
+                    if a1 > a0:
+                        worst = max(worst, float(np.abs(x[a0 - lo:a1 - lo] - y[a0 - lo2:a1 - lo2]).max()))
+                found.setdefault(r.edge, []).append((b, lo, x))
+    shared = sum(len({b for b, _, _ in v}) >= 2 or len(v) >= 2 for v in found.values())
+    assert shared > 0
+    return worst
+
+
+@pytest.mark.parametrize("name", list(SOLIDS))
+def test_solid_is_gridded_watertight_with_its_volume(name, tmp_path):
+    make, spacing = SOLIDS[name]
+    solid = make()
+    shell = grid_shell(solid, spacing=spacing)
+    assert len(shell.grids) == len(solid.Faces())  # no face skipped
+    assert edge_mismatch(shell) == 0.0
+    assert _shared_edges_agree(shell) <= 1e-12
+    _check_watertight(shell, solid, tmp_path)
+
+
+@pytest.mark.parametrize("ext", ["stl", "obj", "glb"])
+def test_merged_triangle_formats_are_watertight(ext, tmp_path):
+    shell = grid_shell(_cylinder(), spacing=0.15)
+    _check_watertight(shell, _cylinder(), tmp_path, ext)
+
+
+@pytest.mark.parametrize("ext", ["vtu", "msh"])
+def test_merged_quads_share_points(ext, tmp_path):
+    import meshio
+
+    shell = grid_shell(_filleted_box(), spacing=0.1)
+    ng.write(tmp_path / f"shell.{ext}", shell.grids, merge=True)
+    mesh = meshio.read(tmp_path / f"shell.{ext}")
+    points, quads, _, tris, _ = merged_quads(as_blocks(shell.grids))
+    assert len(mesh.points) == len(points)
+    assert sum(len(c.data) for c in mesh.cells) == len(quads) + len(tris)
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]], tris])
+    assert trimesh.Trimesh(points, faces, process=False).is_watertight
+
+
+def test_opposite_sides_of_every_block_have_equal_counts():
+    shell = grid_shell(_filleted_box(), spacing=0.07)
+    for grid, sides in zip(shell.grids, shell.sides):
+        nl, nm = grid.shape
+        assert sides["jmin"][-1].stop == sides["jmax"][-1].stop == nl - 1
+        assert sides["imin"][-1].stop == sides["imax"][-1].stop == nm - 1
+
+
+def test_cylinder_caps_are_split_in_four_and_the_seam_closes():
+    shell = grid_shell(_cylinder(), spacing=0.1)
+    edges = [{name: tuple(r.edge for r in runs) for name, runs in s.items()} for s in shell.sides]
+    caps = [e for e in edges if len({x for v in e.values() for x in v}) == 1]
+    assert len(caps) == 2 and all(len(v) == 1 for e in caps for v in e.values())
+    (side,) = [g for g, e in zip(shell.grids, edges) if e not in caps]
+    assert np.array_equal(side.points[0], side.points[-1])
+
+
+def test_spacing_sets_the_counts():
+    coarse = grid_shell(_box(), spacing=0.25)
+    fine = grid_shell(_box(), spacing=0.1)
+    assert sorted(g.shape for g in coarse.grids)[0] == (3, 5)
+    assert sorted(g.shape for g in fine.grids)[0] == (6, 11)
+    for edge in fine.edge_points:
+        d = np.linalg.norm(np.diff(edge, axis=0), axis=1)
+        assert d.max() <= 0.1 + 1e-12
+
+
+def test_cluster_toward_an_edge():
+    solid = _box()
+    plain = grid_shell(solid, spacing=0.1)
+    lengths = [float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) for p in plain.edge_points]
+    target = int(np.argmax(lengths))
+    shell = grid_shell(solid, spacing=0.1, cluster={target: 0.005})
+    assert edge_mismatch(shell) == 0.0
+    ends = {tuple(plain.edge_points[target][0]), tuple(plain.edge_points[target][-1])}
+    clustered = 0
+    for g, pts in enumerate(shell.edge_points):
+        if g == target:
+            continue
+        d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        if tuple(pts[0]) in ends:
+            assert d[0] == pytest.approx(0.005, rel=1e-4)
+            clustered += 1
+        if tuple(pts[-1]) in ends:
+            assert d[-1] == pytest.approx(0.005, rel=1e-4)
+            clustered += 1
+    assert clustered == 4
+
+
+def test_bad_spacing_is_refused():
+    with pytest.raises(InputError, match="spacing"):
+        grid_shell(_box(), spacing=0.0)
+
+
+STEP_777 = "afem/777-200LR_Onshape.step"
+
+
+def _solids_777():
+    model = read_cad(corpus_file(STEP_777))
+    return model.shape.Solids()
+
+
+@pytest.mark.corpus
+@pytest.mark.parametrize("k", range(6))
+def test_777_components_are_watertight(k, tmp_path):
+    solids = _solids_777()
+    solid = solids[k]
+    shell = grid_shell(solid, spacing=_diagonal(solid) / 60)
+    assert len(shell.grids) == len(solid.Faces())
+    assert edge_mismatch(shell) == 0.0
+    assert _shared_edges_agree(shell) <= 1e-12 * _diagonal(solid)
+    _check_watertight(shell, solid, tmp_path)
