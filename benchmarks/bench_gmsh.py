@@ -11,7 +11,8 @@ sections with cadquery), writes it to STEP, and at each grid size times, in one 
 Each time is the median of --repeat runs. Printed: seconds, microseconds per grid
 point, the ratio to Gmsh, mean patches searched and Newton iterations per point, and
 the peak memory nurbsgrid allocated (tracemalloc: numpy arrays and Python objects).
-Then the command line: ``nurbsgrid mesh wing.step -o wing.x`` against the same library
+Then the peak resident memory of a fresh process meshing the largest grid, and the
+command line: ``nurbsgrid mesh wing.step -o wing.x`` against the same library
 call plus the interpreter's import time, and ``nurbsgrid --help``.
 
     python benchmarks/bench_gmsh.py [--repeat 3] [--sizes 201,801,2001]
@@ -131,6 +132,13 @@ def main(argv: list[str] | None = None) -> int:
                 f"{tn / tg:6.2f} {s.patches:7.2f} {s.newton:6.2f} {peak:8.0f}"
             )
 
+    n = max(int(s) for s in args.sizes.split(","))
+    rss = subprocess.run(
+        [sys.executable, "-c", _RSS.format(step=step, n=n, nb=args.background)],
+        check=True, capture_output=True, text=True,
+    ).stdout.strip()
+    print(f"peak RSS of a fresh process, {n}x{n} exact: {rss}")
+
     exe = shutil.which("nurbsgrid")
     if exe:
         n = 801
@@ -157,6 +165,16 @@ def main(argv: list[str] | None = None) -> int:
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"machine: {os.cpu_count()} cores, Python {sys.version.split()[0]}, numpy {np.__version__}")
     return 0
+
+
+_RSS = """
+import resource, nurbsgrid as ng
+face = ng.read_cad({step!r})[0]
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+ng.generate(ng.sample_face(face, shape=({nb}, {nb})), ({n}, {n}), exact=True)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(f"{{peak / 1024:.0f}} MB ({{base / 1024:.0f}} MB of it the interpreter, cadquery and the model)")
+"""
 
 
 def _wall(cmd: list[str]) -> float:
