@@ -111,6 +111,10 @@ class ShellGrid:
     boundary_shift : float
         Largest distance between a generated boundary point and the shared edge
         point that replaced it (how closely the per-face generation already agreed).
+    indices : list of int
+        The face (position in the input) of each block.
+    skipped : list of (int, str)
+        Faces left out with the reason (only with ``skip=True``).
     """
 
     grids: list[SurfaceGrid]
@@ -118,6 +122,8 @@ class ShellGrid:
     edge_points: list[np.ndarray]
     edge_faces: list[tuple[int, ...]]
     boundary_shift: float
+    indices: list[int]
+    skipped: list[tuple[int, str]]
 
     @property
     def points(self) -> int:
@@ -248,6 +254,7 @@ def grid_shell(
     spacing: float,
     cluster: Mapping[int, float] | None = None,
     background: tuple[int, int] | None = None,
+    skip: bool = False,
     **generate_options: Any,
 ) -> ShellGrid:
     """Grid faces conformally: one block per face, identical points on shared edges.
@@ -272,6 +279,9 @@ def grid_shell(
     background : (ni, nj) int, optional
         Background samples per face (default: about twice the block's points, 41 to
         301 a direction).
+    skip : bool
+        Leave out faces that cannot be gridded (listed in :attr:`ShellGrid.skipped`)
+        instead of raising; the other blocks stay conformal with each other.
     **generate_options
         Options of :func:`nurbsgrid.generate` (``space``, ``interpolation``,
         ``exact``, ...); ``distribution`` is set here.
@@ -314,8 +324,17 @@ def grid_shell(
     loops = []
     split: dict[int, int] = {}
     own: list[set[int]] = []
-    for f, name in zip(topo, names, strict=True):
-        loop = face_loop(f, name=name)
+    skipped: list[tuple[int, str]] = []
+    kept: list[int] = []
+    for n, (f, name) in enumerate(zip(topo, names, strict=True)):
+        try:
+            loop = face_loop(f, name=name)
+        except GridError as exc:
+            if not skip:
+                raise
+            skipped.append((n, str(exc)))
+            continue
+        kept.append(n)
         usable = [k for k, e in enumerate(loop.edges) if not e.degenerate]
         if len(usable) == 1 and not loop.edges[usable[0]].seam and loop.edges[usable[0]].edge is not None:
             k = usable[0]
@@ -329,8 +348,15 @@ def grid_shell(
     for g, k in split.items():
         edges[g].segments = k
     blocks: list[_Face] = []
-    for loop, mine in zip(loops, own):
-        layout = grid_layout(loop)
+    for n, loop, mine in zip(list(kept), loops, own):
+        try:
+            layout = grid_layout(loop)
+        except GridError as exc:
+            if not skip:
+                raise
+            skipped.append((n, str(exc)))
+            kept.remove(n)
+            continue
         blocks.append(_Face(loop.name, loop, layout, _face_runs(loop, emap, edges, mine)))
 
     # 2. counts
@@ -371,17 +397,26 @@ def grid_shell(
         arcs.append(s)
 
     # 4. blocks
-    grids, all_sides = [], []
+    grids, all_sides, indices = [], [], []
     shift = 0.0
     edge_faces: list[list[int]] = [[] for _ in edges]
-    for b, face in enumerate(blocks):
+    for n, face in zip(kept, blocks):
+        try:
+            grid, sides, moved = _block(face, edges, points, arcs, spacing, background, generate_options)
+        except GridError as exc:
+            if not skip:
+                raise
+            skipped.append((n, str(exc)))
+            continue
         for g, _, _ in face.runs:
-            edge_faces[g].append(b)
-        grid, sides, moved = _block(face, edges, points, arcs, spacing, background, generate_options)
+            edge_faces[g].append(len(grids))
         grids.append(grid)
         all_sides.append(sides)
+        indices.append(n)
         shift = max(shift, moved)
-    return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift)
+    return ShellGrid(
+        grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, sorted(skipped)
+    )
 
 
 def _faces_of(faces: Any) -> list:
