@@ -76,6 +76,10 @@ class BackgroundGrid:
         """(ni, nj)."""
         return self.points.shape[0], self.points.shape[1]
 
+    def __repr__(self) -> str:
+        extra = ", uv" * (self.uv is not None) + ", surface" * (self.surface is not None)
+        return f"BackgroundGrid({self.name!r}, {self.shape[0]}x{self.shape[1]}{extra}{', periodic' * self.periodic})"
+
 
 @dataclass(frozen=True)
 class SearchStats:
@@ -139,6 +143,10 @@ class SurfaceGrid:
     def shape(self) -> tuple[int, int]:
         """(nl, nm)."""
         return self.points.shape[0], self.points.shape[1]
+
+    def __repr__(self) -> str:
+        stats = f"; {self.stats}" if self.stats is not None else ""
+        return f"SurfaceGrid({self.name!r}, {self.shape[0]}x{self.shape[1]}{stats})"
 
     def quality(self) -> Quality:
         """Grid metrics; the distance to the surface is included when it is known."""

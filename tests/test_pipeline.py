@@ -244,3 +244,10 @@ def test_a_periodic_background_is_as_accurate_at_its_seam_as_elsewhere(derivativ
     interior = np.abs(np.hypot(*ng.generate(ng.BackgroundGrid(p, periodic=True), (97, 5), derivatives=derivatives).points[24:73, :, :2].transpose(2, 0, 1)) - 1).max()
     assert err[True] < err[False]
     assert err[True] <= 1.05 * interior
+
+
+def test_grids_print_as_a_short_summary_not_their_arrays():
+    bg = ng.BackgroundGrid(sphere_patch(9, 7), name="cap")
+    g = ng.generate(bg, (11, 5))
+    assert repr(bg) == "BackgroundGrid('cap', 9x7)"
+    assert repr(g).startswith("SurfaceGrid('cap', 11x5; 55 points: ") and len(repr(g)) < 200
