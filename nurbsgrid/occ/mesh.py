@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import inspect
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,6 +18,7 @@ from ..parameter_space import SPACES
 from ..patches import DERIVATIVES, INTERPOLATIONS, SCALES
 from .read import read_cad
 from .sample import sample_face
+from .shell import grid_shell
 
 __all__ = ["MeshResult", "mesh_cad", "grid_faces"]
 
@@ -39,12 +40,16 @@ class MeshResult:
         The length unit of the grids' coordinates (the file's; None for BREP).
     indices : list of int
         The face index of each grid, parallel to ``grids``.
+    shell : ShellGrid or None
+        With ``spacing=``: the conformal shell (edges, block sides on them), see
+        :func:`nurbsgrid.occ.shell.grid_shell`; None otherwise.
     """
 
     grids: list[SurfaceGrid]
     skipped: list[tuple[int, str]]
     unit: str | None
     indices: list[int] = field(default_factory=list)
+    shell: Any = field(default=None, repr=False)
 
 
 def mesh_cad(
@@ -52,8 +57,10 @@ def mesh_cad(
     shape: tuple[int, int] = (41, 41),
     faces: int | Iterable[int] | None = None,
     *,
-    background: tuple[int, int] = (101, 101),
+    background: tuple[int, int] | None = None,
     progress: Progress | None = None,
+    spacing: float | None = None,
+    cluster: Mapping[int, float] | None = None,
     **generate_options: Any,
 ) -> MeshResult:
     """Grid the faces of a STEP, IGES or BREP file.
@@ -66,10 +73,20 @@ def mesh_cad(
         Points of each CFD grid along i and j.
     faces : int, iterable of int, or None
         Face indices to grid (the order of :func:`read_cad`); None for all.
-    background : (ni, nj) int
-        Samples of each face's background grid.
+    background : (ni, nj) int, optional
+        Samples of each face's background grid (default 101 x 101; with ``spacing``,
+        about twice the block's points).
     progress : callable, optional
-        ``progress(done, total)``, called after each face.
+        ``progress(done, total)``, called after each face (with ``spacing``, once at
+        the end).
+    spacing : float, optional
+        Conformal, watertight blocks instead of a fixed ``shape``: each edge gets
+        ``ceil(length / spacing)`` intervals (model units), shared by the faces it
+        bounds, and opposite sides of each block equal counts (see
+        :func:`nurbsgrid.occ.shell.grid_shell`); ``shape`` is then not used.
+    cluster : mapping of int to float, optional
+        With ``spacing``: edge index -> first spacing, clustering the edges that meet
+        that edge toward it (tanh).
     **generate_options
         Keyword options of :func:`nurbsgrid.generate` (``space``, ``edge_measure``,
         ``distribution``, ``interpolation``, ``derivatives``, ``derivative_scale``,
@@ -95,7 +112,31 @@ def mesh_cad(
     folds, a grid point off the surface, an OpenCASCADE failure on that face) does
     not stop the others: it is listed in ``skipped`` with the reason.
     """
-    shape, background = check_options(shape, background, generate_options)
+    if spacing is not None:
+        if not isinstance(spacing, (int, float)) or isinstance(spacing, bool) or not spacing > 0:
+            raise InputError(f"spacing must be a positive length; got {spacing!r}")
+        if "distribution" in generate_options:
+            raise InputError("spacing= sets the distributions; do not pass distribution= with it")
+        check_options(shape, background or (101, 101), generate_options)
+        model = read_cad(path)
+        selected = _select(faces, len(model), path)
+        shell = grid_shell(
+            [model[k] for k in selected], [model.names[k] for k in selected],
+            spacing=float(spacing), cluster=cluster, background=background, skip=True,
+            **generate_options,
+        )  # fmt: skip
+        if progress is not None:
+            progress(len(selected), len(selected))
+        return MeshResult(
+            grids=shell.grids,
+            skipped=[(selected[n], _reason(model.names[selected[n]], r)) for n, r in shell.skipped],
+            unit=model.unit,
+            indices=[selected[n] for n in shell.indices],
+            shell=shell,
+        )
+    if cluster is not None:
+        raise InputError("cluster= needs spacing=")
+    shape, background = check_options(shape, background or (101, 101), generate_options)
     model = read_cad(path)
     selected = _select(faces, len(model), path)
     grids, skipped, indices = grid_faces(
