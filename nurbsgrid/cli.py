@@ -46,6 +46,27 @@ class _Parser(argparse.ArgumentParser):
 # --------------------------------------------------------------------------- argument types
 
 
+def _length(text: str) -> float:
+    """A positive length."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a length; got {text!r}") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"a spacing must be positive; got {text!r}")
+    return value
+
+
+def _cluster(text: str) -> tuple[int, float]:
+    """``"12:0.001"`` -> (12, 0.001)."""
+    edge, _, h = text.partition(":")
+    try:
+        k = int(edge)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected EDGE:H, e.g. 12:0.001; got {text!r}") from None
+    return k, _length(h)
+
+
 def _size(text: str) -> tuple[int, int]:
     """``"41x31"`` -> (41, 31)."""
     parts = text.lower().replace("×", "x").split("x")
@@ -100,8 +121,9 @@ def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31") -> None:
     g = p.add_argument_group("grid")
     g.add_argument("--shape", type=_size, default=_size(shape), metavar="NLxNM",
                    help=f"CFD grid points along i and j (default: {shape})")  # fmt: skip
-    g.add_argument("--background", type=_size, default=(101, 101), metavar="NIxNJ",
-                   help="background samples of each face (default: 101x101)")  # fmt: skip
+    g.add_argument("--background", type=_size, default=None, metavar="NIxNJ",
+                   help="background samples of each face (default: 101x101; with "
+                        "--spacing, about twice the block's points)")  # fmt: skip
     g.add_argument("--space", choices=SPACES, default="arclength",
                    help="parameter space the grid is made in (default: arclength)")  # fmt: skip
     g.add_argument("--edge-measure", choices=EDGE_MEASURES, default="arclength",
@@ -149,6 +171,15 @@ def build_parser() -> argparse.ArgumentParser:
     mesh.add_argument("--faces", type=_faces, metavar="LIST",
                       help="face indices to grid, e.g. 0,2-5 (default: all)")  # fmt: skip
     _grid_options(mesh)
+    c = mesh.add_argument_group("conformal blocks")
+    c.add_argument("--spacing", type=_length, metavar="H",
+                   help="target spacing along the edges, in model units: every edge gets "
+                        "its count from it, shared edges carry the same points in both "
+                        "blocks, and triangle/quad outputs are merged into one watertight "
+                        "mesh (instead of --shape)")  # fmt: skip
+    c.add_argument("--cluster", type=_cluster, action="append", metavar="EDGE:H",
+                   help="with --spacing: cluster the edges meeting edge EDGE toward it, "
+                        "first spacing H (repeatable)")  # fmt: skip
     w = mesh.add_argument_group("output")
     w.add_argument("--format", help="format name, instead of OUT's extension")
     w.add_argument("--encoding", choices=PLOT3D_ENCODINGS,
@@ -196,9 +227,17 @@ def _mesh(args: argparse.Namespace) -> int:
     check_options(find_format(out, args.format), write_options)
     _check_output_dir(out)
 
+    fmt = find_format(out, args.format)
+    if args.cluster and args.spacing is None:
+        raise ng.InputError("--cluster needs --spacing")
+    conformal: dict[str, Any] = {}
+    if args.spacing is not None:
+        conformal = {"spacing": args.spacing, "cluster": dict(args.cluster) if args.cluster else None}
+        if "merge" in fmt.options:
+            write_options["merge"] = True
     with _progress("faces") as progress:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
-                             progress=progress, **_generate_options(args))  # fmt: skip
+                             progress=progress, **conformal, **_generate_options(args))  # fmt: skip
     for index, reason in result.skipped:
         _warn(f"face {index} skipped: {reason}")
     if not result.grids:
@@ -267,7 +306,7 @@ def _plot(args: argparse.Namespace) -> int:
             f"{len(faces)} face{'s' if len(faces) != 1 else ''} (0 to {len(faces) - 1})"
         )
     name = faces.names[args.face]
-    bg = ng.sample_face(faces[args.face], args.background, name=name)
+    bg = ng.sample_face(faces[args.face], args.background or (101, 101), name=name)
     grid = ng.generate(bg, args.shape, **_generate_options(args))
     figure_face(bg, args.space, grid, out, title=f"{Path(args.input).name}, face {args.face} ({name})")
     print(f"{out}: face {args.face} ({name}), background {bg.shape[0]}x{bg.shape[1]}, "

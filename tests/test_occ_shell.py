@@ -196,3 +196,20 @@ def test_777_components_are_watertight(k, tmp_path):
     assert edge_mismatch(shell) == 0.0
     assert _shared_edges_agree(shell) <= 1e-12 * _diagonal(solid)
     _check_watertight(shell, solid, tmp_path)
+
+
+def test_mesh_cad_spacing_gives_the_conformal_shell():
+    result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.25)
+    assert not result.skipped and len(result.grids) == 3
+    assert result.shell is not None and edge_mismatch(result.shell) == 0.0
+    assert result.indices == [0, 1, 2]
+
+
+def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
+    from nurbsgrid.cli import main
+
+    out = tmp_path / "wing.stl"
+    assert main(["mesh", str(REPO / "models" / "closed_wing.step"), "-o", str(out), "--spacing", "0.25"]) == 0
+    assert trimesh.load(out).is_watertight
+    assert main(["mesh", str(REPO / "models" / "closed_wing.step"), "-o", str(out), "--cluster", "0:0.01"]) == 2
+    assert "--cluster needs --spacing" in capsys.readouterr().err
