@@ -140,11 +140,13 @@ def _newton(W, i, j, wu, wv):
     u01, v01 = W[i, j + 1, 0], W[i, j + 1, 1]
     u11, v11 = W[i + 1, j + 1, 0], W[i + 1, j + 1, 1]
     size = max(abs(u10 - u00) + abs(v10 - v00), abs(u01 - u00) + abs(v01 - v00))
-    tol = 1e-13 * size
+    # converged: the residual is at rounding level of the coordinates, or far below
+    # the patch size; the point is accepted if it is within 1e-9 of the patch size
+    tol = 1e-13 * size + 8.0 * 2.220446049250313e-16 * (abs(wu) + abs(wv))
     s = 0.5
     t = 0.5
     it = 0
-    ok = False
+    res = np.inf
     while it < 30:
         it += 1
         # derivatives of the bilinear map at (s, t)
@@ -161,9 +163,10 @@ def _newton(W, i, j, wu, wv):
         t -= (aus * fv - avs * fu) / det
         fu = (1 - s) * (1 - t) * u00 + s * (1 - t) * u10 + (1 - s) * t * u01 + s * t * u11 - wu
         fv = (1 - s) * (1 - t) * v00 + s * (1 - t) * v10 + (1 - s) * t * v01 + s * t * v11 - wv
-        if abs(fu) + abs(fv) <= tol:
-            ok = True
+        res = abs(fu) + abs(fv)
+        if res <= tol:
             break
+    ok = res <= 1e-9 * size
     # the inside test admits points 1e-10 of a side outside the patch: rounding only
     s = min(max(s, 0.0), 1.0)
     t = min(max(t, 0.0), 1.0)

@@ -251,3 +251,12 @@ def test_grids_print_as_a_short_summary_not_their_arrays():
     g = ng.generate(bg, (11, 5))
     assert repr(bg) == "BackgroundGrid('cap', 9x7)"
     assert repr(g).startswith("SurfaceGrid('cap', 11x5; 55 points: ") and len(repr(g)) < 200
+
+
+def test_fine_backgrounds_locate_every_point_whatever_the_rounding_of_large_parameters():
+    # patches of 1/400 of the space: Newton's residual stops at the rounding of
+    # u ~ 1, not at a fraction of the patch size
+    bg = ng.BackgroundGrid(sphere_patch(401, 401, cluster=1.3))
+    g = ng.generate(bg, (61, 61), interpolation="bilinear")
+    assert g.stats.failures == 0
+    assert g.stats.newton <= 3
