@@ -176,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="target spacing along the edges, in model units: every edge gets "
                         "its count from it, shared edges carry the same points in both "
                         "blocks, and triangle/quad outputs are merged into one watertight "
-                        "mesh (instead of --shape)")  # fmt: skip
+                        "mesh, CGNS files get their 1-to-1 interfaces (instead of --shape)")  # fmt: skip
     c.add_argument("--cluster", type=_cluster, action="append", metavar="EDGE:H",
                    help="with --spacing: cluster the edges meeting edge EDGE toward it, "
                         "first spacing H (repeatable)")  # fmt: skip
@@ -235,6 +235,8 @@ def _mesh(args: argparse.Namespace) -> int:
         conformal = {"spacing": args.spacing, "cluster": dict(args.cluster) if args.cluster else None}
         if "merge" in fmt.options:
             write_options["merge"] = True
+        if "connectivity" in fmt.options:
+            write_options["connectivity"] = True
     with _progress("faces") as progress:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
                              progress=progress, **conformal, **_generate_options(args))  # fmt: skip

@@ -213,3 +213,52 @@ def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
     assert trimesh.load(out).is_watertight
     assert main(["mesh", str(REPO / "models" / "closed_wing.step"), "-o", str(out), "--cluster", "0:0.01"]) == 2
     assert "--cluster needs --spacing" in capsys.readouterr().err
+
+
+def test_cgns_one_to_one_interfaces(tmp_path):
+    import shutil
+    import subprocess
+
+    import h5py
+
+    from nurbsgrid.io.connectivity import one_to_one
+
+    shell = grid_shell(_cylinder(), spacing=0.25)
+    path = tmp_path / "cylinder.cgns"
+    ng.write(path, shell.grids, connectivity=True)
+    interfaces = one_to_one([g.points for g in shell.grids])
+    # the seam twice, 4 quarter arcs of each circle on each side
+    assert len(interfaces) == 2 + 2 * 8
+    found = 0
+    with h5py.File(path, "r") as f:
+        base = f["Base"]
+        zones = [n for n, z in base.items() if isinstance(z, h5py.Group) and z.attrs["label"] == b"Zone_t"]
+
+        def xyz(zone, ij):
+            c = base[zone]["GridCoordinates"]
+            # stored as (nj, ni): Fortran (ni, nj) reversed
+            return np.array([c[f"Coordinate{a}"][" data"][ij[1] - 1, ij[0] - 1] for a in "XYZ"])
+
+        for name in zones:
+            if "ZoneGridConnectivity" not in base[name]:
+                continue
+            for link in base[name]["ZoneGridConnectivity"].values():
+                if not isinstance(link, h5py.Group):
+                    continue
+                donor = bytes(link[" data"][()]).decode()
+                begin, end = link["PointRange"][" data"][()]
+                dbegin, dend = link["PointRangeDonor"][" data"][()]
+                transform = link["Transform"][" data"][()]
+                assert link["Transform"].attrs["label"].decode() == '"int[IndexDimension]"'
+                matrix = np.zeros((2, 2), int)
+                for k, t in enumerate(transform):
+                    matrix[abs(t) - 1, k] = np.sign(t)
+                # the transform takes begin to begin and end to end, on equal points
+                assert np.array_equal(matrix @ (end - begin) + dbegin, dend)
+                assert np.array_equal(xyz(name, begin), xyz(donor, dbegin))
+                assert np.array_equal(xyz(name, end), xyz(donor, dend))
+                found += 1
+    assert found == len(interfaces)
+    if shutil.which("cgnscheck"):
+        run = subprocess.run(["cgnscheck", str(path)], capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0 and "ERROR" not in run.stdout.upper()

@@ -31,6 +31,7 @@ import numpy as np
 from .._validate import option
 from ..errors import FormatError
 from ._base import Block, register, require, unique_names
+from .connectivity import one_to_one
 
 __all__ = ["write", "LIBRARY_VERSION"]
 
@@ -92,6 +93,7 @@ def write(
     *,
     precision: Literal["double", "single"] = "double",
     base: str = "Base",
+    connectivity: bool = False,
 ) -> None:
     """Write blocks as structured zones of a CGNS/HDF5 file.
 
@@ -107,6 +109,11 @@ def write(
         Coordinates as RealDouble (R8) or RealSingle (R4).
     base : str
         The name of the CGNSBase_t node.
+    connectivity : bool
+        Write the 1-to-1 interfaces between blocks whose side points coincide (see
+        :mod:`nurbsgrid.io.connectivity`) as ``ZoneGridConnectivity`` /
+        ``GridConnectivity1to1`` nodes (``PointRange``, ``PointRangeDonor``,
+        ``Transform``) in each zone.
     """
     h5py = require("h5py", "CGNS")
     option("precision", precision, ("double", "single"))
@@ -116,6 +123,9 @@ def write(
     real = np.float64 if precision == "double" else np.float32
     index = np.int64 if max(max(b.points.shape[:2]) for b in blocks) > 2**31 - 1 else np.int32
     names = _zone_names(blocks)
+    if not isinstance(connectivity, (bool, np.bool_)):
+        raise FormatError(f"connectivity must be True or False; got {connectivity!r}")
+    interfaces = one_to_one([b.points for b in blocks]) if connectivity else []
 
     with h5py.File(path, "w", track_order=True) as f:
         _str_attr(f, "name", "HDF5 MotherNode", _NAME_LENGTH + 1)
@@ -145,6 +155,21 @@ def write(
                 array = _node(coords, f"Coordinate{coord}", "DataArray_t", values)
                 # Mass, length, time, temperature, angle: a coordinate is a length.
                 _node(array, "DimensionalExponents", "DimensionalExponents_t", _LENGTH)
+            mine = [f for f in interfaces if names[f.block] == name]
+            if mine:
+                _write_interfaces(zone, mine, names, index)
+
+
+def _write_interfaces(zone, interfaces, names: list[str], index) -> None:
+    """ZoneGridConnectivity_t with one GridConnectivity1to1_t per interface."""
+    node = _node(zone, "ZoneGridConnectivity", "ZoneGridConnectivity_t")
+    for k, f in enumerate(interfaces, 1):
+        link = _node(node, f"1to1_{k}", "GridConnectivity1to1_t", _chars(names[f.donor]))
+        # IndexRange_t: Fortran (IndexDimension, 2) = begin and end columns; stored
+        # reversed, as C (2, IndexDimension): the rows are begin and end.
+        _node(link, "PointRange", "IndexRange_t", np.asarray(f.point_range, dtype=index))
+        _node(link, "PointRangeDonor", "IndexRange_t", np.asarray(f.donor_range, dtype=index))
+        _node(link, "Transform", '"int[IndexDimension]"', np.asarray(f.transform, dtype=np.int32))
 
 
 register("cgns", (".cgns",), write)
