@@ -48,7 +48,7 @@ from ..grid import SurfaceGrid
 from ..pipeline import generate
 from .sample import _sample_oriented
 from .surface import as_topods_face
-from .topology import FaceLoop, GridLayout, face_loop, grid_layout, split_loop
+from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
 __all__ = ["SideRun", "ShellGrid", "grid_shell", "edge_mismatch", "GRID_SIDES"]
 
@@ -361,25 +361,14 @@ def grid_shell(
 
     # 2. counts
     size = max((e.length for e in edges), default=0.0)
-    for e in edges:
-        tol = 10.0 * BRep_Tool.Tolerance_s(e.edge)
-        e.tiny = not e.degenerate and e.length <= max(_TINY * size, tol)
-        if e.degenerate or e.tiny:
-            # a pole or a sliver edge: no interval unless a block side is only that
-            n = 0
-        else:
-            n = max(1, math.ceil(e.length / e.segments / spacing))
-        if e.closed and e.segments == 1 and not e.degenerate:
-            n = max(n, _CLOSED_MIN)
-        e.counts = [n] * e.segments
-    constraints = []
-    for b, face in enumerate(blocks):
-        segs = [_side_segments(face, s) for s in range(4)]
-        for a, c in ((0, 2), (1, 3)):
-            if segs[a] and segs[c]:
-                constraints.append((b, segs[a], segs[c]))
-    _propagate(constraints, edges, blocks)
+    _initial_counts(edges, spacing, size)
+    try:
+        _propagate(_constraints(blocks), edges, blocks)
+    except FaceError as error:
+        if not _other_layouts(blocks, edges, spacing, size):
+            raise error from None
     _weld(edges, vertex_index, vertex_points)
+
 
     # 3. points
     points, arcs = [], []
@@ -417,6 +406,48 @@ def grid_shell(
     return ShellGrid(
         grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, sorted(skipped)
     )
+
+
+def _initial_counts(edges: list[_Edge], spacing: float, size: float) -> None:
+    """Each segment's count from the spacing; none on poles and slivers."""
+    for e in edges:
+        tol = 10.0 * BRep_Tool.Tolerance_s(e.edge)
+        e.tiny = not e.degenerate and e.length <= max(_TINY * size, tol)
+        if e.degenerate or e.tiny:
+            # a pole or a sliver edge: no interval unless a block side is only that
+            n = 0
+        else:
+            n = max(1, math.ceil(e.length / e.segments / spacing))
+        if e.closed and e.segments == 1 and not e.degenerate:
+            n = max(n, _CLOSED_MIN)
+        e.counts = [n] * e.segments
+
+def _constraints(blocks: list[_Face]) -> list:
+    """(block, segments of a side, segments of the opposite side) for every block."""
+    out = []
+    for b, face in enumerate(blocks):
+        segs = [_side_segments(face, s) for s in range(4)]
+        for a, c in ((0, 2), (1, 3)):
+            if segs[a] and segs[c]:
+                out.append((b, segs[a], segs[c]))
+    return out
+
+
+def _other_layouts(blocks: list[_Face], edges: list[_Edge], spacing: float, size: float) -> bool:
+    """Try other near-best corners, one face at a time, until the counts can agree."""
+    for face in blocks:
+        keep = face.layout
+        for layout in alternative_layouts(face.loop):
+            face.layout = layout
+            _initial_counts(edges, spacing, size)
+            try:
+                _propagate(_constraints(blocks), edges, blocks)
+            except FaceError:
+                continue
+            return True
+        face.layout = keep
+    _initial_counts(edges, spacing, size)
+    return False
 
 
 def _faces_of(faces: Any) -> list:

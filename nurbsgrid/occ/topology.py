@@ -37,7 +37,7 @@ from .surface import FaceSurface
 
 __all__ = [
     "LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "split_loop", "grid_layout",
-    "corner_angles",
+    "alternative_layouts", "corner_angles",
 ]
 
 # Dense samples per edge for its arc-length table (twice this after refinement).
@@ -670,6 +670,51 @@ def grid_layout(loop: FaceLoop, corners: Sequence[int] | None = None) -> GridLay
             "sides of one structured grid (at most two opposite sides can collapse)"
         )
     return layout
+
+
+def alternative_layouts(loop: FaceLoop, slack: float = 0.5, limit: int = 8) -> list[GridLayout]:
+    """Other corner choices nearly as good as :func:`grid_layout`'s, best first.
+
+    Where a face's corners are a close call (an L-shaped face has five convex
+    vertices for four corners), neighbouring faces may need another choice for their
+    point counts to agree; these are the choices to try.
+
+    Parameters
+    ----------
+    loop : FaceLoop
+    slack : float
+        Largest extra cost (squared radians, see :func:`grid_layout`) over the best.
+    limit : int
+        At most this many layouts.
+
+    Returns
+    -------
+    list of GridLayout
+        Not including the default one; empty for faces whose sides are fixed (four
+        edges, a seam).
+    """
+    if loop.n <= 4 or loop.seam_pairs():
+        return []
+    phi = corner_angles(loop)
+    scored = sorted(
+        ((_cost(loop, cand, phi), cand) for cand in _candidates(loop, phi)),
+        key=lambda x: x[0],
+    )
+    if not scored or not math.isfinite(scored[0][0]):
+        return []
+    best = scored[0][0]
+    out = []
+    for cost, cand in scored[1:]:
+        if cost > best + slack or len(out) >= limit:
+            break
+        try:
+            layout = _layout(loop, cand, explicit=False)
+        except (FaceError, InputError):
+            continue
+        if any(len(sd.edges) > 1 and any(loop.edges[k].degenerate for k in sd.edges) for sd in layout.sides):
+            continue
+        out.append(layout)
+    return out
 
 
 def _check_corners(corners: Sequence[int], n: int, label: str) -> tuple[int, int, int, int]:
