@@ -262,3 +262,13 @@ def test_cgns_one_to_one_interfaces(tmp_path):
     if shutil.which("cgnscheck"):
         run = subprocess.run(["cgnscheck", str(path)], capture_output=True, text=True, timeout=60)
         assert run.returncode == 0 and "ERROR" not in run.stdout.upper()
+
+
+def test_multiblock_plot3d_keeps_the_shared_points(tmp_path):
+    shell = grid_shell(_filleted_box(), spacing=0.1)
+    path = tmp_path / "shell.x"
+    ng.write(path, shell.grids)
+    blocks = ng.read_plot3d(path)
+    assert len(blocks) == len(shell.grids)
+    for block, grid in zip(blocks, shell.grids):
+        assert np.array_equal(block, grid.points)  # (ni, nj, 3), bitwise: still conformal
