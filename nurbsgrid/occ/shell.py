@@ -30,6 +30,7 @@ l = nl - 1.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, replace
 from typing import Any, Mapping, Sequence
@@ -43,7 +44,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 
 from ..distribution import Explicit, Tanh, Uniform
-from ..errors import FaceError, GridError, InputError
+from ..errors import FaceError, GridError, InputError, OptionError
 from ..grid import SurfaceGrid
 from ..pipeline import generate
 from .sample import _sample_oriented
@@ -302,6 +303,13 @@ def grid_shell(
         raise InputError(f"spacing must be a positive length; got {spacing!r}")
     if "distribution" in generate_options:
         raise InputError("grid_shell sets the distributions itself; do not pass distribution=")
+    allowed = [
+        n for n, p in inspect.signature(generate).parameters.items()
+        if p.kind is p.KEYWORD_ONLY and n != "distribution"
+    ]
+    for key in generate_options:
+        if key not in allowed:
+            raise OptionError(f"unknown grid option {key!r}; the options are {', '.join(allowed)}")
     topo = [as_topods_face(f) for f in _faces_of(faces)]
     names = list(names) if names is not None else [f"face{k}" for k in range(len(topo))]
     emap = TopTools_IndexedMapOfShape()
@@ -376,7 +384,7 @@ def grid_shell(
         curve = None if e.degenerate or e.length <= 0 else BRepAdaptor_Curve(e.edge)
         pts, pos = [], []
         for p in range(e.segments):
-            dist = _cluster_dist(g, p, e, edges, emap, cluster)
+            dist = _cluster_dist(g, p, e, edges, cluster)
             x, s = _segment_points(e, curve, p, e.counts[p], dist)
             pts.append(x if p == 0 else x[1:])
             pos.append(s if p == 0 else s[1:])
@@ -484,7 +492,8 @@ def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
                 continue
             low = sa if na < nc else sc
             for _ in range(abs(na - nc)):
-                g, p = max(low, key=lambda gp: edges[gp[0]].length / edges[gp[0]].segments / (edges[gp[0]].counts[gp[1]] + 1))
+                # the segment whose intervals are longest after one more
+                g, p = max(low, key=lambda gp: _interval(edges[gp[0]], gp[1], 1))
                 edges[g].counts[p] += 1
             changed = (b, sa, sc)
         if changed is None:
@@ -496,11 +505,23 @@ def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
     if _solve_counts(constraints, edges):
         return
     b, sa, sc = changed
+
+    def describe(segs) -> str:
+        parts = []
+        for g in sorted({g for g, _ in segs}):
+            users = sorted({f.name for f in blocks for h, _, _ in f.runs if h == g})
+            parts.append(f"edge {g} (length {edges[g].length:.4g}, faces {', '.join(users)})")
+        return "; ".join(parts)
+
     raise FaceError(
-        f"{blocks[b].name}: opposite sides on edges {sorted({g for g, _ in sa})} and "
-        f"{sorted({g for g, _ in sc})} cannot get equal point counts (the counts other "
-        "faces force on these edges conflict)"
+        f"{blocks[b].name}: its opposite sides cannot get equal point counts: the counts "
+        f"other faces force on {describe(sa)} conflict with those on {describe(sc)}"
     )
+
+
+def _interval(e: _Edge, p: int, extra: int = 0) -> float:
+    """Mean interval of segment p of an edge with ``extra`` more intervals."""
+    return e.length / e.segments / (e.counts[p] + extra)
 
 
 def _solve_counts(constraints, edges: list[_Edge]) -> bool:
@@ -556,7 +577,7 @@ def _weld(edges: list[_Edge], vertex_index, vertex_points: np.ndarray) -> None:
         e.last = vertex_points[find(b)]
 
 
-def _cluster_dist(g: int, p: int, e: _Edge, edges, emap, cluster: dict[int, float]):
+def _cluster_dist(g: int, p: int, e: _Edge, edges: list[_Edge], cluster: dict[int, float]):
     """Tanh toward an end of segment p that is a vertex of a clustered edge, else uniform."""
     if not cluster or e.degenerate or g in cluster or min(e.counts) < 2:
         return Uniform()
