@@ -10,13 +10,18 @@ tested once, until the whole background is covered. A point that no patch contai
 off the surface and is reported as not found.
 
 The angle-sum test of the paper (the angles subtended by the four sides add up to
-2 pi inside the patch, 0 outside) is evaluated in its equivalent form for convex
-patches, which :func:`nurbsgrid.parameter_space.check_unfolded` guarantees: the point
-lies on the inner side of all four sides. This form is exact on a side, where the
-angle sum itself is undefined.
+2 pi inside the patch, 0 outside) is evaluated in an equivalent form that is exact on
+a side, where the angle sum itself is undefined: for a convex patch, the point lies
+on the inner side of all four sides; for a concave one (one reflex corner, see
+:func:`nurbsgrid.parameter_space.check_unfolded`), it lies in one of the two
+triangles that the diagonal from the reflex corner cuts the patch into.
 
 Local coordinates solve the bilinear equations (eq. 12) by Newton-Raphson from
-s = t = 1/2.
+s = t = 1/2. In a concave patch the bilinear map is not one-to-one near the reflex
+corner and Newton may land outside the patch; it then starts again from the centres
+of the patch's quarters and keeps the first solution inside. A patch that passes the
+test but where Newton finds no solution (rounding, at a side) is passed over and the
+search goes on.
 
 Grid points are visited in serpentine order (along i, back along i on the next j) so
 that each point's predecessor is its neighbour on the grid. The kernel is compiled
@@ -31,6 +36,7 @@ import numba
 import numpy as np
 
 from .grid import SearchStats
+from .parameter_space import check_unfolded
 
 __all__ = ["Location", "locate"]
 
@@ -40,7 +46,7 @@ class Location(NamedTuple):
 
     Attributes
     ----------
-    i, j : (...) int64
+    i, j : (...) int32
         Lower-left index of the patch holding the point: the patch spans background
         points (i, j), (i+1, j), (i+1, j+1), (i, j+1).
     s, t : (...) float64
@@ -72,22 +78,28 @@ class Location(NamedTuple):
         )
 
 
-def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray) -> Location:
+def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray, reflex: np.ndarray | None = None) -> Location:
     """Locate parameter-space points in the patches of a background parameter space.
 
     Parameters
     ----------
     U, V : (ni, nj) float
-        The background's parameter space (convex patches, see ``check_unfolded``).
+        The background's parameter space.
     w : (nl, nm, 2) or (n, 2) float
         Points in the same parameter space. A 2-D grid is searched in serpentine
         order; a list of points in its own order.
+    reflex : (ni-1, nj-1) int, optional
+        The reflex corner of each patch, as :func:`check_unfolded` returns it (which
+        is called when this is not given, and raises if the space folds).
 
     Returns
     -------
     Location
         Arrays of shape (nl, nm) or (n,).
     """
+    if reflex is None:
+        reflex = check_unfolded(U, V)
+    reflex = np.ascontiguousarray(reflex, dtype=np.int8)
     W = np.ascontiguousarray(np.stack([U, V], axis=-1), dtype=np.float64)
     w = np.asarray(w, dtype=np.float64)
     grid_shape = w.shape[:-1]
@@ -95,15 +107,15 @@ def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray) -> Location:
         w = w[:, None, :]
     w = np.ascontiguousarray(w)
     nl, nm = w.shape[:2]
-    pi = np.empty((nl, nm), np.int64)
-    pj = np.empty((nl, nm), np.int64)
+    pi = np.empty((nl, nm), np.int32)
+    pj = np.empty((nl, nm), np.int32)
     s = np.empty((nl, nm), np.float64)
     t = np.empty((nl, nm), np.float64)
     found = np.empty((nl, nm), np.bool_)
     patches = np.empty((nl, nm), np.int32)
     newton = np.empty((nl, nm), np.int32)
     if w.size:
-        _locate_grid(W, w, pi, pj, s, t, found, patches, newton)
+        _locate_grid(W, reflex, w, pi, pj, s, t, found, patches, newton)
     return Location(*(a.reshape(grid_shape) for a in (pi, pj, s, t, found, patches, newton)))
 
 
@@ -114,27 +126,47 @@ def _d2(W, i, j, wu, wv):
     return du * du + dv * dv
 
 
+@numba.njit(cache=True, inline="always")
+def _left_of(W, ia, ja, ib, jb, wu, wv):
+    """True if (wu, wv) is on the inner (left) side of the side a -> b, or on it."""
+    au = W[ia, ja, 0]
+    av = W[ia, ja, 1]
+    eu = W[ib, jb, 0] - au
+    ev = W[ib, jb, 1] - av
+    return eu * (wv - av) - ev * (wu - au) >= -1e-10 * (eu * eu + ev * ev)
+
+
 @numba.njit(cache=True)
-def _inside(W, i, j, wu, wv):
-    """True if (wu, wv) is inside or on the convex patch (i, j)."""
+def _inside(W, reflex, i, j, wu, wv):
+    """True if (wu, wv) is inside or on patch (i, j)."""
     # corners counter-clockwise: (i,j) (i+1,j) (i+1,j+1) (i,j+1)
     ci = (i, i + 1, i + 1, i)
     cj = (j, j, j + 1, j + 1)
-    for k in range(4):
-        k1 = (k + 1) % 4
-        au = W[ci[k], cj[k], 0]
-        av = W[ci[k], cj[k], 1]
-        eu = W[ci[k1], cj[k1], 0] - au
-        ev = W[ci[k1], cj[k1], 1] - av
-        cross = eu * (wv - av) - ev * (wu - au)
-        if cross < -1e-10 * (eu * eu + ev * ev):
-            return False
-    return True
+    r = reflex[i, j]
+    if r < 0:
+        for k in range(4):
+            k1 = (k + 1) % 4
+            if not _left_of(W, ci[k], cj[k], ci[k1], cj[k1], wu, wv):
+                return False
+        return True
+    # concave: the two triangles on either side of the diagonal from the reflex corner
+    a, b, c, d = r, (r + 1) % 4, (r + 2) % 4, (r + 3) % 4
+    if (
+        _left_of(W, ci[a], cj[a], ci[b], cj[b], wu, wv)
+        and _left_of(W, ci[b], cj[b], ci[c], cj[c], wu, wv)
+        and _left_of(W, ci[c], cj[c], ci[a], cj[a], wu, wv)
+    ):
+        return True
+    return (
+        _left_of(W, ci[c], cj[c], ci[d], cj[d], wu, wv)
+        and _left_of(W, ci[d], cj[d], ci[a], cj[a], wu, wv)
+        and _left_of(W, ci[a], cj[a], ci[c], cj[c], wu, wv)
+    )
 
 
 @numba.njit(cache=True)
-def _newton(W, i, j, wu, wv):
-    """Local (s, t) of (wu, wv) in patch (i, j) by Newton-Raphson on eq. 12."""
+def _newton(W, i, j, wu, wv, s0, t0):
+    """Local (s, t) of (wu, wv) in patch (i, j) by Newton-Raphson on eq. 12 from (s0, t0)."""
     u00, v00 = W[i, j, 0], W[i, j, 1]
     u10, v10 = W[i + 1, j, 0], W[i + 1, j, 1]
     u01, v01 = W[i, j + 1, 0], W[i, j + 1, 1]
@@ -143,8 +175,8 @@ def _newton(W, i, j, wu, wv):
     # converged: the residual is at rounding level of the coordinates, or far below
     # the patch size; the point is accepted if it is within 1e-9 of the patch size
     tol = 1e-13 * size + 8.0 * 2.220446049250313e-16 * (abs(wu) + abs(wv))
-    s = 0.5
-    t = 0.5
+    s = s0
+    t = t0
     it = 0
     res = np.inf
     while it < 30:
@@ -166,15 +198,29 @@ def _newton(W, i, j, wu, wv):
         res = abs(fu) + abs(fv)
         if res <= tol:
             break
-    ok = res <= 1e-9 * size
-    # the inside test admits points 1e-10 of a side outside the patch: rounding only
-    s = min(max(s, 0.0), 1.0)
-    t = min(max(t, 0.0), 1.0)
-    return s, t, it, ok
+    return s, t, it, res <= 1e-9 * size
 
 
 @numba.njit(cache=True)
-def _locate_grid(W, w, pi, pj, ps, pt, found, patches, newton):
+def _solve(W, reflex, i, j, wu, wv):
+    """(ok, s, t, iterations): is (wu, wv) in patch (i, j), and where."""
+    if not _inside(W, reflex, i, j, wu, wv):
+        return False, 0.0, 0.0, 0
+    s, t, it, ok = _newton(W, i, j, wu, wv, 0.5, 0.5)
+    if reflex[i, j] >= 0:
+        # concave: the map folds near the reflex corner; keep a solution in the patch
+        q = 0
+        while not (ok and -1e-9 <= s <= 1.0 + 1e-9 and -1e-9 <= t <= 1.0 + 1e-9) and q < 4:
+            s, t, more, ok = _newton(W, i, j, wu, wv, 0.25 + 0.5 * (q & 1), 0.25 + 0.5 * (q >> 1))
+            it += more
+            q += 1
+        ok = ok and -1e-9 <= s <= 1.0 + 1e-9 and -1e-9 <= t <= 1.0 + 1e-9
+    # the inside test admits points 1e-10 of a side outside the patch: rounding only
+    return ok, min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0), it
+
+
+@numba.njit(cache=True)
+def _locate_grid(W, reflex, w, pi, pj, ps, pt, found, patches, newton):
     ni, nj = W.shape[0], W.shape[1]
     npi, npj = ni - 1, nj - 1
     nl, nm = w.shape[0], w.shape[1]
@@ -198,10 +244,12 @@ def _locate_grid(W, w, pi, pj, ps, pt, found, patches, newton):
             wu, wv = w[l, m, 0], w[l, m, 1]
             tested = 0
             hit_i, hit_j = -1, -1
+            s, t, it = 0.0, 0.0, 0
             # 1. the patch found for the previous point
             stamp[li, lj] = count
             tested += 1
-            if _inside(W, li, lj, wu, wv):
+            ok, s, t, it = _solve(W, reflex, li, lj, wu, wv)
+            if ok:
                 hit_i, hit_j = li, lj
             else:
                 # 2. walk downhill from the previous closest point to the closest one
@@ -230,7 +278,8 @@ def _locate_grid(W, w, pi, pj, ps, pt, found, patches, newton):
                         if hit_i < 0 and 0 <= ii < npi and 0 <= jj < npj and stamp[ii, jj] != count:
                             stamp[ii, jj] = count
                             tested += 1
-                            if _inside(W, ii, jj, wu, wv):
+                            ok, s, t, it = _solve(W, reflex, ii, jj, wu, wv)
+                            if ok:
                                 hit_i, hit_j = ii, jj
                 # 4. rings of patches around those four, until the background is covered
                 r = 0
@@ -258,7 +307,8 @@ def _locate_grid(W, w, pi, pj, ps, pt, found, patches, newton):
                                 continue
                             stamp[ii, jj] = count
                             tested += 1
-                            if _inside(W, ii, jj, wu, wv):
+                            ok, s, t, it = _solve(W, reflex, ii, jj, wu, wv)
+                            if ok:
                                 hit_i, hit_j = ii, jj
                                 break
                         if hit_i >= 0:
@@ -272,8 +322,7 @@ def _locate_grid(W, w, pi, pj, ps, pt, found, patches, newton):
                 ps[l, m], pt[l, m] = np.nan, np.nan
                 newton[l, m] = 0
                 continue
-            s, t, it, ok = _newton(W, hit_i, hit_j, wu, wv)
-            found[l, m] = ok
+            found[l, m] = True
             pi[l, m], pj[l, m] = hit_i, hit_j
             ps[l, m], pt[l, m] = s, t
             newton[l, m] = it

@@ -121,26 +121,49 @@ def _foley_increments(p: np.ndarray, e: np.ndarray) -> np.ndarray:
     return 1.5 * e * (2.0 / 3.0 + left + right)
 
 
-def check_unfolded(U: np.ndarray, V: np.ndarray) -> None:
-    """Raise FoldedParameterSpaceError unless every patch of (U, V) is convex.
+def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Check that no patch of (U, V) folds; return where patches are concave.
 
-    The bilinear map of a patch is one-to-one exactly when the Jacobian keeps its
-    sign over the patch; it is bilinear, so its sign at the four corners decides.
-    Every corner determinant must be positive (U grows along i, V along j).
+    A patch (i, j) has corners (i, j), (i+1, j), (i+1, j+1), (i, j+1), counter-
+    clockwise when U grows along i and V along j. Its corner turns (the cross
+    products of the two sides at each corner) are all positive for a convex patch.
+    A patch may have one reflex corner (concave, still a simple quadrilateral that
+    the search handles) and corners where a side has no length (a patch collapsed to
+    a triangle at a pole). Two or more reflex corners, or no positive area, mean the
+    patch is folded or reversed: the parameter space folds.
+
+    Returns
+    -------
+    (ni-1, nj-1) int8
+        The reflex corner of each patch (0 to 3 in the order above), -1 if convex.
+
+    Raises
+    ------
+    FoldedParameterSpaceError
+        Naming how many patches fold and the first.
     """
     W = np.stack([U, V], axis=-1)
     ring = [W[:-1, :-1], W[1:, :-1], W[1:, 1:], W[:-1, 1:]]  # counter-clockwise
-    dets = []
+    sines = []
     for k, v in enumerate(ring):
         a = ring[(k + 1) % 4] - v
         b = ring[k - 1] - v
-        dets.append(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0])
-    dets = np.stack(dets)
-    bad = ~(dets > 0).all(axis=0)
+        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        norms = np.hypot(a[..., 0], a[..., 1]) * np.hypot(b[..., 0], b[..., 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sines.append(np.where(norms > 0, cross / np.where(norms > 0, norms, 1.0), 0.0))
+    sines = np.stack(sines)
+    reflex = sines < -1e-12
+    area = 0.5 * sum(
+        ring[k][..., 0] * ring[(k + 1) % 4][..., 1] - ring[(k + 1) % 4][..., 0] * ring[k][..., 1]
+        for k in range(4)
+    )
+    bad = (reflex.sum(axis=0) >= 2) | ~(area > 0)
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise FoldedParameterSpaceError(
-            f"the parameter space folds: {int(bad.sum())} of {bad.size} patches are not "
-            f"convex, the first at patch (i, j) = ({i}, {j}); the background grid "
-            "crosses itself, has repeated points, or is too skewed for this space"
+            f"the parameter space folds: {int(bad.sum())} of {bad.size} patches fold over, "
+            f"the first at patch (i, j) = ({i}, {j}); the background grid crosses "
+            "itself or is too skewed for this space"
         )
+    return np.where(reflex.any(axis=0), np.argmax(reflex, axis=0), -1).astype(np.int8)

@@ -54,7 +54,7 @@ class Mapper:
         self.interpolation = interpolation
         self.exact = exact
         self.U, self.V = parameterize(bg.points, space)
-        check_unfolded(self.U, self.V)
+        self.reflex = check_unfolded(self.U, self.V)
         if interpolation == "bicubic" and exact:
             # native (u, v) by monotone patches: see nurbsgrid.patches, "pchip"
             self.data = hermite_data(bg.uv, bg.points, "pchip", "average", periodic=bg.periodic)
@@ -65,7 +65,7 @@ class Mapper:
 
     def locate(self, w: np.ndarray) -> Location:
         """Locate (n, 2) or (nl, nm, 2) parameter-space points; raise if any is off."""
-        loc = locate(self.U, self.V, w)
+        loc = locate(self.U, self.V, w, self.reflex)
         if not loc.found.all():
             bad = np.argwhere(~loc.found)
             first = tuple(int(x) for x in bad[0])

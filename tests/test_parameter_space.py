@@ -98,13 +98,41 @@ def test_foley_by_hand_on_one_line():
 
 def test_folded_parameter_space_is_reported():
     x, y = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 5), indexing="ij")
-    p = plane(x, y)
-    p[1, 2, 2] = 3.0  # a spike: its two lines detour, so patch (1, 1) of the APS is not convex
-    with pytest.raises(ng.FoldedParameterSpaceError, match=r"patch \(i, j\) = \(1, 1\)"):
-        check_unfolded(*ng.parameterize(p, "arclength"))
+    crumpled = plane(x, y) + np.random.default_rng(0).normal(scale=0.5, size=(6, 5, 3))
+    with pytest.raises(ng.FoldedParameterSpaceError, match=r"1 of 20 patches fold over, the first at patch \(i, j\) = \(2, 2\)"):
+        check_unfolded(*ng.parameterize(crumpled, "arclength"))
     with pytest.raises(ng.FoldedParameterSpaceError):
-        ng.generate(ng.BackgroundGrid(p), (9, 9))
-    check_unfolded(*ng.parameterize(p, "uniform"))  # the index space never folds
+        ng.generate(ng.BackgroundGrid(crumpled), (9, 9))
+    check_unfolded(*ng.parameterize(crumpled, "uniform"))  # the index space never folds
+
+
+def test_a_concave_patch_is_not_a_fold_and_its_points_are_located():
+    from nurbsgrid.locate import locate
+
+    x, y = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 5), indexing="ij")
+    p = plane(x, y)
+    p[1, 2, 2] = 3.0  # a spike: its two lines detour, patches (1, 1) and (1, 2) turn concave
+    U, V = ng.parameterize(p, "arclength")
+    reflex = check_unfolded(U, V)
+    assert (reflex >= 0).sum() == 2 and reflex[1, 1] >= 0
+    w = np.stack(np.meshgrid(np.linspace(0, 1, 61), np.linspace(0, 1, 61), indexing="ij"), -1)
+    loc = locate(U, V, w)
+    assert loc.found.all()
+    i, j, s, t = loc.i, loc.j, loc.s, loc.t
+    back = [(1 - s) * (1 - t) * F[i, j] + s * (1 - t) * F[i + 1, j] + (1 - s) * t * F[i, j + 1] + s * t * F[i + 1, j + 1] for F in (U, V)]
+    np.testing.assert_allclose(np.stack(back, -1), w, atol=1e-12)
+    assert ((s >= 0) & (s <= 1) & (t >= 0) & (t <= 1)).all()
+    ng.generate(ng.BackgroundGrid(p), (21, 17))  # and the pipeline runs on it
+
+
+def test_a_patch_collapsed_to_a_triangle_is_not_a_fold():
+    x, y = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 5), indexing="ij")
+    p = plane(x, y)
+    p[0, 1] = p[0, 0]  # two coincident points at a corner: patch (0, 0) is a triangle
+    U, V = ng.parameterize(p, "arclength")
+    assert (check_unfolded(U, V) == -1).all()
+    g = ng.generate(ng.BackgroundGrid(p), (11, 9), interpolation="bilinear")
+    assert g.stats.failures == 0
 
 
 @pytest.mark.parametrize(
