@@ -272,3 +272,24 @@ def test_multiblock_plot3d_keeps_the_shared_points(tmp_path):
     assert len(blocks) == len(shell.grids)
     for block, grid in zip(blocks, shell.grids):
         assert np.array_equal(block, grid.points)  # (ni, nj, 3), bitwise: still conformal
+
+
+def test_split_loop_makes_a_disc_four_sided():
+    from nurbsgrid.occ.sample import _sample_oriented
+    from nurbsgrid.occ.topology import face_loop, grid_layout, split_loop
+
+    disc = cq.Face.makeFromWires(cq.Wire.makeCircle(1.0, cq.Vector(), cq.Vector(0, 0, 1)))
+    loop = split_loop(face_loop(disc), {0: 4})
+    assert loop.n == 4
+    lengths = [e.length for e in loop.edges]
+    assert lengths == pytest.approx([lengths[0]] * 4, rel=1e-12)
+    assert lengths[0] == pytest.approx(math.pi / 2, rel=1e-3)  # the chords of the loop tables
+    layout = grid_layout(loop)
+    assert layout.corners == (0, 1, 2, 3) and not any(layout.collapsed)
+    bg, _ = _sample_oriented(loop, layout, (21, 21), name="disc")
+    assert np.linalg.norm(bg.points[[0, -1, -1, 0], [0, 0, -1, -1]], axis=1) == pytest.approx([1.0] * 4)
+
+
+def test_cluster_that_cannot_fit_names_the_edge():
+    with pytest.raises(InputError, match=r"cluster: edge \\d+"):
+        grid_shell(_box(), spacing=0.25, cluster={0: 1.5})

@@ -385,7 +385,12 @@ def grid_shell(
         pts, pos = [], []
         for p in range(e.segments):
             dist = _cluster_dist(g, p, e, edges, cluster)
-            x, s = _segment_points(e, curve, p, e.counts[p], dist)
+            try:
+                x, s = _segment_points(e, curve, p, e.counts[p], dist)
+            except InputError as exc:
+                raise InputError(
+                    f"cluster: edge {g} (length {e.length:.4g}, {e.counts[p]} intervals): {exc}"
+                ) from None
             pts.append(x if p == 0 else x[1:])
             pos.append(s if p == 0 else s[1:])
         x, s = np.concatenate(pts), np.concatenate(pos)
