@@ -291,5 +291,5 @@ def test_split_loop_makes_a_disc_four_sided():
 
 
 def test_cluster_that_cannot_fit_names_the_edge():
-    with pytest.raises(InputError, match=r"cluster: edge \\d+"):
+    with pytest.raises(InputError, match=r"cluster: edge \d+"):
         grid_shell(_box(), spacing=0.25, cluster={0: 1.5})
