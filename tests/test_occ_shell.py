@@ -293,3 +293,15 @@ def test_split_loop_makes_a_disc_four_sided():
 def test_cluster_that_cannot_fit_names_the_edge():
     with pytest.raises(InputError, match=r"cluster: edge \d+"):
         grid_shell(_box(), spacing=0.25, cluster={0: 1.5})
+
+
+def test_edge_points_lie_on_the_true_curve_evenly_in_arc_length():
+    shell = grid_shell(_cylinder(), spacing=0.1)
+    circles = [p for p in shell.edge_points if np.ptp(p[:, 2]) == 0.0]
+    assert len(circles) == 2
+    for p in circles:
+        assert np.abs(np.linalg.norm(p[:, :2], axis=1) - 0.5).max() < 1e-12
+        angles = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+        steps = np.abs(np.diff(angles))
+        assert np.ptp(steps) < 1e-6 * steps.mean()
+        assert np.array_equal(p[0], p[-1])  # a closed edge ends where it starts

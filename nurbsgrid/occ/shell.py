@@ -15,7 +15,7 @@ point for point (bitwise) and a triangulation of all blocks is watertight.
    segment is raised until nothing changes (a fixed point: the least counts that
    satisfy every block). Sides collapsed to a vertex impose nothing.
 3. **Points.** Each segment's points are placed by 3-D arc length along the edge
-   curve (``BRepAdaptor_Curve``), uniform or clustered by a
+   curve (a B-spline conversion of it, evaluated vectorized), uniform or clustered by a
    :class:`~nurbsgrid.distribution.Tanh` toward chosen vertices; the ends are the
    edge's vertices (``BRep_Tool.Pnt``), shared exactly by the edges meeting there;
    a degenerate edge is its vertex repeated.
@@ -33,11 +33,14 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
+from scipy.interpolate import BSpline
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.Geom import Geom_TrimmedCurve
+from OCP.GeomConvert import GeomConvert
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
@@ -56,7 +59,7 @@ __all__ = ["SideRun", "ShellGrid", "grid_shell", "edge_mismatch", "GRID_SIDES"]
 #: The four sides of a block, in the names of :func:`nurbsgrid.generate`.
 GRID_SIDES: tuple[str, ...] = ("imin", "imax", "jmin", "jmax")
 # Dense parameters per edge for its 3-D arc-length table.
-_TABLE = 257
+_TABLE = 1025
 # Fixed-point sweeps of the count propagation before it is declared inconsistent.
 _SWEEPS = 10000
 # Fewest intervals on a closed edge that is not split.
@@ -147,23 +150,53 @@ class _Edge:
     last: np.ndarray  # (3,) end vertex
     params: np.ndarray | None = None  # arc-length table: curve parameters
     arcs: np.ndarray | None = None  # cumulative 3-D arc length at params
+    curve: Callable[[np.ndarray], np.ndarray] | None = None  # (n,) params -> (n, 3)
     segments: int = 1
     counts: list[int] | None = None
     tiny: bool = False
 
 
-def _curve_values(curve, params: np.ndarray) -> np.ndarray:
-    """(n, 3) points of a BRepAdaptor_Curve at (n,) parameters."""
-    out = np.empty((len(params), 3))
-    for k, t in enumerate(params.tolist()):
-        p = curve.Value(t)
-        out[k] = (p.X(), p.Y(), p.Z())
-    return out
+def _curve_evaluator(fwd) -> tuple[Callable[[np.ndarray], np.ndarray], float, float]:
+    """The edge's 3-D curve as a vectorized function, and its parameter range.
+
+    The curve is converted to a (rational) B-spline (``GeomConvert``: exact for
+    lines, conics and B-splines) and evaluated with ``scipy.interpolate.BSpline`` on
+    homogeneous control points; its parameter may differ from the edge's own (a
+    circle's angle), which does not matter: points are placed by arc length.
+    Where the conversion fails, OCP's ``BRepAdaptor_Curve.Value`` is called per point.
+    """
+    adaptor = BRepAdaptor_Curve(fwd)
+    t0, t1 = adaptor.FirstParameter(), adaptor.LastParameter()
+    try:
+        curve = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(adaptor.Curve().Curve(), t0, t1))
+        curve.Transform(adaptor.Trsf())
+        if curve.IsPeriodic():
+            curve.SetNotPeriodic()
+        poles = np.array([_xyz(curve.Pole(i)) for i in range(1, curve.NbPoles() + 1)])
+        weights = np.array([curve.Weight(i) for i in range(1, curve.NbPoles() + 1)])
+        seq = curve.KnotSequence()
+        knots = np.array([seq.Value(i) for i in range(seq.Lower(), seq.Upper() + 1)])
+        spline = BSpline(knots, np.column_stack([poles * weights[:, None], weights]), curve.Degree())
+        b0, b1 = curve.FirstParameter(), curve.LastParameter()
+    except Exception:  # OpenCASCADE's Standard_Failure on an odd curve: per point
+        def slow(params: np.ndarray) -> np.ndarray:
+            return np.array([_xyz(adaptor.Value(t)) for t in np.asarray(params).tolist()]).reshape(-1, 3)
+
+        return slow, t0, t1
+
+    def evaluate(params: np.ndarray) -> np.ndarray:
+        h = spline(np.clip(params, b0, b1))
+        return h[:, :3] / h[:, 3:]
+
+    return evaluate, b0, b1
+
+
+def _xyz(p) -> np.ndarray:
+    return np.array([p.X(), p.Y(), p.Z()])
 
 
 def _pnt(vertex) -> np.ndarray:
-    p = BRep_Tool.Pnt_s(TopoDS.Vertex_s(vertex))
-    return np.array([p.X(), p.Y(), p.Z()])
+    return _xyz(BRep_Tool.Pnt_s(TopoDS.Vertex_s(vertex)))
 
 
 def _make_edge(edge) -> _Edge:
@@ -174,20 +207,20 @@ def _make_edge(edge) -> _Edge:
     closed = bool(TopExp.FirstVertex_s(fwd).IsSame(TopExp.LastVertex_s(fwd)))
     if BRep_Tool.Degenerated_s(fwd):
         return _Edge(fwd, True, closed, 0.0, first, last)
-    curve = BRepAdaptor_Curve(fwd)
-    params = np.linspace(curve.FirstParameter(), curve.LastParameter(), _TABLE)
-    pts = _curve_values(curve, params)
+    curve, t0, t1 = _curve_evaluator(fwd)
+    params = np.linspace(t0, t1, _TABLE)
+    pts = curve(params)
     arcs = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
     if arcs[-1] > 0:
         # refine once: parameters equidistant in the first pass's arc length
         extra = np.interp(np.linspace(0.0, arcs[-1], _TABLE)[1:-1], arcs, params)
         params = np.unique(np.concatenate([params, extra]))
-        pts = _curve_values(curve, params)
+        pts = curve(params)
         arcs = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-    return _Edge(fwd, False, closed, float(arcs[-1]), first, last, params, arcs)
+    return _Edge(fwd, False, closed, float(arcs[-1]), first, last, params, arcs, curve)
 
 
-def _segment_points(e: _Edge, curve, p: int, n: int, dist) -> tuple[np.ndarray, np.ndarray]:
+def _segment_points(e: _Edge, p: int, n: int, dist) -> tuple[np.ndarray, np.ndarray]:
     """Points (n+1, 3) and their arc positions (n+1,) of segment p with n intervals."""
     a = e.length * p / e.segments
     b = e.length * (p + 1) / e.segments
@@ -196,8 +229,7 @@ def _segment_points(e: _Edge, curve, p: int, n: int, dist) -> tuple[np.ndarray, 
     if n == 0:
         return e.first[None].copy(), np.array([a])
     s = a + (b - a) * dist(n + 1, b - a)
-    params = np.interp(s, e.arcs, e.params)
-    pts = _curve_values(curve, params)
+    pts = e.curve(np.interp(s, e.arcs, e.params))
     return pts, s
 
 
@@ -381,12 +413,11 @@ def grid_shell(
     # 3. points
     points, arcs = [], []
     for g, e in enumerate(edges):
-        curve = None if e.degenerate or e.length <= 0 else BRepAdaptor_Curve(e.edge)
         pts, pos = [], []
         for p in range(e.segments):
             dist = _cluster_dist(g, p, e, edges, cluster)
             try:
-                x, s = _segment_points(e, curve, p, e.counts[p], dist)
+                x, s = _segment_points(e, p, e.counts[p], dist)
             except InputError as exc:
                 raise InputError(
                     f"cluster: edge {g} (length {e.length:.4g}, {e.counts[p]} intervals): {exc}"
