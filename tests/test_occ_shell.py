@@ -208,10 +208,10 @@ def test_mesh_cad_spacing_gives_the_conformal_shell():
 def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
     from nurbsgrid.cli import main
 
-    out = tmp_path / "wing.stl"
-    assert main(["mesh", str(REPO / "models" / "closed_wing.step"), "-o", str(out), "--spacing", "0.25"]) == 0
+    wing, out = str(REPO / "models" / "closed_wing.step"), tmp_path / "wing.stl"
+    assert main(["mesh", wing, "-o", str(out), "--spacing", "0.25"]) == 0
     assert trimesh.load(out).is_watertight
-    assert main(["mesh", str(REPO / "models" / "closed_wing.step"), "-o", str(out), "--cluster", "0:0.01"]) == 2
+    assert main(["mesh", wing, "-o", str(out), "--cluster", "0:0.01"]) == 2
     assert "--cluster needs --spacing" in capsys.readouterr().err
 
 

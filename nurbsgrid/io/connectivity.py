@@ -69,7 +69,10 @@ def _runs(match: np.ndarray) -> list[tuple[int, int, int]]:
     runs = []
     n = len(step)
     # runs of equal, good steps: boundaries where goodness or the step changes
-    change = np.flatnonzero(~good[:-1] | ~good[1:] | (step[:-1] != step[1:])) + 1 if n > 1 else np.array([], int)
+    if n > 1:
+        change = np.flatnonzero(~good[:-1] | ~good[1:] | (step[:-1] != step[1:])) + 1
+    else:
+        change = np.array([], dtype=int)
     starts = np.concatenate([[0], change])
     ends = np.concatenate([change, [n]])
     for a, b in zip(starts.tolist(), ends.tolist()):
