@@ -49,8 +49,18 @@ def _closed_wing():
     return model.shape.Solids()[0]
 
 
+def _sphere():
+    return cq.Solid.makeSphere(1.0)
+
+
+def _cone():
+    return cq.Solid.makeCone(1.0, 0.0, 2.0)
+
+
 SOLIDS = {
     "box": (_box, 0.1),
+    "sphere": (_sphere, 0.15),
+    "cone": (_cone, 0.15),
     "cylinder": (_cylinder, 0.1),
     "filleted_box": (_filleted_box, 0.08),
     "closed_wing": (_closed_wing, 0.25),
@@ -305,3 +315,15 @@ def test_edge_points_lie_on_the_true_curve_evenly_in_arc_length():
         steps = np.abs(np.diff(angles))
         assert np.ptp(steps) < 1e-6 * steps.mean()
         assert np.array_equal(p[0], p[-1])  # a closed edge ends where it starts
+
+
+def test_wing_body_with_pole_sides_is_one_watertight_mesh(tmp_path):
+    # the fuselage's two sides are poles (degenerate edges): its count around comes
+    # from the length of its grid lines, not from its sides
+    path = REPO / "models" / "hsct_wing_body.step"
+    model = read_cad(path)
+    result = ng.mesh_cad(path, spacing=_diagonal(model.shape) / 50)
+    assert not result.skipped and len(result.grids) == len(model)
+    assert min(min(g.shape) for g in result.grids) >= 3
+    ng.write(tmp_path / "hsct.ply", result.grids, merge=True)
+    assert trimesh.load(tmp_path / "hsct.ply", process=True).is_watertight

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import inspect
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -243,6 +243,8 @@ class _Face:
     layout: GridLayout
     # per loop edge: (edge index, [segments in loop direction], forward)
     runs: list[tuple[int, list[int], bool]]
+    # counts across sides without length, by (id(layout), pair): see _across
+    across: dict = field(default_factory=dict)
 
 
 def _face_runs(loop: FaceLoop, emap, edges: list[_Edge], pieces: set[int]) -> list:
@@ -352,6 +354,10 @@ def grid_shell(
         TopExp.MapShapes_s(f, TopAbs_VERTEX, vmap)
     vertex_points = np.array([_pnt(vmap.FindKey(k)) for k in range(1, vmap.Extent() + 1)]).reshape(-1, 3)
     edges = [_make_edge(emap.FindKey(k)) for k in range(1, emap.Extent() + 1)]
+    size = max((e.length for e in edges), default=0.0)
+    for e in edges:
+        tol = 10.0 * BRep_Tool.Tolerance_s(e.edge)
+        e.tiny = not e.degenerate and e.length <= max(_TINY * size, tol)
 
     def vertex_index(v) -> int:
         return vmap.FindIndex(v) - 1
@@ -400,10 +406,9 @@ def grid_shell(
         blocks.append(_Face(loop.name, loop, layout, _face_runs(loop, emap, edges, mine)))
 
     # 2. counts
-    size = max((e.length for e in edges), default=0.0)
     _initial_counts(edges, spacing, size)
     try:
-        _propagate(_constraints(blocks), edges, blocks)
+        _propagate(_constraints(blocks, edges, spacing), edges, blocks)
     except FaceError as error:
         if not _other_layouts(blocks, edges, spacing, size):
             raise error from None
@@ -455,8 +460,6 @@ def grid_shell(
 def _initial_counts(edges: list[_Edge], spacing: float, size: float) -> None:
     """Each segment's count from the spacing; none on poles and slivers."""
     for e in edges:
-        tol = 10.0 * BRep_Tool.Tolerance_s(e.edge)
-        e.tiny = not e.degenerate and e.length <= max(_TINY * size, tol)
         if e.degenerate or e.tiny:
             # a pole or a sliver edge: no interval unless a block side is only that
             n = 0
@@ -466,15 +469,43 @@ def _initial_counts(edges: list[_Edge], spacing: float, size: float) -> None:
             n = max(n, _CLOSED_MIN)
         e.counts = [n] * e.segments
 
-def _constraints(blocks: list[_Face]) -> list:
-    """(block, segments of a side, segments of the opposite side) for every block."""
+def _constraints(blocks: list[_Face], edges: list[_Edge], spacing: float) -> list:
+    """(block, side segments, opposite side segments or None, least total) per block.
+
+    Every side needs an interval; where both sides of a pair have no length (the
+    poles of a sphere or a fuselage, which the grid wraps between), the count comes
+    from the length of the grid lines between them instead.
+    """
     out = []
     for b, face in enumerate(blocks):
         segs = [_side_segments(face, s) for s in range(4)]
         for a, c in ((0, 2), (1, 3)):
+            if not segs[a] and not segs[c]:
+                continue
+            least = 1
+            if all(_zero(edges[g]) for g, _ in segs[a] + segs[c]):
+                least = _across(face, a, spacing)
             if segs[a] and segs[c]:
-                out.append((b, segs[a], segs[c]))
+                out.append((b, segs[a], segs[c], least))
+            else:
+                out.append((b, segs[a] or segs[c], None, least))
     return out
+
+
+def _zero(e: _Edge) -> bool:
+    return e.degenerate or e.tiny or e.length <= 0.0
+
+
+def _across(face: _Face, a: int, spacing: float) -> int:
+    """Intervals for the lines running along sides a and a + 2 when those have no length."""
+    key = (id(face.layout), a)
+    if key not in face.across:
+        bg, _ = _sample_oriented(face.loop, face.layout, (21, 21), name=face.name)
+        axis = 0 if a == 0 else 1  # sides 0 and 2 run along i
+        lengths = np.linalg.norm(np.diff(bg.points, axis=axis), axis=-1).sum(axis=axis)
+        n = max(2, math.ceil(float(lengths.max()) / spacing))
+        face.across[key] = max(n, _CLOSED_MIN) if face.layout.periodic and a == 0 else n
+    return face.across[key]
 
 
 def _other_layouts(blocks: list[_Face], edges: list[_Edge], spacing: float, size: float) -> bool:
@@ -485,7 +516,7 @@ def _other_layouts(blocks: list[_Face], edges: list[_Edge], spacing: float, size
             face.layout = layout
             _initial_counts(edges, spacing, size)
             try:
-                _propagate(_constraints(blocks), edges, blocks)
+                _propagate(_constraints(blocks, edges, spacing), edges, blocks)
             except FaceError:
                 continue
             return True
@@ -518,20 +549,25 @@ def _propagate(constraints, edges: list[_Edge], blocks: list[_Face]) -> None:
     def total(segs):
         return sum(edges[g].counts[p] for g, p in segs)
 
+    def raise_to(segs, target):
+        for _ in range(target - total(segs)):
+            # the segment whose intervals are longest after one more
+            g, p = max(segs, key=lambda gp: _interval(edges[gp[0]], gp[1], 1))
+            edges[g].counts[p] += 1
+
     start = [list(e.counts) for e in edges]
     changed = None
     for _ in range(_SWEEPS):
         changed = None
-        for b, sa, sc in constraints:
-            na, nc = total(sa), total(sc)
-            if na == nc:
+        for b, sa, sc, least in constraints:
+            na, nc = total(sa), total(sc) if sc is not None else 0
+            target = max(na, nc, least) if sc is not None else max(na, least)
+            if na == target and (sc is None or nc == target):
                 continue
-            low = sa if na < nc else sc
-            for _ in range(abs(na - nc)):
-                # the segment whose intervals are longest after one more
-                g, p = max(low, key=lambda gp: _interval(edges[gp[0]], gp[1], 1))
-                edges[g].counts[p] += 1
-            changed = (b, sa, sc)
+            raise_to(sa, target)
+            if sc is not None:
+                raise_to(sc, target)
+            changed = (b, sa, sc if sc is not None else [])
         if changed is None:
             return
         if sum(sum(e.counts) for e in edges) > 100 * max(1, sum(map(sum, start))):
@@ -569,18 +605,24 @@ def _solve_counts(constraints, edges: list[_Edge]) -> bool:
     for g, e in enumerate(edges):
         for p in range(e.segments):
             index[(g, p)] = len(index)
-    a = lil_matrix((len(constraints), len(index)))
-    for row, (_, sa, sc) in enumerate(constraints):
+    equal = [(sa, sc) for _, sa, sc, _ in constraints if sc is not None]
+    a = lil_matrix((len(equal), len(index)))
+    for row, (sa, sc) in enumerate(equal):
         for gp in sa:
             a[row, index[gp]] += 1.0
         for gp in sc:
             a[row, index[gp]] -= 1.0
+    m = lil_matrix((len(constraints), len(index)))
+    least = np.array([c[3] for c in constraints], dtype=float)
+    for row, (_, sa, _, _) in enumerate(constraints):
+        for gp in sa:
+            m[row, index[gp]] += 1.0
     low = np.array([edges[g].counts[p] for (g, p) in index], dtype=float)
     weight = np.array([1.0 / max(edges[g].length, 1e-300) for (g, p) in index])
     weight = weight / weight.max() + 1e-3
     res = milp(
         weight,
-        constraints=LinearConstraint(a.tocsr(), 0.0, 0.0),
+        constraints=[LinearConstraint(a.tocsr(), 0.0, 0.0), LinearConstraint(m.tocsr(), least, np.inf)],
         integrality=np.ones(len(index)),
         bounds=Bounds(low, low * 100 + 100),
     )
