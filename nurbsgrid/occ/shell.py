@@ -500,7 +500,12 @@ def _across(face: _Face, a: int, spacing: float) -> int:
     """Intervals for the lines running along sides a and a + 2 when those have no length."""
     key = (id(face.layout), a)
     if key not in face.across:
-        bg, _ = _sample_oriented(face.loop, face.layout, (21, 21), name=face.name)
+        try:
+            bg, _ = _sample_oriented(face.loop, face.layout, (21, 21), name=face.name)
+        except GridError:
+            # the face cannot be sampled: it fails (or is skipped) when its block is made
+            face.across[key] = 1
+            return 1
         axis = 0 if a == 0 else 1  # sides 0 and 2 run along i
         lengths = np.linalg.norm(np.diff(bg.points, axis=axis), axis=-1).sum(axis=axis)
         n = max(2, math.ceil(float(lengths.max()) / spacing))
