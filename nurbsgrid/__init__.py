@@ -45,12 +45,14 @@ __all__ = [
     "OptionError",
     "Quality",
     "SearchStats",
+    "ShellGrid",
     "Surface",
     "SurfaceGrid",
     "Tanh",
     "Uniform",
     "describe_face",
     "generate",
+    "grid_shell",
     "mesh_cad",
     "parameterize",
     "quality",
@@ -71,6 +73,7 @@ if TYPE_CHECKING:
     from .occ.mesh import mesh_cad
     from .occ.read import read_cad
     from .occ.sample import describe_face, sample_face
+    from .occ.shell import ShellGrid, grid_shell
     from .parameter_space import parameterize
     from .metrics import Quality, quality
 
@@ -94,6 +97,8 @@ _LAZY = {
     "sample_face": ("nurbsgrid.occ.sample", "sample_face"),
     "describe_face": ("nurbsgrid.occ.sample", "describe_face"),
     "mesh_cad": ("nurbsgrid.occ.mesh", "mesh_cad"),
+    "grid_shell": ("nurbsgrid.occ.shell", "grid_shell"),
+    "ShellGrid": ("nurbsgrid.occ.shell", "ShellGrid"),
 }
 
 
