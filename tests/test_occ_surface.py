@@ -395,3 +395,22 @@ def test_vectorized_evaluation_beats_a_loop_over_d0():
         out[n] = p.X(), p.Y(), p.Z()
     loop = (time.perf_counter() - start) / 20_000
     assert vectorized < loop / 2, f"{vectorized * 1e6:.2f} us vs {loop * 1e6:.2f} us a point"
+
+
+def test_compiled_de_boor_matches_ndbspline_at_knots_ends_and_beyond():
+    from scipy.interpolate import NdBSpline
+
+    from nurbsgrid.occ.surface import _de_boor
+
+    rng = np.random.default_rng(3)
+    for pu, pv in [(1, 1), (2, 3), (3, 3), (5, 2)]:
+        # clamped knots with a repeated interior knot
+        tu = np.concatenate([[0.0] * (pu + 1), [0.2, 0.5, 0.5, 0.7], [1.0] * (pu + 1)])
+        tv = np.concatenate([[-1.0] * (pv + 1), [0.0, 0.3], [2.0] * (pv + 1)])
+        coef = rng.normal(size=(len(tu) - pu - 1, len(tv) - pv - 1, 4))
+        ref = NdBSpline((tu, tv), coef, (pu, pv), extrapolate=True)
+        knots = np.array(np.meshgrid(np.unique(tu), np.unique(tv), indexing="ij")).reshape(2, -1).T
+        uv = np.concatenate([rng.uniform([-0.1, -1.2], [1.1, 2.2], (500, 2)), knots])
+        out = np.empty((len(uv), 4))
+        _de_boor(tu, tv, pu, pv, coef, uv, out)
+        np.testing.assert_allclose(out, ref(uv), rtol=1e-12, atol=1e-12)
