@@ -168,12 +168,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 _RSS = """
-import resource, nurbsgrid as ng
+import nurbsgrid as ng
+
+
+def hwm():  # peak resident memory of this process (ru_maxrss survives exec from a big parent)
+    with open("/proc/self/status") as f:
+        return next(int(l.split()[1]) for l in f if l.startswith("VmHWM")) / 1024
+
+
 face = ng.read_cad({step!r})[0]
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = hwm()
 ng.generate(ng.sample_face(face, shape=({nb}, {nb})), ({n}, {n}), exact=True)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(f"{{peak / 1024:.0f}} MB ({{base / 1024:.0f}} MB of it the interpreter, cadquery and the model)")
+print(f"{{hwm():.0f}} MB ({{base:.0f}} MB of it the interpreter, cadquery and the model)")
 """
 
 
