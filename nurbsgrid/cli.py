@@ -194,6 +194,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "name, surface type, edges and sides, size, and whether it can be "
                           "gridded or why not.")  # fmt: skip
     info.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
+    info.add_argument("--background", type=_size, default=(101, 101), metavar="NIxNJ",
+                      help="background the check samples, as mesh would (default: 101x101)")  # fmt: skip
     info.set_defaults(handler=_info)
 
     plot = sub.add_parser("plot", help="picture of one face: background, parameter space, grid",
@@ -260,7 +262,7 @@ def _info(args: argparse.Namespace) -> int:
     infos = []
     with _progress("faces", total=len(faces)) as progress:
         for k, (face, name) in enumerate(zip(faces, faces.names)):
-            infos.append(describe_face(face, name=name))
+            infos.append(describe_face(face, name=name, shape=args.background))
             if progress is not None:
                 progress(k + 1, len(faces))
     unit = f", unit {faces.unit}" if faces.unit else ""

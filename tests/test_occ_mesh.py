@@ -292,3 +292,10 @@ def test_openvsp_777_in_feet_grids_or_says_why():
         assert reason.startswith(names[k] + ":") and len(reason) > len(names[k]) + 10
     for grid in result.grids:
         assert grid.quality().folded == 0, grid.name
+
+
+def test_every_hsct_face_grids_on_the_default_101_background():
+    # the wing tips are thin planar lenses: a polygon of their curved edges cuts inside
+    # them, and only the exact classifier tells that fine samples are still inside
+    result = mesh_cad(model("hsct_wing_body.step"), (21, 21))
+    assert result.skipped == [] and len(result.grids) == 11

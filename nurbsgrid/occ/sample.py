@@ -43,7 +43,9 @@ from matplotlib.path import Path
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.GeomAbs import GeomAbs_BSplineSurface, GeomAbs_BezierSurface
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.gp import gp_Pnt2d
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_OUT, TopAbs_REVERSED, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
@@ -58,7 +60,6 @@ __all__ = ["sample_face", "describe_face", "FaceInfo"]
 # A cell corner whose sine is below this (in (u, v)) is folded.
 _FOLD = -1e-6
 # The background describe_face tries.
-_CHECK_SHAPE = (21, 21)
 
 
 def sample_face(
@@ -289,7 +290,11 @@ def _check_inside(uv: np.ndarray, loop: FaceLoop, layout: GridLayout) -> None:
     if not outside.any():
         return
     span = np.ptp(polygon, axis=0).max()
-    far = _distance_to_polyline(inner[outside], polygon) > 1e-6 * span
+    suspects = inner[outside][_distance_to_polyline(inner[outside], polygon) > 1e-6 * span]
+    # the polygon's chords cut inside a curved edge: ask OpenCASCADE's classifier,
+    # which uses the exact pcurves, about the few samples the polygon puts outside
+    classifier = BRepTopAdaptor_FClass2d(loop.surface.face, 1e-9)
+    far = np.array([classifier.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_OUT for u, v in suspects], bool)
     if far.any():
         raise FaceError(
             f"{loop.name}: {int(far.sum())} of {len(inner)} interior background samples fall "
@@ -410,7 +415,13 @@ _KINDS = {
 }
 
 
-def describe_face(face: Any, corners: Sequence[int] | None = None, *, name: str | None = None) -> FaceInfo:
+def describe_face(
+    face: Any,
+    corners: Sequence[int] | None = None,
+    *,
+    name: str | None = None,
+    shape: tuple[int, int] = (101, 101),
+) -> FaceInfo:
     """Analyse a face: its surface, boundary, and whether it can be gridded.
 
     Parameters
@@ -420,13 +431,16 @@ def describe_face(face: Any, corners: Sequence[int] | None = None, *, name: str 
         As for :func:`sample_face`.
     name : str, optional
         The face's name (default ``"face"``).
+    shape : (ni, nj) int
+        The background the check samples: folds and samples outside a concave
+        outline depend a little on the resolution, so give the one you will mesh
+        with (the default is :func:`nurbsgrid.mesh_cad`'s).
 
     Returns
     -------
     FaceInfo
-        ``can_grid`` is True when :func:`sample_face` succeeds on a 21 x 21
-        background; otherwise ``reason`` holds its error message. (Folds and samples
-        outside a concave outline depend a little on the resolution.)
+        ``can_grid`` is True when :func:`sample_face` succeeds on a background of
+        ``shape``; otherwise ``reason`` holds its error message.
     """
     label = _label(name)
     topo = as_topods_face(face)
@@ -445,7 +459,7 @@ def describe_face(face: Any, corners: Sequence[int] | None = None, *, name: str 
         bounds, size = tuple(float(b) for b in surface.bounds), float(surface.size)
         loop = face_loop(topo, surface, name=label)
         layout = grid_layout(loop, corners)
-        _sample(loop, layout, _CHECK_SHAPE, name=label)
+        _sample(loop, layout, _validate.grid_shape("shape", shape), name=label)
     except (FaceError, InputError) as exc:
         reason = str(exc)
     if loop is not None:
