@@ -124,7 +124,9 @@ class SurfaceGrid:
     stats : SearchStats
         The backward mapping's work.
     native_uv : (nl, nm, 2) float or None
-        Native surface parameters of each point, where the background had them.
+        Native surface parameters of each point, where the background had them:
+        those the exact surface was evaluated at with ``exact=True``, otherwise
+        interpolated bilinearly in the located patches (an estimate).
     surface : Surface or None
         The exact surface the grid lies on, where known.
     """
