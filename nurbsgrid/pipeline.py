@@ -5,8 +5,6 @@ See :func:`generate`.
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 
 from . import _validate

@@ -219,7 +219,6 @@ def test_points_off_the_surface_are_reported_not_clamped():
     bg = ng.BackgroundGrid(sphere_patch(11, 9))
     m = Mapper(bg, interpolation="bilinear")
     w = np.array([[0.5, 0.5], [1.2, 0.5], [0.3, -0.01]])
-    loc = ng.locate.locate(m.U, m.V, w) if hasattr(ng, "locate") else None
     from nurbsgrid.locate import locate
 
     loc = locate(m.U, m.V, w)
