@@ -31,14 +31,17 @@ needs_mesh_cad = pytest.mark.skipif(not HAS_MESH_CAD, reason="nurbsgrid.occ.mesh
 
 @pytest.fixture(scope="module")
 def cad(tmp_path_factory):
-    """STEP files: a filleted box (10 faces), a cylinder (2 disks no grid can cover),
-    and bad files: not CAD, empty, truncated, a text file."""
+    """STEP files: a filleted box (10 faces), a cylinder, a plate with a hole (faces 2
+    and 4, with two wires, no grid can cover), and bad files: not CAD, empty,
+    truncated, a text file."""
     import cadquery as cq
 
     d = tmp_path_factory.mktemp("cad")
     files = {"box": d / "box.step", "cylinder": d / "cylinder.step"}
     cq.exporters.export(cq.Workplane().box(2, 1, 0.5).edges("|Z").fillet(0.2), str(files["box"]))
     cq.exporters.export(cq.Workplane().cylinder(2, 0.5), str(files["cylinder"]))
+    files["holed"] = d / "holed.step"
+    cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5).val().exportStep(str(files["holed"]))
     files["notcad"] = d / "notcad.step"
     files["notcad"].write_text("this is not a STEP file\n")
     files["empty"] = d / "empty.step"
@@ -182,8 +185,11 @@ def test_info_says_why_a_face_cannot_be_gridded(cad, capsys):
     code, out, _ = run(["info", cad["cylinder"]], capsys)
     assert code == 0
     rows = out.strip().splitlines()[2:]
-    assert "yes (periodic)" in rows[0]
-    assert "no: " in rows[1] and "single edge" in rows[1]
+    assert "yes (periodic)" in rows[0] and all(r.split()[-1] == "yes" for r in rows[1:])
+    code, out, _ = run(["info", cad["holed"], "--background", "21x21"], capsys)
+    rows = out.strip().splitlines()[2:]
+    assert [k for k, r in enumerate(rows) if "no: " in r] == [2, 4]
+    assert "has 1 hole (2 wires)" in rows[2]
 
 
 @pytest.mark.parametrize("model", MODELS, ids=[m.name for m in MODELS])
@@ -215,7 +221,7 @@ def test_plot_draws_background_space_and_grid(cad, tmp_path, capsys):
         ("truncated", [], ["truncated.step"]),
         ("text", [], ["extension"]),
         ("box", ["--face", "10"], ["face index 10", "10 faces"]),
-        ("cylinder", ["--face", "1"], ["single edge"]),
+        ("holed", ["--face", "2"], ["has 1 hole"]),
     ],
 )
 def test_plot_bad_input_is_one_line_exit_2_and_no_file(file, extra, words, cad, tmp_path, capsys):
@@ -386,12 +392,12 @@ def test_mesh_selected_faces(cad, tmp_path, capsys):
 def test_mesh_skips_faces_it_cannot_grid_and_says_why(cad, tmp_path, capsys):
     import nurbsgrid as ng
 
-    out = tmp_path / "cyl.x"
-    code, _, err = run(["mesh", cad["cylinder"], "-o", out, "--shape", "5x5", "--background", "11x11"], capsys)
+    out = tmp_path / "holed.x"
+    code, _, err = run(["mesh", cad["holed"], "-o", out, "--shape", "5x5", "--background", "11x11"], capsys)
     assert code == 0
-    assert len(ng.read_plot3d(out)) == 1
+    assert len(ng.read_plot3d(out)) == 5
     skipped = err.strip().splitlines()
-    assert len(skipped) == 2 and all("skipped" in s and "single edge" in s for s in skipped)
+    assert len(skipped) == 2 and all("skipped" in s and "has 1 hole" in s for s in skipped)
 
 
 @needs_mesh_cad

@@ -123,7 +123,7 @@ GRIDDED = {
     "afem/simple_wing.stp": 7,
     "afem/supersonic.stp": 210,
     "afem/uniform_wing.stp": 7,
-    "build123d/M6-1x12-countersunk-screw.step": 22,
+    "build123d/M6-1x12-countersunk-screw.step": 23,
     "occt/linkrods.step": 31,
     "tmr/ucrm_final_surface.igs": 11,
 }

@@ -38,9 +38,10 @@ def box_step(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def cylinder_step(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("cad") / "cylinder.step"
-    cq.Solid.makeCylinder(1, 2).exportStep(str(path))
+def holed_step(tmp_path_factory) -> Path:
+    """A plate with a hole: its top and bottom faces have two wires."""
+    path = tmp_path_factory.mktemp("cad") / "holed.step"
+    cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5).val().exportStep(str(path))
     return path
 
 
@@ -95,12 +96,21 @@ def test_bad_face_lists(faces, match, box_step):
         mesh_cad(box_step, (3, 3), faces=faces, **SMALL)
 
 
-def test_faces_that_cannot_be_gridded_are_skipped_with_the_reason(cylinder_step):
-    result = mesh_cad(cylinder_step, (5, 5), **SMALL)
-    assert len(result.grids) == 1 and result.indices == [0]
-    assert [k for k, _ in result.skipped] == [1, 2]
+def test_faces_that_cannot_be_gridded_are_skipped_with_the_reason(holed_step):
+    result = mesh_cad(holed_step, (5, 5), **SMALL)
+    assert len(result.grids) + len(result.skipped) == 7 and len(result.skipped) == 2
+    assert sorted(result.indices + [k for k, _ in result.skipped]) == list(range(7))
     for k, reason in result.skipped:
-        assert reason.startswith(f"face{k}: ") and "single edge" in reason
+        assert reason.startswith(f"face{k}: ") and "has 1 hole (2 wires)" in reason
+
+
+def test_a_cylinder_grids_with_its_caps_split_in_four(tmp_path):
+    path = tmp_path / "cylinder.step"
+    cq.Solid.makeCylinder(1, 2).exportStep(str(path))
+    result = mesh_cad(path, (9, 9), **SMALL)
+    assert result.skipped == [] and len(result.grids) == 3
+    for grid in result.grids:
+        assert grid.quality().folded == 0
 
 
 @pytest.mark.parametrize(
@@ -164,8 +174,8 @@ def test_models_grid_without_folds(name, shape):
     for grid in result.grids:
         q = grid.quality()
         assert q.folded == 0, (name, grid.name)
-    # every face is gridded, but the closed wing's one-edge caps
-    assert len(result.skipped) == (2 if name == "closed_wing.step" else 0)
+    # every face is gridded, the closed wing's one-edge caps too (split in four)
+    assert result.skipped == []
 
 
 def test_hsct_blocks_are_named_after_the_components():

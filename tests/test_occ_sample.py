@@ -392,11 +392,10 @@ def test_face_with_holes_names_the_face_and_counts_the_holes():
 @pytest.mark.parametrize(
     "make, match",
     [
-        (lambda: cq.Face.makeFromWires(cq.Wire.makeCircle(1.0, cq.Vector(), cq.Vector(0, 0, 1))), "single edge"),
         (lambda: polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)]), "folds in"),
         (lambda: polygon([(0, 0), (3, 0), (3, 1), (1, 1), (1, 3), (0, 3)]), "too concave"),
     ],
-    ids=["disc", "U-shape", "L-shape"],
+    ids=["U-shape", "L-shape"],
 )
 def test_faces_that_cannot_be_mapped_raise_a_specific_reason(make, match):
     with pytest.raises(FaceError, match=f"^face 3: .*{match}"):
@@ -440,13 +439,11 @@ def test_grid_normals_point_out_of_the_solid(solid):
     sampled = 0
     for k, face in enumerate(solid.Faces()):
         info = describe_face(face, name=f"face {k}")
-        if not info.can_grid:
-            assert "single edge" in info.reason  # the flat circular ends
-            continue
+        assert info.can_grid, info.reason  # the flat circular ends too, split in four
         bg = sample_face(face, (9, 9))
         assert points_out_of_solid(solid, bg), f"face {k} ({info.surface}) points inward"
         sampled += 1
-    assert sampled >= 1
+    assert sampled == len(solid.Faces())
 
 
 def test_reversed_faces_flip_the_grid():
@@ -479,7 +476,10 @@ def test_describe_face_counts_edges_seams_and_degenerate_edges():
     assert (quad.surface, quad.wires, quad.edges, quad.corners) == ("bspline", 1, 4, (0, 1, 2, 3))
     assert describe_face(edgeless_face()).wires == 0
     disc = describe_face(cq.Face.makeFromWires(cq.Wire.makeCircle(1.0, cq.Vector(), cq.Vector(0, 0, 1))))
-    assert not disc.can_grid and "single edge" in disc.reason and "cannot grid" in str(disc)
+    assert disc.can_grid and disc.sides == 4
+    holed = cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5).faces(">Z").val()
+    plate = describe_face(holed)
+    assert not plate.can_grid and "hole" in plate.reason and "cannot grid" in str(plate)
 
 
 # -- performance ---------------------------------------------------------------------------------------
@@ -493,3 +493,15 @@ def test_sampling_101_by_101_is_vectorized_and_fast():
     elapsed = time.perf_counter() - start
     assert bg.surface.vectorized
     assert elapsed < 0.5, f"101 x 101 took {elapsed:.3f} s"
+
+
+def test_a_disc_bounded_by_one_closed_edge_is_split_in_four_sides():
+    disc = cq.Face.makeFromWires(cq.Wire.makeCircle(1.0, cq.Vector(), cq.Vector(0, 0, 1)))
+    bg = sample_face(disc, (21, 21))
+    ring = np.concatenate([bg.points[:, 0], bg.points[-1, :], bg.points[:, -1], bg.points[0, :]])
+    np.testing.assert_allclose(np.hypot(ring[:, 0], ring[:, 1]), 1.0, atol=1e-9)
+    inner = bg.points[1:-1, 1:-1].reshape(-1, 3)
+    assert (np.hypot(inner[:, 0], inner[:, 1]) < 1.0).all()
+    n = np.cross(bg.points[1, 0] - bg.points[0, 0], bg.points[0, 1] - bg.points[0, 0])
+    assert np.dot(n, bg.surface.normal(bg.uv[0, 0])) > 0
+    assert describe_face(disc).can_grid

@@ -72,13 +72,14 @@ def test_options_are_passed_to_generate():
 
 
 def test_a_face_that_cannot_be_gridded_raises_unless_skipped():
-    cylinder = cq.Workplane().cylinder(2, 1)
-    with pytest.raises(FaceError, match=r"face\d: its boundary has a single edge .*1 more faces"):
-        cylinder.surfaceGrid((5, 5), **SMALL)
-    grids = cylinder.surfaceGrid((5, 5), skip=True, **SMALL)
-    assert len(grids) == 1
-    surface = FaceSurface(cylinder.faces("%CYLINDER").val())
-    assert surface.distance(grids[0].points).max() < 1e-9 * surface.size
+    plate = cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5)
+    with pytest.raises(FaceError, match=r"face\d: has 1 hole \(2 wires\).*1 more faces"):
+        plate.surfaceGrid((5, 5), **SMALL)
+    grids = plate.surfaceGrid((5, 5), skip=True, **SMALL)
+    assert len(grids) == 5
+    surface = FaceSurface(plate.faces("%CYLINDER").val())
+    wall = [g for g in grids if surface.distance(g.points).max() < 1e-9 * surface.size]
+    assert len(wall) == 1
 
 
 def test_edges_are_not_faces():

@@ -53,7 +53,7 @@ from .. import _validate
 from ..errors import FaceError, InputError
 from ..grid import BackgroundGrid
 from .surface import as_topods_face
-from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout
+from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout, split_loop
 
 __all__ = ["sample_face", "describe_face", "FaceInfo"]
 
@@ -109,9 +109,18 @@ def sample_face(
     ni, nj = _validate.grid_shape("shape", shape)
     label = _label(name)
     surface = _surface(face, label)
-    loop = face_loop(face, surface, name=label)
+    loop = _split_cap(face_loop(face, surface, name=label))
     layout = grid_layout(loop, corners)
     return _sample(loop, layout, (ni, nj), name=name or "face")
+
+
+def _split_cap(loop: FaceLoop) -> FaceLoop:
+    """A cap bounded by one closed edge (a cylinder's end, a wing tip) split in four
+    pieces of equal length, which become its four sides."""
+    usable = [k for k, e in enumerate(loop.edges) if not e.degenerate]
+    if len(usable) == 1 and not loop.edges[usable[0]].seam and loop.edges[usable[0]].length > 0:
+        return split_loop(loop, {usable[0]: 4})
+    return loop
 
 
 def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name: str) -> BackgroundGrid:
@@ -457,7 +466,7 @@ def describe_face(
     try:
         surface = _surface(topo, label)
         bounds, size = tuple(float(b) for b in surface.bounds), float(surface.size)
-        loop = face_loop(topo, surface, name=label)
+        loop = _split_cap(face_loop(topo, surface, name=label))
         layout = grid_layout(loop, corners)
         _sample(loop, layout, _validate.grid_shape("shape", shape), name=label)
     except (FaceError, InputError) as exc:
