@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _validate
 
-__all__ = ["Quality", "quality", "FOLD_COSINE"]
+__all__ = ["Quality", "quality", "folded_cells", "FOLD_COSINE"]
 
 FOLD_COSINE = -0.5  # cells whose normals turn by more than 120 degrees are folded
 
@@ -73,6 +73,48 @@ class Quality:
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
 
+def folded_cells(points: np.ndarray) -> int:
+    """The ``folded`` count of :func:`quality` alone, without the other metrics.
+
+    Parameters
+    ----------
+    points : (nl, nm, 3) float
+
+    Returns
+    -------
+    int
+    """
+    p = _validate.grid_array("points", points, 3)
+    _, _, li, lj, tiny = _edges(p)
+    ok = (li[:, :-1] > tiny) & (lj[1:, :] > tiny) & (li[:, 1:] > tiny) & (lj[:-1, :] > tiny)
+    normal = np.cross(p[1:, 1:] - p[:-1, :-1], p[:-1, 1:] - p[1:, :-1])
+    return _folds(normal, 0.5 * np.linalg.norm(normal, axis=-1), ok)
+
+
+def _edges(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """Edges along i and j, their lengths, and the length below which a side is none."""
+    di = np.diff(p, axis=0)  # (nl-1, nm, 3): edges along i
+    dj = np.diff(p, axis=1)  # (nl, nm-1, 3): edges along j
+    scale = max(float(np.ptp(p.reshape(-1, 3), axis=0).max()), np.finfo(float).tiny)
+    return di, dj, np.linalg.norm(di, axis=-1), np.linalg.norm(dj, axis=-1), 1e-12 * scale
+
+
+def _folds(normal: np.ndarray, area: np.ndarray, ok: np.ndarray) -> int:
+    """Non-degenerate cells across a common side from a cell whose normal is turned by
+    more than 120 degrees: a fold turns them by about 180, whereas a coarse grid on a
+    round leading edge may turn them by 90 or a little more."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(area[..., None] > 0, normal / (2.0 * area[..., None]), 0.0)
+    flip = np.zeros(unit.shape[:2], bool)
+    across_i = np.einsum("...k,...k->...", unit[1:], unit[:-1]) < FOLD_COSINE
+    across_j = np.einsum("...k,...k->...", unit[:, 1:], unit[:, :-1]) < FOLD_COSINE
+    flip[1:] |= across_i
+    flip[:-1] |= across_i
+    flip[:, 1:] |= across_j
+    flip[:, :-1] |= across_j
+    return int(np.count_nonzero(flip & ok))
+
+
 def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
     """Metrics of a structured surface grid.
 
@@ -88,13 +130,7 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
     Quality
     """
     p = _validate.grid_array("points", points, 3)
-    di = np.diff(p, axis=0)  # (nl-1, nm, 3): edges along i
-    dj = np.diff(p, axis=1)  # (nl, nm-1, 3): edges along j
-    li = np.linalg.norm(di, axis=-1)
-    lj = np.linalg.norm(dj, axis=-1)
-    scale = max(float(np.ptp(p.reshape(-1, 3), axis=0).max()), np.finfo(float).tiny)
-    tiny = 1e-12 * scale
-
+    di, dj, li, lj, tiny = _edges(p)
     # the four sides of each cell, counter-clockwise: bottom, right, top (reversed), left (reversed)
     sides = [di[:, :-1], dj[1:, :], -di[:, 1:], -dj[:-1, :]]
     lengths = [li[:, :-1], lj[1:, :], li[:, 1:], lj[:-1, :]]
@@ -114,19 +150,7 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
 
     normal = np.cross(p[1:, 1:] - p[:-1, :-1], p[:-1, 1:] - p[1:, :-1])
     area = 0.5 * np.linalg.norm(normal, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(area[..., None] > 0, normal / (2.0 * area[..., None]), 0.0)
-    # a fold: two cells across a common side whose normals point against each other
-    # (turned by more than 120 degrees: a fold turns them by about 180, whereas a
-    # coarse grid on a round leading edge may turn them by 90 or a little more)
-    flip = np.zeros(unit.shape[:2], bool)
-    across_i = np.einsum("...k,...k->...", unit[1:], unit[:-1]) < FOLD_COSINE
-    across_j = np.einsum("...k,...k->...", unit[:, 1:], unit[:, :-1]) < FOLD_COSINE
-    flip[1:] |= across_i
-    flip[:-1] |= across_i
-    flip[:, 1:] |= across_j
-    flip[:, :-1] |= across_j
-    folded = int(np.count_nonzero(flip & ok))
+    folded = _folds(normal, area, ok)
 
     def neighbour_ratio(L: np.ndarray, axis: int) -> float:
         a = np.moveaxis(L, axis, 0)

@@ -63,3 +63,15 @@ def test_distance_to_the_true_surface_when_one_is_given():
 def test_surface_grid_quality_matches_the_function():
     g = ng.generate(ng.BackgroundGrid(sphere_patch(11, 9)), (15, 13))
     assert g.quality() == ng.quality(g.points)
+
+
+
+def test_folded_cells_alone_agrees_with_quality():
+    from nurbsgrid.metrics import folded_cells
+
+    pole = sphere_patch(9, 7)
+    pole[:, -1] = pole[4, -1]  # degenerate cells along a collapsed side
+    flipped = cartesian(7, 7)
+    flipped[3, 3, :2], flipped[4, 4, :2] = flipped[4, 4, :2].copy(), flipped[3, 3, :2].copy()
+    assert folded_cells(pole) == ng.quality(pole).folded == 0
+    assert folded_cells(flipped) == ng.quality(flipped).folded > 0

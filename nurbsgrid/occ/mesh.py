@@ -11,7 +11,7 @@ from typing import Any
 from .. import _validate
 from ..edges import EDGE_MEASURES, side_distributions
 from ..errors import FaceError, GridError, InputError, OptionError
-from ..metrics import quality
+from ..metrics import folded_cells
 from ..pipeline import generate
 from ..grid import SurfaceGrid
 from ..parameter_space import SPACES
@@ -209,11 +209,11 @@ def grid_faces(
 def _check_unfolded(grid: SurfaceGrid, bg: Any) -> None:
     """Refuse a grid that folds (see :class:`nurbsgrid.Quality`), saying whether its
     background does too."""
-    folded = quality(grid.points).folded
+    folded = folded_cells(grid.points)
     if not folded:
         return
     cells = (grid.shape[0] - 1) * (grid.shape[1] - 1)
-    surface = quality(bg.points).folded
+    surface = folded_cells(bg.points)
     why = (
         f"so does its {bg.shape[0]}x{bg.shape[1]} background ({surface} cells): the surface "
         "doubles back on itself, or the background is too coarse for its curvature"
