@@ -298,31 +298,18 @@ def _check_inside(uv: np.ndarray, loop: FaceLoop, layout: GridLayout) -> None:
     outside = ~Path(polygon).contains_points(inner)
     if not outside.any():
         return
-    span = np.ptp(polygon, axis=0).max()
-    suspects = inner[outside][_distance_to_polyline(inner[outside], polygon) > 1e-6 * span]
-    # the polygon's chords cut inside a curved edge: ask OpenCASCADE's classifier,
-    # which uses the exact pcurves, about the few samples the polygon puts outside
-    classifier = BRepTopAdaptor_FClass2d(loop.surface.face, 1e-9)
-    far = np.array([classifier.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_OUT for u, v in suspects], bool)
-    if far.any():
+    # the polygon's chords cut inside a curved edge: OpenCASCADE's classifier, which
+    # uses the exact pcurves, decides about the few samples the polygon puts outside
+    # (those within 1e-6 of the outline's (u, v) extent count as on it)
+    span = float(np.ptp(polygon, axis=0).max())
+    classifier = BRepTopAdaptor_FClass2d(loop.surface.face, 1e-6 * span)
+    far = [classifier.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_OUT for u, v in inner[outside]]
+    if any(far):
         raise FaceError(
-            f"{loop.name}: {int(far.sum())} of {len(inner)} interior background samples fall "
+            f"{loop.name}: {sum(far)} of {len(inner)} interior background samples fall "
             f"outside the face: the outline between corners {layout.corners} is too concave "
             "for transfinite interpolation; try other corners="
         )
-
-
-def _distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
-    """Distance (n,) from each of ``points`` (n, 2) to a closed polyline (m, 2)."""
-    a = polyline
-    b = np.roll(polyline, -1, axis=0)
-    ab = b - a
-    length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-    out = np.empty(len(points))
-    for k, p in enumerate(points):
-        t = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
-        out[k] = np.sqrt(np.min(np.sum((a + t[:, None] * ab - p) ** 2, axis=1)))
-    return out
 
 
 # -- face analysis ----------------------------------------------------------------------------
