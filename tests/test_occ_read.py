@@ -109,7 +109,8 @@ def test_face_order_is_stable_and_follows_the_file(box_step, box):
     second = [f.Center().toTuple() for f in read_cad(box_step)]
     assert first == second
     # the writer keeps the explorer order of the shape it wrote
-    assert first == pytest.approx([f.Center().toTuple() for f in box.Faces()])
+    # (faces, 3) arrays: pytest.approx compares arrays elementwise, not nested lists
+    assert np.array(first) == pytest.approx(np.array([f.Center().toTuple() for f in box.Faces()]))
 
 
 @pytest.mark.parametrize("suffix", [".STEP", ".Stp", ".stp", ".IGS", ".iges", ".IGES", ".BREP", ".brp"])
