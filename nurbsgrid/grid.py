@@ -129,6 +129,12 @@ class SurfaceGrid:
         interpolated bilinearly in the located patches (an estimate).
     surface : Surface or None
         The exact surface the grid lies on, where known.
+    folded : (nl - 1, nm - 1) bool or None
+        The folded cells, for a grid returned with ``folds="mark"`` although some of
+        its cells fold (see :class:`nurbsgrid.GridOptions`); None when none fold.
+    smoothing : Any
+        The elliptic smoother's record (residual history, iterations) when the grid
+        was smoothed (see :mod:`nurbsgrid.smooth`); None for an algebraic grid.
     """
 
     points: np.ndarray
@@ -137,6 +143,8 @@ class SurfaceGrid:
     stats: SearchStats | None = None
     native_uv: np.ndarray | None = None
     surface: Any = field(default=None, repr=False)
+    folded: np.ndarray | None = field(default=None, repr=False)
+    smoothing: Any = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", _validate.grid_array("points", self.points, 3))
