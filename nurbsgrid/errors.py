@@ -14,6 +14,7 @@ __all__ = [
     "OffSurfaceError",
     "CADError",
     "FaceError",
+    "FoldedGridError",
     "FormatError",
 ]
 
@@ -34,6 +35,23 @@ class FoldedParameterSpaceError(GridError):
     """The background's parameter space folds over itself (a patch is not convex)."""
 
 
+class FoldedGridError(GridError):
+    """The grid made has folded cells; ``cells`` holds their (l, m) indices.
+
+    Attributes
+    ----------
+    cells : list of (int, int)
+        The folded cells (cell (l, m) has corners (l, m) and (l + 1, m + 1)).
+    grid : SurfaceGrid or None
+        The grid, its folded cells marked, for a caller that wants to look at it.
+    """
+
+    def __init__(self, message: str, cells: list[tuple[int, int]] | None = None, grid: object = None) -> None:
+        super().__init__(message)
+        self.cells = list(cells or [])
+        self.grid = grid
+
+
 class OffSurfaceError(GridError):
     """A grid point lies outside every patch of the background: it is off the surface."""
 
@@ -43,7 +61,30 @@ class CADError(GridError):
 
 
 class FaceError(GridError):
-    """A CAD face cannot be gridded; the message says which face and why."""
+    """A CAD face cannot be gridded; the message says which face and why.
+
+    Attributes
+    ----------
+    face : int or None
+        The face's index (0-based, in the order of :func:`nurbsgrid.read_cad`), where known.
+    name : str or None
+        The face's name, where known.
+    reason : str
+        Why, without the face's name.
+    """
+
+    def __init__(self, message: str, *, face: int | None = None, name: str | None = None) -> None:
+        super().__init__(message)
+        self.face = face
+        self.name = name
+        self.reason = message[len(name) + 2:] if name and message.startswith(f"{name}: ") else message
+
+    def __reduce__(self):  # pickled by worker processes: keep the attributes
+        return (_face_error, (str(self), self.face, self.name))
+
+
+def _face_error(message: str, face: int | None, name: str | None) -> FaceError:
+    return FaceError(message, face=face, name=name)
 
 
 class FormatError(GridError):
