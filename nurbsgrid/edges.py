@@ -17,18 +17,16 @@ then mapped to the parameter space by linear interpolation along the boundary li
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Literal, Union
+from typing import Union
 
 import numpy as np
 
 from .distribution import Distribution, Uniform
 from .errors import InputError
+from .options import EDGE_MEASURES, EdgeMeasure, SIDE_NAMES as SIDES
 
 __all__ = ["SIDES", "EDGE_MEASURES", "side_distributions", "boundary_sides", "side_lengths"]
 
-SIDES: tuple[str, ...] = ("imin", "imax", "jmin", "jmax")
-EDGE_MEASURES: tuple[str, ...] = ("arclength", "parameter")
-EdgeMeasure = Literal["arclength", "parameter"]
 DistributionSpec = Union[None, Distribution, Mapping[str, Distribution]]
 
 

@@ -15,17 +15,14 @@ has no length: it gets the uniform parameterization.
 
 from __future__ import annotations
 
-from typing import Literal
 
 import numpy as np
 
 from . import _validate
 from .errors import FoldedParameterSpaceError
+from .options import SPACES, Space
 
 __all__ = ["SPACES", "parameterize", "line_parameter", "check_unfolded"]
-
-Space = Literal["uniform", "arclength", "centripetal", "foley"]
-SPACES: tuple[str, ...] = ("uniform", "arclength", "centripetal", "foley")
 
 
 def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.ndarray, np.ndarray]:

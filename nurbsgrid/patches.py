@@ -27,20 +27,14 @@ the samples too), always with the arc length of the background's points.
 
 from __future__ import annotations
 
-from typing import Literal
 
 import numba
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
-__all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate"]
+from .options import DERIVATIVES, INTERPOLATIONS, SCALES, Derivatives, Interpolation, Scale
 
-Interpolation = Literal["bilinear", "bicubic"]
-Derivatives = Literal["central", "cubic", "akima", "pchip"]
-Scale = Literal["average", "spline"]
-INTERPOLATIONS: tuple[str, ...] = ("bilinear", "bicubic")
-DERIVATIVES: tuple[str, ...] = ("central", "cubic", "akima", "pchip")
-SCALES: tuple[str, ...] = ("average", "spline")
+__all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate"]
 
 
 def hermite_data(

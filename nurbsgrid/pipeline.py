@@ -8,16 +8,16 @@ from __future__ import annotations
 import numpy as np
 
 from . import _validate
-from .edges import EDGE_MEASURES, DistributionSpec, EdgeMeasure, boundary_sides, side_distributions
-from .errors import InputError, OffSurfaceError
+from .edges import DistributionSpec, boundary_sides
+from .errors import FoldedGridError, InputError, OffSurfaceError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate
-from .parameter_space import SPACES, Space, check_unfolded, parameterize
-from .patches import DERIVATIVES, INTERPOLATIONS, SCALES, Derivatives, Interpolation, Scale
+from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
+from .parameter_space import check_unfolded, parameterize
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
-__all__ = ["generate", "Mapper"]
+__all__ = ["generate", "make_grid", "check_size", "check_folds", "Mapper"]
 
 
 class Mapper:
@@ -29,20 +29,15 @@ class Mapper:
     Parameters
     ----------
     bg : BackgroundGrid
-    space, interpolation, derivatives, scale, exact
-        As for :func:`generate`.
+    options : GridOptions, optional
+        ``space``, ``interpolation``, ``derivatives``, ``derivative_scale`` and
+        ``exact`` are used (see :func:`generate`).
     """
 
-    def __init__(
-        self,
-        bg: BackgroundGrid,
-        *,
-        space: Space = "arclength",
-        interpolation: Interpolation = "bicubic",
-        derivatives: Derivatives = "cubic",
-        scale: Scale = "average",
-        exact: bool = False,
-    ) -> None:
+    def __init__(self, bg: BackgroundGrid, options: GridOptions | None = None) -> None:
+        options = options if options is not None else GridOptions()
+        space, interpolation, exact = options.space, options.interpolation, options.exact
+        derivatives, scale = options.derivatives, options.derivative_scale
         if exact and (bg.surface is None or bg.uv is None):
             raise InputError(
                 f"exact=True needs a background with native uv and a surface; "
@@ -98,6 +93,10 @@ def generate(
     derivatives: Derivatives = "cubic",
     derivative_scale: Scale = "average",
     exact: bool = False,
+    smoothing: Smoothing | bool | None = None,
+    folds: Folds = "raise",
+    max_points: int | None = None,
+    **unknown: object,
 ) -> SurfaceGrid:
     """Make a structured CFD grid on a background grid, in a parameter space.
 
@@ -117,13 +116,25 @@ def generate(
         (uniform by default).
     interpolation : {"bicubic", "bilinear"}
         Patches of the backward mapping (eq. 14 or eq. 13).
-    derivatives : {"cubic", "akima", "central"}
+    derivatives : {"cubic", "akima", "central", "pchip"}
         Corner derivatives of the bicubic patches (eqs. 15-17).
     derivative_scale : {"average", "spline"}
         dR/dE to dR/di by the mean spacing (eq. 17) or by a spline of E (eq. 18).
     exact : bool
         Evaluate the true surface at the native (u, v) interpolated in the patches
         (bilinear, or with bicubic patches monotone PCHIP ones, which cannot fold).
+    smoothing : Smoothing, True or None
+        Elliptic smoothing of the grid in the parameter space after the TFI, boundary
+        points fixed (see :class:`nurbsgrid.Smoothing`).
+    folds : {"raise", "mark"}
+        A grid with folded cells raises :class:`~nurbsgrid.errors.FoldedGridError`,
+        or is returned with ``SurfaceGrid.folded`` marking them.
+    max_points : int, optional
+        The most points (grid and background) allowed (default
+        :data:`nurbsgrid.options.MAX_POINTS`).
+    **unknown
+        Any other keyword raises :class:`~nurbsgrid.errors.OptionError` naming the
+        allowed ones.
 
     Returns
     -------
@@ -133,33 +144,51 @@ def generate(
     Raises
     ------
     InputError, OptionError
-        Bad shape or option.
+        Bad shape or option, or a request larger than ``max_points``.
     FoldedParameterSpaceError
         The background's parameter space folds.
     OffSurfaceError
         A grid point lies outside the background.
+    FoldedGridError
+        The grid has folded cells (with ``folds="raise"``).
+
+    See Also
+    --------
+    make_grid : the same with the options as one :class:`~nurbsgrid.GridOptions`.
+    """
+    given = dict(
+        space=space, edge_measure=edge_measure, distribution=distribution,
+        interpolation=interpolation, derivatives=derivatives,
+        derivative_scale=derivative_scale, exact=exact, smoothing=smoothing, folds=folds,
+    )  # fmt: skip
+    if max_points is not None:
+        given["max_points"] = max_points
+    given.update(unknown)
+    return make_grid(bg, shape, GridOptions.from_keywords(given))
+
+
+def make_grid(bg: BackgroundGrid, shape: tuple[int, int], options: GridOptions) -> SurfaceGrid:
+    """:func:`generate` with its options as one value (checked when it was made).
+
+    Parameters
+    ----------
+    bg : BackgroundGrid
+    shape : (nl, nm) int
+    options : GridOptions
+
+    Returns
+    -------
+    SurfaceGrid
     """
     if not isinstance(bg, BackgroundGrid):
         raise InputError(f"generate needs a BackgroundGrid; got {type(bg).__name__}")
+    if not isinstance(options, GridOptions):
+        raise OptionError(f"options must be a GridOptions; got {type(options).__name__}")
     nl, nm = _validate.grid_shape("shape", shape)
-    _validate.option("space", space, SPACES)
-    _validate.option("edge_measure", edge_measure, EDGE_MEASURES)
-    _validate.option("interpolation", interpolation, INTERPOLATIONS)
-    _validate.option("derivatives", derivatives, DERIVATIVES)
-    _validate.option("derivative_scale", derivative_scale, SCALES)
-    if not isinstance(exact, (bool, np.bool_)):
-        raise InputError(f"exact must be True or False; got {exact!r}")
-    side_distributions(distribution)  # validates before any work
+    check_size(nl * nm, bg.shape[0] * bg.shape[1], options.max_points, what=f"the {nl}x{nm} grid")
 
-    mapper = Mapper(
-        bg,
-        space=space,
-        interpolation=interpolation,
-        derivatives=derivatives,
-        scale=derivative_scale,
-        exact=bool(exact),
-    )
-    sides = boundary_sides(bg.points, mapper.U, mapper.V, (nl, nm), distribution, edge_measure)
+    mapper = Mapper(bg, options)
+    sides = boundary_sides(bg.points, mapper.U, mapper.V, (nl, nm), options.distribution, options.edge_measure)
     # g and h of Soni's blending: normalized physical arc length of the sides
     arc = {}
     for side, w in sides.items():
@@ -169,15 +198,89 @@ def generate(
         sides["imin"], sides["imax"], sides["jmin"], sides["jmax"],
         arc["jmin"], arc["jmax"], arc["imin"], arc["imax"],
     )  # fmt: skip
+    record = None
+    if options.smoothing is not None:
+        from .smooth import smooth_grid
+
+        w, record = smooth_grid(mapper, w, options.smoothing)
     loc = mapper.locate(w)
     xyz, native = mapper.evaluate(loc)
-    return SurfaceGrid(
+    grid = SurfaceGrid(
         points=xyz,
         uv=w,
         name=bg.name,
         stats=loc.stats(),
         native_uv=native,
         surface=bg.surface,
+        smoothing=record,
+    )
+    return check_folds(grid, options.folds)
+
+
+def check_size(points: int, background: int, limit: int, *, what: str) -> None:
+    """Refuse a request of more than ``limit`` points before anything is allocated.
+
+    Parameters
+    ----------
+    points : int
+        Grid points the request makes.
+    background : int
+        Background points it samples (or holds).
+    limit : int
+        The most allowed (``GridOptions.max_points``).
+    what : str
+        The request, for the message.
+
+    Raises
+    ------
+    InputError
+        Naming the estimate and the limit.
+    """
+    total = int(points) + int(background)
+    if total > limit:
+        raise InputError(
+            f"{what} asks for about {total:,} points ({int(points):,} grid, {int(background):,} "
+            f"background), more than the limit of {int(limit):,} (max_points=)"
+        )
+
+
+def check_folds(grid: SurfaceGrid, folds: Folds = "raise") -> SurfaceGrid:
+    """Return ``grid`` if no cell folds; else raise, or mark the folded cells.
+
+    Parameters
+    ----------
+    grid : SurfaceGrid
+    folds : {"raise", "mark"}
+
+    Returns
+    -------
+    SurfaceGrid
+        ``grid`` itself, or with ``folds="mark"`` a copy whose ``folded`` holds the
+        (nl - 1, nm - 1) mask of folded cells.
+
+    Raises
+    ------
+    FoldedGridError
+        With ``folds="raise"``, naming the folded cells.
+    """
+    from dataclasses import replace
+
+    from .metrics import fold_mask
+
+    mask = fold_mask(grid.points)
+    if not mask.any():
+        return grid
+    marked = replace(grid, folded=mask)
+    if folds == "mark":
+        return marked
+    cells = [(int(a), int(b)) for a, b in np.argwhere(mask)]
+    listed = ", ".join(f"({a}, {b})" for a, b in cells[:5]) + (", ..." if len(cells) > 5 else "")
+    raise FoldedGridError(
+        f"the {grid.shape[0]}x{grid.shape[1]} grid of {grid.name!r} folds: {len(cells)} of "
+        f"{mask.size} cells turn by more than 120 degrees from a neighbour, cells (l, m) "
+        f"{listed} (folds=\"mark\" returns it with them marked)",
+        cells,
+        marked,
     )
 
 
