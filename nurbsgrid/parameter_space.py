@@ -15,7 +15,6 @@ has no length: it gets the uniform parameterization.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from . import _validate

@@ -27,7 +27,6 @@ the samples too), always with the arc length of the background's points.
 
 from __future__ import annotations
 
-
 import numba
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
