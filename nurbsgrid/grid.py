@@ -66,6 +66,7 @@ class BackgroundGrid:
                     f"uv has shape {uv.shape[:2]} but points have {points.shape[:2]}"
                 )
             object.__setattr__(self, "uv", uv)
+        _check_spread(points, self.name)
         if self.surface is not None and not callable(getattr(self.surface, "evaluate", None)):
             raise _validate.InputError(
                 f"surface must have an evaluate(uv) method; got {type(self.surface).__name__}"
@@ -79,6 +80,53 @@ class BackgroundGrid:
     def __repr__(self) -> str:
         extra = ", uv" * (self.uv is not None) + ", surface" * (self.surface is not None)
         return f"BackgroundGrid({self.name!r}, {self.shape[0]}x{self.shape[1]}{extra}{', periodic' * self.periodic})"
+
+
+# Coordinates beyond this (or a spread below its inverse) overflow (underflow) float64
+# in the squares and cross products the method takes of them.
+MAX_COORDINATE = 1e150
+
+# A background whose cells' diagonals make angles with sines below this on average has
+# no area. Rounding gives about 1e-16 * (coordinate / cell size); a real grid this flat
+# would be a strip 1e8 times longer than wide.
+FLAT_SINE = 1e-8
+
+
+def _check_spread(points: np.ndarray, name: str) -> None:
+    """Refuse a background that cannot be gridded in float64 or has no area.
+
+    A pole (a grid line whose points coincide) or a collapsed side is fine: only a grid
+    whose points all coincide, or whose every cell has zero area (all points on a line),
+    is refused, as are coordinates whose squares overflow.
+    """
+    flat = points.reshape(-1, 3)
+    big = float(np.max(np.abs(flat)))
+    if big > MAX_COORDINATE:
+        raise _validate.InputError(
+            f"background {name!r} has a coordinate of magnitude {big:.3g}, above "
+            f"{MAX_COORDINATE:.0e}: its squares overflow float64 (scale the model)"
+        )
+    spread = float(np.max(np.ptp(flat, axis=0)))
+    if spread <= 8.0 * np.finfo(np.float64).eps * big or spread == 0.0:
+        raise _validate.InputError(
+            f"background {name!r}: all {flat.shape[0]} points coincide at "
+            f"({flat[0, 0]:.6g}, {flat[0, 1]:.6g}, {flat[0, 2]:.6g})"
+        )
+    if spread < 1.0 / MAX_COORDINATE:
+        raise _validate.InputError(
+            f"background {name!r} spans only {spread:.3g}, below {1.0 / MAX_COORDINATE:.0e}: "
+            f"its squares underflow float64 (scale the model)"
+        )
+    p = (points - flat[0]) / spread  # exact enough for a yes/no on the area
+    d1 = p[1:, 1:] - p[:-1, :-1]
+    d2 = p[:-1, 1:] - p[1:, :-1]
+    area = float(np.sum(np.linalg.norm(np.cross(d1, d2), axis=-1)))
+    sizes = float(np.sum(np.linalg.norm(d1, axis=-1) * np.linalg.norm(d2, axis=-1)))
+    if area <= FLAT_SINE * sizes:
+        raise _validate.InputError(
+            f"background {name!r} has no area: its {flat.shape[0]} points lie on a line "
+            f"(or a curve), spanning {spread:.6g}"
+        )
 
 
 @dataclass(frozen=True)

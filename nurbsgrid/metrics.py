@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _validate
 
-__all__ = ["Quality", "quality", "folded_cells", "FOLD_COSINE"]
+__all__ = ["Quality", "quality", "fold_mask", "folded_cells", "FOLD_COSINE"]
 
 FOLD_COSINE = -0.5  # cells whose normals turn by more than 120 degrees are folded
 
@@ -36,7 +36,8 @@ class Quality:
         Largest over smallest cell area.
     folded : int
         Cells whose normal is turned by more than 120 degrees from the normal of a
-        neighbour across one of their sides: the grid folds there.
+        neighbour across one of their sides (looking through cells of zero area):
+        the grid folds there. :func:`fold_mask` says which.
     degenerate : int
         Cells with a side of zero length.
     distance_max, distance_mean : float or None
@@ -73,22 +74,59 @@ class Quality:
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
 
-def folded_cells(points: np.ndarray) -> int:
-    """The ``folded`` count of :func:`quality` alone, without the other metrics.
+def fold_mask(points: Any) -> np.ndarray:
+    """Which cells fold.
+
+    A cell folds when its orientation (the normal of its diagonals) is turned by more
+    than 120 degrees from that of a neighbour across a common side: a fold turns it by
+    about 180, whereas a coarse grid on a round leading edge may turn it by 90 or a
+    little more. Cells of zero area (a row collapsed to a line) are looked through: the
+    cells on their two sides are compared, so a grid that reverses across a collapsed
+    row folds there. Cells are not compared across a side of zero length: at a pole (a
+    grid line whose points coincide) the triangles around the pole do not fold.
 
     Parameters
     ----------
-    points : (nl, nm, 3) float
+    points : (nl, nm, 3) float, or a SurfaceGrid
+
+    Returns
+    -------
+    (nl - 1, nm - 1) bool
+        True for each folded cell ``(l, m)``, the cell with corners ``(l, m)`` and
+        ``(l + 1, m + 1)``. Cells of zero area are never marked.
+    """
+    p = _scaled(_validate.grid_array("points", _points_of(points), 3))
+    _, _, li, lj, tiny = _edges(p)
+    return _fold_mask(p, li, lj, tiny)
+
+
+def folded_cells(points: Any) -> int:
+    """The ``folded`` count of :func:`quality` alone: ``fold_mask(points).sum()``.
+
+    Parameters
+    ----------
+    points : (nl, nm, 3) float, or a SurfaceGrid
 
     Returns
     -------
     int
     """
-    p = _validate.grid_array("points", points, 3)
-    _, _, li, lj, tiny = _edges(p)
-    ok = (li[:, :-1] > tiny) & (lj[1:, :] > tiny) & (li[:, 1:] > tiny) & (lj[:-1, :] > tiny)
-    normal = np.cross(p[1:, 1:] - p[:-1, :-1], p[:-1, 1:] - p[1:, :-1])
-    return _folds(normal, 0.5 * np.linalg.norm(normal, axis=-1), ok)
+    return int(np.count_nonzero(fold_mask(points)))
+
+
+def _points_of(points: Any) -> Any:
+    """The points of a SurfaceGrid (or anything with ``points``), else ``points``."""
+    return points if isinstance(points, np.ndarray) else getattr(points, "points", points)
+
+
+def _scaled(p: np.ndarray) -> np.ndarray:
+    """``p`` times the power of two that brings its extent near 1: exact (no rounding),
+    and squares and cross products of coordinates near 1e200 do not overflow."""
+    extent = float(np.max(np.abs(p)))
+    if extent == 0.0:
+        return p
+    _, exponent = np.frexp(extent)
+    return np.ldexp(p, -int(exponent)) if abs(int(exponent)) > 64 else p
 
 
 def _edges(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
@@ -99,29 +137,59 @@ def _edges(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     return di, dj, np.linalg.norm(di, axis=-1), np.linalg.norm(dj, axis=-1), 1e-12 * scale
 
 
-def _folds(normal: np.ndarray, area: np.ndarray, ok: np.ndarray) -> int:
-    """Non-degenerate cells across a common side from a cell whose normal is turned by
-    more than 120 degrees: a fold turns them by about 180, whereas a coarse grid on a
-    round leading edge may turn them by 90 or a little more."""
+# A cell whose diagonals make an angle whose sine is below this has no area: it is
+# looked through. Rounding of coordinates gives sines of about 1e-16 * (coordinate /
+# cell size); a real cell this thin would have an aspect ratio of 1e8.
+FLAT_SINE = 1e-8
+
+
+def _fold_mask(p: np.ndarray, li: np.ndarray, lj: np.ndarray, tiny: float) -> np.ndarray:
+    d1 = p[1:, 1:] - p[:-1, :-1]
+    d2 = p[:-1, 1:] - p[1:, :-1]
+    normal = np.cross(d1, d2)
+    size = np.linalg.norm(normal, axis=-1)
+    solid = size > FLAT_SINE * np.linalg.norm(d1, axis=-1) * np.linalg.norm(d2, axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(area[..., None] > 0, normal / (2.0 * area[..., None]), 0.0)
-    flip = np.zeros(unit.shape[:2], bool)
-    across_i = np.einsum("...k,...k->...", unit[1:], unit[:-1]) < FOLD_COSINE
-    across_j = np.einsum("...k,...k->...", unit[:, 1:], unit[:, :-1]) < FOLD_COSINE
-    flip[1:] |= across_i
-    flip[:-1] |= across_i
-    flip[:, 1:] |= across_j
-    flip[:, :-1] |= across_j
-    return int(np.count_nonzero(flip & ok))
+        unit = np.where(solid[..., None], normal / np.where(solid, size, 1.0)[..., None], 0.0)
+    # along j: cells (l, m-1) and (l, m) share the i-edge at j = m
+    mask = _reversed_across(unit, solid, li[:, 1:-1] > tiny)
+    # along i: cells (l-1, m) and (l, m) share the j-edge at i = l
+    mask |= _reversed_across(unit.transpose(1, 0, 2), solid.T, (lj[1:-1, :] > tiny).T).T
+    return mask
 
 
-def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
+def _reversed_across(unit: np.ndarray, solid: np.ndarray, open_side: np.ndarray) -> np.ndarray:
+    """Cells whose normal is reversed from that of the previous solid cell along axis 1,
+    where every side crossed between the two has a length (both cells are marked).
+
+    unit : (a, b, 3) unit normals; solid : (a, b) cells with an area;
+    open_side : (a, b - 1) whether the side between cells k and k + 1 has a length.
+    """
+    a, b = solid.shape
+    k = np.broadcast_to(np.arange(b), (a, b))
+    last = np.maximum.accumulate(np.where(solid, k, -1), axis=1)
+    prev = np.full((a, b), -1)
+    prev[:, 1:] = last[:, :-1]  # the last solid cell before cell k
+    closed = np.zeros((a, b), np.int64)  # closed[:, k]: zero-length sides among the first k
+    closed[:, 1:] = np.cumsum(~open_side, axis=1)
+    before = np.maximum(prev, 0)
+    pair = solid & (prev >= 0) & (closed == np.take_along_axis(closed, before, axis=1))
+    other = np.take_along_axis(unit, before[..., None], axis=1)
+    rev = pair & (np.einsum("...k,...k->...", unit, other) < FOLD_COSINE)
+    mask = rev.copy()
+    rows, cols = np.nonzero(rev)
+    mask[rows, prev[rows, cols]] = True
+    return mask
+
+
+def quality(points: Any, *, surface: Any = None) -> Quality:
     """Metrics of a structured surface grid.
 
     Parameters
     ----------
-    points : (nl, nm, 3) float
-        The grid.
+    points : (nl, nm, 3) float, or a SurfaceGrid
+        The grid. For a SurfaceGrid whose surface has ``distance``, that surface is
+        used when ``surface`` is not given (as :meth:`SurfaceGrid.quality` does).
     surface : object with ``distance(points) -> (...,)``, optional
         The true surface; gives ``distance_max`` and ``distance_mean``.
 
@@ -129,7 +197,11 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
     -------
     Quality
     """
-    p = _validate.grid_array("points", points, 3)
+    if surface is None and not isinstance(points, np.ndarray):
+        own = getattr(points, "surface", None)
+        surface = own if callable(getattr(own, "distance", None)) else None
+    original = _validate.grid_array("points", _points_of(points), 3)
+    p = _scaled(original)
     di, dj, li, lj, tiny = _edges(p)
     # the four sides of each cell, counter-clockwise: bottom, right, top (reversed), left (reversed)
     sides = [di[:, :-1], dj[1:, :], -di[:, 1:], -dj[:-1, :]]
@@ -150,7 +222,7 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
 
     normal = np.cross(p[1:, 1:] - p[:-1, :-1], p[:-1, 1:] - p[1:, :-1])
     area = 0.5 * np.linalg.norm(normal, axis=-1)
-    folded = _folds(normal, area, ok)
+    folded = int(np.count_nonzero(_fold_mask(p, li, lj, tiny)))
 
     def neighbour_ratio(L: np.ndarray, axis: int) -> float:
         a = np.moveaxis(L, axis, 0)
@@ -168,7 +240,7 @@ def quality(points: np.ndarray, *, surface: Any = None) -> Quality:
 
     dmax = dmean = None
     if surface is not None:
-        d = np.asarray(surface.distance(p), dtype=np.float64)
+        d = np.asarray(surface.distance(original), dtype=np.float64)
         dmax, dmean = float(d.max()), float(d.mean())
     return Quality(
         skewness_max=float(skew.max()) if skew.size else 0.0,

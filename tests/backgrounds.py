@@ -55,3 +55,30 @@ class SphereDistance:
 
     def distance(self, points: np.ndarray) -> np.ndarray:
         return np.abs(np.linalg.norm(points, axis=-1) - self.radius)
+
+
+def folded_back_across_a_collapsed_row(n: int = 5) -> np.ndarray:
+    """A planar grid that rises along j, runs one row of cells of zero area along the
+    line y = 2 (two coincident j-lines) and comes back over itself: the cells on the two
+    sides of the collapsed row (m = 1 and m = 3) have opposite orientation and overlap."""
+    x, y = np.meshgrid(np.linspace(0.0, 4.0, n), [0.0, 1.0, 2.0, 2.0, 1.0, 0.0], indexing="ij")
+    return plane(x, y)
+
+
+def bow_tie(n: int = 5) -> np.ndarray:
+    """A planar grid whose middle row of cells collapses to the line y = 0 (its two
+    j-lines lie on it, one of them reversed): the cells below it are counter-clockwise,
+    those above clockwise, like the two halves of a bow tie."""
+    x = np.linspace(0.0, 4.0, n)
+    lines = [(x, -2.0), (x, -1.0), (x, 0.0), (x[::-1], 0.0), (x[::-1], 1.0), (x[::-1], 2.0)]
+    return np.stack([np.column_stack([a, np.full(n, b), np.zeros(n)]) for a, b in lines], axis=1)
+
+
+def disc_through_its_centre(ni: int = 9, nj: int = 7) -> np.ndarray:
+    """A planar disc gridded by diameters: the middle j-line is a pole (all its points at
+    the centre), the cells around it triangles; orientation reverses across the pole,
+    which is no fold (the two halves do not overlap)."""
+    th = np.linspace(0.0, np.pi, ni)
+    r = np.linspace(-1.0, 1.0, nj)
+    T, R = np.meshgrid(th, r, indexing="ij")
+    return plane(R * np.cos(T), R * np.sin(T))

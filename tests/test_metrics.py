@@ -3,7 +3,16 @@ import pytest
 
 import nurbsgrid as ng
 
-from backgrounds import SphereDistance, plane, sphere_patch
+from nurbsgrid.metrics import fold_mask, folded_cells
+
+from backgrounds import (
+    SphereDistance,
+    bow_tie,
+    disc_through_its_centre,
+    folded_back_across_a_collapsed_row,
+    plane,
+    sphere_patch,
+)
 
 
 def cartesian(nx=6, ny=5, dx=1.0, dy=1.0):
@@ -75,3 +84,73 @@ def test_folded_cells_alone_agrees_with_quality():
     flipped[3, 3, :2], flipped[4, 4, :2] = flipped[4, 4, :2].copy(), flipped[3, 3, :2].copy()
     assert folded_cells(pole) == ng.quality(pole).folded == 0
     assert folded_cells(flipped) == ng.quality(flipped).folded > 0
+
+
+@pytest.mark.parametrize("make", [folded_back_across_a_collapsed_row, bow_tie])
+def test_orientation_reversed_across_a_collapsed_row_is_a_fold_on_both_sides(make):
+    p = make(5)
+    mask = fold_mask(p)
+    assert mask.shape == (4, 5)
+    expected = np.zeros((4, 5), bool)
+    expected[:, [1, 3]] = True  # the cells on the two sides of the collapsed row m = 2
+    np.testing.assert_array_equal(mask, expected)
+    assert folded_cells(p) == ng.quality(p).folded == 8
+
+
+def test_a_row_collapsed_to_a_line_without_reversal_is_no_fold():
+    p = folded_back_across_a_collapsed_row(5)
+    p[:, 3:, 1] = 4.0 - p[:, 3:, 1]  # continue upwards after the collapsed row: 0 1 2 2 3 4
+    assert not fold_mask(p).any() and ng.quality(p).folded == 0
+
+
+def test_a_sliver_row_of_zero_area_is_looked_through():
+    p = folded_back_across_a_collapsed_row(5)
+    p[:, 3, 0] += 0.5  # the row's upper line slides along it: zero area, no zero-length side
+    assert fold_mask(p)[:, [1, 3]].all() and not fold_mask(p)[:, [0, 2, 4]].any()
+
+
+def test_a_pole_inside_the_grid_is_not_a_fold():
+    p = disc_through_its_centre(9, 7)
+    q = ng.quality(p)
+    assert q.degenerate == 16 and q.folded == 0 and not fold_mask(p).any()
+
+
+def test_a_fold_next_to_a_pole_is_found():
+    p = sphere_patch(9, 7)
+    p[:, -1] = p[4, -1]  # a pole along the last j-line
+    p[3, -2], p[5, -2] = p[5, -2].copy(), p[3, -2].copy()  # the row next to the pole crosses over
+    mask = fold_mask(p)
+    assert mask.any() and np.argwhere(mask)[:, 0].min() >= 2 and np.argwhere(mask)[:, 0].max() <= 5
+    assert np.argwhere(mask)[:, 1].min() >= 4
+
+
+def test_fold_mask_names_the_cells_around_a_flipped_point():
+    p = cartesian(7, 7)
+    p[3, 3, :2], p[4, 4, :2] = p[4, 4, :2].copy(), p[3, 3, :2].copy()
+    cells = {tuple(c) for c in np.argwhere(fold_mask(p))}
+    assert cells and all(2 <= l <= 4 and 2 <= m <= 4 for l, m in cells)
+    assert (3, 3) in cells
+    assert len(cells) == folded_cells(p) == ng.quality(p).folded
+
+
+def test_quality_accepts_a_surface_grid_and_uses_its_surface():
+    g = ng.generate(ng.BackgroundGrid(sphere_patch(11, 9)), (15, 13))
+    assert ng.quality(g) == ng.quality(g.points) == g.quality()
+    with_surface = ng.SurfaceGrid(g.points, surface=SphereDistance(2.0))
+    assert ng.quality(with_surface).distance_max == pytest.approx(0.0, abs=1e-2)
+    assert ng.quality(with_surface).distance_max == with_surface.quality().distance_max
+    assert fold_mask(g).shape == (14, 12) and folded_cells(g) == 0
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-200])
+def test_metrics_do_not_overflow_or_underflow_at_extreme_scales(scale):
+    p = sphere_patch(9, 7)
+    p[3, 3], p[4, 4] = p[4, 4].copy(), p[3, 3].copy()
+    with np.errstate(all="raise"):
+        q = ng.quality(p * scale)
+        mask = fold_mask(p * scale)
+    ref = ng.quality(p)
+    np.testing.assert_array_equal(mask, fold_mask(p))
+    assert q.folded == ref.folded > 0 and q.degenerate == ref.degenerate
+    assert q.skewness_max == pytest.approx(ref.skewness_max, rel=1e-12)
+    assert q.area_ratio == pytest.approx(ref.area_ratio, rel=1e-12)

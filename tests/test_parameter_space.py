@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import nurbsgrid as ng
+from nurbsgrid.errors import FoldedGridError
 from nurbsgrid.parameter_space import SPACES, check_unfolded
 
 from backgrounds import angle_jumps, plane, sphere_patch, spacing_jumps
@@ -122,7 +123,13 @@ def test_a_concave_patch_is_not_a_fold_and_its_points_are_located():
     back = [(1 - s) * (1 - t) * F[i, j] + s * (1 - t) * F[i + 1, j] + (1 - s) * t * F[i, j + 1] + s * t * F[i + 1, j + 1] for F in (U, V)]
     np.testing.assert_allclose(np.stack(back, -1), w, atol=1e-12)
     assert ((s >= 0) & (s <= 1) & (t >= 0) & (t <= 1)).all()
-    ng.generate(ng.BackgroundGrid(p), (21, 17))  # and the pipeline runs on it
+    # and the pipeline runs on it: every point located; the bicubic patches over a spike 15
+    # times taller than its cells are wide fold, which generate says (folds="mark" returns them)
+    with pytest.raises(FoldedGridError) as raised:
+        ng.generate(ng.BackgroundGrid(p), (21, 17))
+    g = ng.generate(ng.BackgroundGrid(p), (21, 17), folds="mark")
+    assert g.stats.failures == 0
+    assert sorted(map(tuple, np.argwhere(g.folded).tolist())) == sorted(raised.value.cells)
 
 
 def test_a_patch_collapsed_to_a_triangle_is_not_a_fold():
