@@ -19,7 +19,9 @@ iteration until the first and last intervals are what was asked (to 1e-6).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -34,7 +36,8 @@ class Distribution:
 
     def __call__(self, n: int, length: float = 1.0) -> np.ndarray:
         n = _count(n)
-        if not (np.isfinite(length) and length > 0):
+        length = _real("side length", length)
+        if not (math.isfinite(length) and length > 0):
             raise InputError(f"a side of length {length!r} cannot be distributed")
         t = self._positions(n, float(length))
         t[0], t[-1] = 0.0, 1.0
@@ -46,10 +49,26 @@ class Distribution:
         raise NotImplementedError
 
 
-def _count(n: int) -> int:
-    if int(n) != n or n < 2:
+# Intervals below this fraction of a side are lost to rounding in float64 positions
+# near 1 (Vinokur's functions cancel to zero there): refused rather than misplaced.
+MIN_FRACTION = 1e-11
+
+
+def _count(n: Any) -> int:
+    if not isinstance(n, numbers.Integral) or isinstance(n, (bool, np.bool_)):
+        ok = isinstance(n, numbers.Real) and not isinstance(n, (bool, np.bool_))
+        if not (ok and math.isfinite(n) and float(n).is_integer()):
+            raise InputError(f"a side needs an integer count of at least 2 points; got {n!r}")
+    if n < 2:
         raise InputError(f"a side needs at least 2 points; got {n!r}")
     return int(n)
+
+
+def _real(what: str, value: Any) -> float:
+    """``value`` as a float, or InputError naming it (strings, complex, None, bools)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise InputError(f"{what} must be a real number; got {value!r} ({type(value).__name__})")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -76,15 +95,29 @@ class Geometric(Distribution):
     reverse: bool = False
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.ratio) and self.ratio > 0):
-            raise InputError(f"Geometric ratio must be positive; got {self.ratio!r}")
+        ratio = _real("Geometric ratio", self.ratio)
+        if not (math.isfinite(ratio) and ratio > 0):
+            raise InputError(f"Geometric ratio must be positive and finite; got {self.ratio!r}")
+        if not isinstance(self.reverse, (bool, np.bool_)):
+            raise InputError(f"Geometric reverse must be True or False; got {self.reverse!r}")
 
     def _positions(self, n: int, length: float) -> np.ndarray:
-        d = self.ratio ** np.arange(n - 1, dtype=np.float64)
+        growth = (n - 2) * math.log(self.ratio)  # log of the last interval over the first
+        if abs(growth) < 600.0:
+            d = self.ratio ** np.arange(n - 1, dtype=np.float64)
+        else:  # ratio ** k overflows: scale the intervals by the largest
+            k = np.arange(n - 1, dtype=np.float64) * math.log(self.ratio)
+            d = np.exp(k - k.max())
         if self.reverse:
             d = d[::-1]
         t = np.concatenate([[0.0], np.cumsum(d)])
-        return t / t[-1]
+        t /= t[-1]
+        if not np.all(np.diff(t) > 0):
+            raise InputError(
+                f"Geometric(ratio={self.ratio!r}) cannot place {n} points in float64: "
+                f"its intervals span a factor of 1e{abs(growth) / math.log(10):.0f}"
+            )
+        return t
 
 
 @dataclass(frozen=True)
@@ -92,6 +125,15 @@ class Explicit(Distribution):
     """Given positions, used as they are (their count must match the side's)."""
 
     t: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        values = self.t.tolist() if isinstance(self.t, np.ndarray) else self.t
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+            raise InputError(f"Explicit positions must be a sequence of numbers; got {self.t!r}")
+        t = tuple(_real("an Explicit position", v) for v in values)
+        if not all(math.isfinite(v) for v in t):
+            raise InputError(f"Explicit positions must be finite; got {self.t!r}")
+        object.__setattr__(self, "t", t)
 
     def _positions(self, n: int, length: float) -> np.ndarray:
         t = np.asarray(self.t, dtype=np.float64)
@@ -130,14 +172,20 @@ class Tanh(Distribution):
             raise InputError("Tanh needs a start or an end spacing (or both)")
         for name in ("start", "end"):
             v = getattr(self, name)
-            if v is not None and not (np.isfinite(v) and v > 0):
-                raise InputError(f"Tanh {name} spacing must be positive; got {v!r}")
+            if v is not None and not (math.isfinite(_real(f"Tanh {name} spacing", v)) and v > 0):
+                raise InputError(f"Tanh {name} spacing must be positive and finite; got {v!r}")
 
     def _positions(self, n: int, length: float) -> np.ndarray:
         xi = np.linspace(0.0, 1.0, n)
         m = n - 1
         want = [None if s is None else s / length for s in (self.start, self.end)]
         given = [w for w in want if w is not None]
+        for name, spacing, w in zip(("start", "end"), (self.start, self.end), want):
+            if w is not None and w < MIN_FRACTION:
+                raise InputError(
+                    f"Tanh {name} spacing {spacing!r} is {w:.3g} of the side's length "
+                    f"{length:.6g}: float64 cannot place intervals below {MIN_FRACTION:g} of a side"
+                )
         if sum(given) >= 1.0 or (m == 1 and given):
             raise InputError(
                 f"end spacings {self.start}, {self.end} do not fit {m} intervals "
