@@ -203,6 +203,89 @@ def _bicubic(D, pi, pj, ps, pt, out):
             out[n, k] = acc
 
 
+def evaluate_derivatives(
+    data: np.ndarray, i: np.ndarray, j: np.ndarray, s: np.ndarray, t: np.ndarray, kind: Interpolation
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Evaluate patches and their derivatives along s and t at located points.
+
+    Parameters
+    ----------
+    data, i, j, s, t, kind
+        As for :func:`evaluate`.
+
+    Returns
+    -------
+    value, d_ds, d_dt : (..., k) float64
+        The field and its derivatives with respect to the patch's local coordinates
+        (one unit of s is one background index along i).
+    """
+    shape = np.shape(s)
+    args = [np.ascontiguousarray(np.ravel(a)) for a in (i, j, s, t)]
+    k = data.shape[-1]
+    out = np.empty((3, args[0].size, k))
+    kernel = _bilinear_d if kind == "bilinear" else _bicubic_d
+    kernel(np.ascontiguousarray(data, dtype=np.float64), *args, out)
+    return tuple(o.reshape(shape + (k,)) for o in out)
+
+
+@numba.njit(cache=True)
+def _bilinear_d(F, pi, pj, ps, pt, out):
+    for n in range(ps.size):
+        i, j, s, t = pi[n], pj[n], ps[n], pt[n]
+        for k in range(F.shape[2]):
+            f00, f10 = F[i, j, k], F[i + 1, j, k]
+            f01, f11 = F[i, j + 1, k], F[i + 1, j + 1, k]
+            out[0, n, k] = (1 - s) * (1 - t) * f00 + s * (1 - t) * f10 + (1 - s) * t * f01 + s * t * f11
+            out[1, n, k] = (1 - t) * (f10 - f00) + t * (f11 - f01)
+            out[2, n, k] = (1 - s) * (f01 - f00) + s * (f11 - f10)
+
+
+@numba.njit(cache=True)
+def _bicubic_d(D, pi, pj, ps, pt, out):
+    # the Hermite basis of _bicubic and its derivatives
+    hs = np.empty(4)
+    ht = np.empty(4)
+    ds = np.empty(4)
+    dt = np.empty(4)
+    for n in range(ps.size):
+        i, j, s, t = pi[n], pj[n], ps[n], pt[n]
+        s2, t2 = s * s, t * t
+        s3, t3 = s2 * s, t2 * t
+        hs[0] = 2 * s3 - 3 * s2 + 1
+        hs[1] = -2 * s3 + 3 * s2
+        hs[2] = s3 - 2 * s2 + s
+        hs[3] = s3 - s2
+        ht[0] = 2 * t3 - 3 * t2 + 1
+        ht[1] = -2 * t3 + 3 * t2
+        ht[2] = t3 - 2 * t2 + t
+        ht[3] = t3 - t2
+        ds[0] = 6 * s2 - 6 * s
+        ds[1] = -6 * s2 + 6 * s
+        ds[2] = 3 * s2 - 4 * s + 1
+        ds[3] = 3 * s2 - 2 * s
+        dt[0] = 6 * t2 - 6 * t
+        dt[1] = -6 * t2 + 6 * t
+        dt[2] = 3 * t2 - 4 * t + 1
+        dt[3] = 3 * t2 - 2 * t
+        for k in range(D.shape[3]):
+            v = 0.0
+            vs = 0.0
+            vt = 0.0
+            for a in range(4):
+                ii = i + (a & 1)
+                di = a >> 1
+                for b in range(4):
+                    jj = j + (b & 1)
+                    dj = b >> 1
+                    c = D[ii, jj, di + 2 * dj, k]
+                    v += hs[a] * ht[b] * c
+                    vs += ds[a] * ht[b] * c
+                    vt += hs[a] * dt[b] * c
+            out[0, n, k] = v
+            out[1, n, k] = vs
+            out[2, n, k] = vt
+
+
 def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """dy/dx at the knots of scipy's PCHIP interpolants, every line at once.
 
