@@ -32,9 +32,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from ._jit import jit
 from .grid import SearchStats
 from .parameter_space import check_unfolded
 
@@ -119,14 +119,14 @@ def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray, reflex: np.ndarray | Non
     return Location(*(a.reshape(grid_shape) for a in (pi, pj, s, t, found, patches, newton)))
 
 
-@numba.njit(cache=True, inline="always")
+@jit(inline="always")
 def _d2(W, i, j, wu, wv):
     du = W[i, j, 0] - wu
     dv = W[i, j, 1] - wv
     return du * du + dv * dv
 
 
-@numba.njit(cache=True, inline="always")
+@jit(inline="always")
 def _left_of(W, ia, ja, ib, jb, wu, wv):
     """True if (wu, wv) is on the inner (left) side of the side a -> b, or on it."""
     au = W[ia, ja, 0]
@@ -136,7 +136,7 @@ def _left_of(W, ia, ja, ib, jb, wu, wv):
     return eu * (wv - av) - ev * (wu - au) >= -1e-10 * (eu * eu + ev * ev)
 
 
-@numba.njit(cache=True)
+@jit
 def _inside(W, reflex, i, j, wu, wv):
     """True if (wu, wv) is inside or on patch (i, j)."""
     # corners counter-clockwise: (i,j) (i+1,j) (i+1,j+1) (i,j+1)
@@ -164,7 +164,7 @@ def _inside(W, reflex, i, j, wu, wv):
     )
 
 
-@numba.njit(cache=True)
+@jit
 def _newton(W, i, j, wu, wv, s0, t0):
     """Local (s, t) of (wu, wv) in patch (i, j) by Newton-Raphson on eq. 12 from (s0, t0)."""
     u00, v00 = W[i, j, 0], W[i, j, 1]
@@ -201,7 +201,7 @@ def _newton(W, i, j, wu, wv, s0, t0):
     return s, t, it, res <= 1e-9 * size
 
 
-@numba.njit(cache=True)
+@jit
 def _solve(W, reflex, i, j, wu, wv):
     """(ok, s, t, iterations): is (wu, wv) in patch (i, j), and where."""
     if not _inside(W, reflex, i, j, wu, wv):
@@ -219,7 +219,7 @@ def _solve(W, reflex, i, j, wu, wv):
     return ok, min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0), it
 
 
-@numba.njit(cache=True)
+@jit
 def _locate_grid(W, reflex, w, pi, pj, ps, pt, found, patches, newton):
     ni, nj = W.shape[0], W.shape[1]
     npi, npj = ni - 1, nj - 1

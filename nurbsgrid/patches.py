@@ -27,10 +27,10 @@ the samples too), always with the arc length of the background's points.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
+from ._jit import jit
 from .options import DERIVATIVES, INTERPOLATIONS, SCALES, Derivatives, Interpolation, Scale
 
 __all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate"]
@@ -162,7 +162,7 @@ def evaluate(
     return out.reshape(shape + (k,))
 
 
-@numba.njit(cache=True)
+@jit
 def _bilinear(F, pi, pj, ps, pt, out):
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
@@ -174,7 +174,7 @@ def _bilinear(F, pi, pj, ps, pt, out):
             out[n, k] = a * F[i, j, k] + b * F[i + 1, j, k] + c * F[i, j + 1, k] + d * F[i + 1, j + 1, k]
 
 
-@numba.njit(cache=True)
+@jit
 def _bicubic(D, pi, pj, ps, pt, out):
     # Hermite basis: [S][M] of eq. 14 in the order (R_i, R_i+1, R'_i, R'_i+1)
     hs = np.empty(4)
@@ -228,7 +228,7 @@ def evaluate_derivatives(
     return tuple(o.reshape(shape + (k,)) for o in out)
 
 
-@numba.njit(cache=True)
+@jit
 def _bilinear_d(F, pi, pj, ps, pt, out):
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
@@ -240,7 +240,7 @@ def _bilinear_d(F, pi, pj, ps, pt, out):
             out[2, n, k] = (1 - s) * (f01 - f00) + s * (f11 - f10)
 
 
-@numba.njit(cache=True)
+@jit
 def _bicubic_d(D, pi, pj, ps, pt, out):
     # the Hermite basis of _bicubic and its derivatives
     hs = np.empty(4)
@@ -315,7 +315,7 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return d
 
 
-@numba.njit(cache=True)
+@jit
 def _not_a_knot_slopes(x, y, out):
     """dy/dx at the knots of not-a-knot cubic splines, one per line.
 

@@ -7,8 +7,9 @@ along l) and ``jmax`` (m = nm-1). Each side runs from low to high index.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from ._jit import jit
 
 __all__ = ["soni_blending", "tfi"]
 
@@ -76,7 +77,7 @@ def tfi(
     return w
 
 
-@numba.njit(cache=True)
+@jit
 def _tfi(imin, imax, jmin, jmax, g1, g2, h1, h2, w):
     # eq. 7 with the blending of eqs. 8-9, point by point (no temporaries)
     nl, nm, k = w.shape

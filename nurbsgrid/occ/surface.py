@@ -36,7 +36,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepTools import BRepTools
@@ -71,6 +70,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from scipy.interpolate import BSpline, NdBSpline
 from scipy.spatial import cKDTree
 
+from .._jit import jit
 from ..errors import FaceError, InputError
 
 __all__ = ["FaceSurface", "as_topods_face"]
@@ -472,7 +472,7 @@ def _poly(t: np.ndarray, l: int, coef: tuple[float, ...]) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True, inline="always")
+@jit(inline="always")
 def _span(t, p, x):
     """Knot span of x (as NdBSpline with extrapolate=True: the end spans go on)."""
     lo, hi = p, t.size - p - 2
@@ -491,7 +491,7 @@ def _span(t, p, x):
     return hi if x >= t[hi] else lo
 
 
-@numba.njit(cache=True, inline="always")
+@jit(inline="always")
 def _basis(t, p, k, x, out, left, right):
     """The p + 1 non-zero B-spline basis functions at x in span k (Piegl & Tiller A2.2)."""
     out[0] = 1.0
@@ -506,7 +506,7 @@ def _basis(t, p, k, x, out, left, right):
         out[j] = saved
 
 
-@numba.njit(cache=True)
+@jit
 def _de_boor(tu, tv, pu, pv, coef, uv, out):
     """Tensor-product B-spline points: coef (nu, nv, d), d = 3 or 4 (homogeneous),
     uv (n, 2) -> out (n, d)."""
