@@ -7,13 +7,22 @@ writer in :data:`nurbsgrid.io._base.FORMATS` (extension -> format) when imported
 
 from __future__ import annotations
 
+import errno
 import os
 from pathlib import Path
 from typing import Any
 
 from ..errors import FormatError
 from . import cgns, mesh, plot3d, tecplot, vtk  # noqa: F401  (each registers its format)
-from ._base import FORMATS, as_blocks, atomic_file, check_options, find_format
+from ._base import (
+    FORMATS,
+    WriteFailure,
+    as_blocks,
+    atomic_file,
+    check_options,
+    find_format,
+    terminate_cleanly,
+)
 
 # find_format and check_options let a caller (the CLI) refuse a bad output path or
 # option before the long work of meshing.
@@ -34,9 +43,11 @@ def write(path: str | os.PathLike, grids: Any, format: str | None = None, **opti
     Parameters
     ----------
     path : path-like
-        The file to write. It is written to a temporary file in the same directory
-        and renamed into place: a failure never leaves a partial file nor harms an
-        existing one.
+        The file to write. It is written to a hidden temporary file in the same
+        directory, flushed to the device (fsync) and renamed into place: a failure, a
+        full disk, Ctrl-C, SIGTERM or SIGHUP never leaves a partial file nor harms an
+        existing one. A write killed outright (SIGKILL) leaves its temporary file,
+        which the next write to the same path removes.
     grids : SurfaceGrid, (ni, nj, 3) array, or a list of them
         The blocks. Arrays are named ``block1``, ``block2``, ... by position; repeated
         names get a ``_2``, ``_3``, ... suffix.
@@ -52,20 +63,31 @@ def write(path: str | os.PathLike, grids: Any, format: str | None = None, **opti
         No blocks, a wrong shape or NaN / inf (the message names the block), or a bad
         option value (OptionError).
     FormatError
-        An unknown format or extension, or a file that cannot be written.
+        An unknown format or extension, or a file that cannot be written (the message
+        names the file and the system's error: full disk, file size limit, ...).
     """
     path = Path(os.fspath(path))
     fmt = find_format(path, format)
     check_options(fmt, options)
     blocks = as_blocks(grids)
     try:
-        if fmt.atomic:
-            with atomic_file(path) as tmp:
-                fmt.writer(tmp, blocks, **options)
-        else:
-            fmt.writer(path, blocks, **options)
+        with terminate_cleanly():
+            if fmt.atomic:
+                with atomic_file(path) as tmp:
+                    fmt.writer(tmp, blocks, **options)
+            else:
+                fmt.writer(path, blocks, **options)
     except OSError as exc:
-        raise FormatError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+        raise FormatError(f"cannot write {str(path)!r}: {_os_error(exc)}") from None
+    except WriteFailure as exc:
+        raise FormatError(f"cannot write {str(path)!r}: {exc}") from None
+
+
+def _os_error(exc: OSError) -> str:
+    """``exc`` as "File too large (EFBIG)"; the temporary file's name is left out."""
+    if exc.errno is None or not exc.strerror:
+        return str(exc)
+    return f"{exc.strerror} ({errno.errorcode.get(exc.errno, exc.errno)})"
 
 
 def read_plot3d(path: str | os.PathLike, *, return_iblank: bool = False) -> Any:

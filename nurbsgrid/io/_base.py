@@ -4,14 +4,35 @@ Each format module registers itself once, at import, with :func:`register`: its 
 its file extensions and its writer. A writer is ``write(path, blocks, *, option=...)``
 with its options keyword-only; the registry reads their names from the signature, so
 an unknown option is refused before any file is touched.
+
+Atomic writes. A file is written to a hidden temporary file beside its target, flushed
+and fsync'ed, then renamed over the target (and the directory fsync'ed): the target is
+at every moment either the old file or the whole new one. A temporary file's name
+holds its writer's identity (host, process id and start time)::
+
+    .grid.x.ng-<host>-<pid>-<start>-<random>.tmp
+
+so that the next write to the same target removes the ones a killed writer left
+(SIGKILL cannot be caught), and only those: a temporary file of a live writer, or of a
+writer on another host, is left alone. While a write runs in the main thread, SIGTERM
+and SIGHUP (when their action is the default one, to die) raise an exception instead,
+so that the temporary file is removed as for Ctrl-C; then the signal is delivered
+again and the process dies of it as it would have.
 """
 
 from __future__ import annotations
 
+import errno
 import importlib
 import inspect
 import os
-import tempfile
+import re
+import secrets
+import shutil
+import signal
+import socket
+import threading
+import zlib
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -33,6 +54,13 @@ __all__ = [
     "check_options",
     "as_blocks",
     "atomic_file",
+    "temp_path",
+    "clean_stale",
+    "fsync_file",
+    "fsync_dir",
+    "directory_lock",
+    "terminate_cleanly",
+    "WriteFailure",
     "unique_names",
     "format_values",
     "require",
@@ -212,23 +240,251 @@ def _new_file_mode(path: Path) -> int:
         return 0o666 & ~umask
 
 
+# --------------------------------------------------------------------------- temporaries
+
+_TAG = "ng"
+_NAME_KEEP = 100  # characters of the target's name kept in a temporary's name
+_TEMP = re.compile(
+    r"\.ng-(?P<host>[0-9a-f]{8})-(?P<pid>[0-9]+)-(?P<start>[0-9]+)-[0-9a-f]{8}\.(?:tmp|d)"
+)
+
+
+def _host() -> str:
+    return f"{zlib.crc32(socket.gethostname().encode('utf-8', 'replace')):08x}"
+
+
+def _start_time(pid: int) -> int | None:
+    """The start time of process ``pid`` (clock ticks since boot), or None if unknown."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            stat_line = f.read()
+        # The command name (field 2) is in parentheses and may hold spaces.
+        fields = stat_line[stat_line.rindex(b")") + 2 :].split()
+        return int(fields[19])  # field 22, starttime
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _prefix(path: Path) -> str:
+    return f".{path.name[:_NAME_KEEP]}.{_TAG}-"
+
+
+def temp_path(path: Path, suffix: str = ".tmp") -> Path:
+    """A new, unused hidden name beside ``path`` carrying this process's identity.
+
+    ``suffix`` is ``".tmp"`` for a file, ``".d"`` for a folder. Nothing is created.
+    """
+    path = Path(path)
+    ident = f"{_host()}-{os.getpid()}-{_start_time(os.getpid()) or 0}"
+    while True:
+        candidate = path.parent / f"{_prefix(path)}{ident}-{secrets.token_hex(4)}{suffix}"
+        if not os.path.lexists(candidate):
+            return candidate
+
+
+def _create_temp(path: Path) -> Path:
+    """Create an empty temporary file for ``path`` (mode 0600 until renamed)."""
+    while True:
+        tmp = temp_path(path)
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0),
+                         0o600)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return tmp
+
+
+def _writer_gone(host: str, pid: int, start: int) -> bool:
+    """Whether the process that made a temporary file has ended (False if unsure)."""
+    if host != _host():
+        return False  # another machine's writer (a shared file system): cannot tell
+    if pid == os.getpid():
+        return start != (_start_time(pid) or 0)
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:
+        pass  # it exists (EPERM: another user's process)
+    now = _start_time(pid)
+    return bool(start) and now is not None and now != start  # the pid was reused
+
+
+def clean_stale(path: Path) -> list[Path]:
+    """Remove the temporary files and folders of ``path`` whose writers are gone.
+
+    Best effort: what cannot be listed or removed is left. Returns what was removed.
+    """
+    path = Path(path)
+    prefix = _prefix(path)
+    removed = []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(prefix):
+            continue
+        match = _TEMP.fullmatch(entry.name, len(prefix) - len(f".{_TAG}-"))
+        if match is None:
+            continue
+        if not _writer_gone(match["host"], int(match["pid"]), int(match["start"])):
+            continue
+        try:
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            else:
+                os.unlink(entry.path)
+            removed.append(Path(entry.path))
+        except OSError:
+            pass
+    return removed
+
+
+# --------------------------------------------------------------------------- durability
+
+
+def fsync_file(path: Path) -> None:
+    """Flush ``path``'s data to the device; an error (EIO, ENOSPC) is raised."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def fsync_dir(directory: Path) -> None:
+    """Flush a directory's entries (a rename) to the device, where the system can."""
+    try:
+        fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError as exc:
+        if exc.errno not in (errno.EINVAL, errno.ENOTSUP, errno.EBADF, errno.EACCES):
+            raise
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def directory_lock(directory: Path) -> Iterator[None]:
+    """Hold an exclusive ``flock`` on ``directory`` (none where it is not supported).
+
+    The lock goes with the process: a killed holder releases it.
+    """
+    try:
+        import fcntl
+    except ImportError:  # not POSIX
+        yield
+        return
+    try:
+        fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        os.close(fd)
+
+
 @contextmanager
 def atomic_file(path: Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it over ``path`` on success.
 
-    On any exception the temporary file is removed and ``path`` is left as it was.
+    The temporary file is fsync'ed before the rename. Stale temporary files of ``path``
+    (their writers gone) are removed first. On any exception the temporary file is
+    removed and ``path`` is left as it was.
     """
     path = Path(path)
-    fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    tmp = Path(tmp_name)
+    clean_stale(path)
+    tmp = _create_temp(path)
     try:
         yield tmp
+        fsync_file(tmp)
         os.chmod(tmp, _new_file_mode(path))
         os.replace(tmp, path)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
         raise
+    fsync_dir(path.parent)
+
+
+# --------------------------------------------------------------------------- signals
+
+
+class WriteFailure(Exception):
+    """A writer could not write its file for a reason other than an OSError (HDF5).
+
+    :func:`nurbsgrid.io.write` turns it into a FormatError naming the target file.
+    """
+
+
+class Terminated(BaseException):
+    """Raised in place of a SIGTERM or SIGHUP during a write; see :func:`terminate_cleanly`."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"terminated by signal {signum}")
+        self.signum = signum
+
+
+_CAUGHT = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+@contextmanager
+def terminate_cleanly() -> Iterator[None]:
+    """Make SIGTERM and SIGHUP clean up like Ctrl-C for the duration of a write.
+
+    Only in the main thread (where Python runs signal handlers) and only for signals
+    whose action is the default one: a signal the program ignores or handles itself
+    is left to it. The handler raises :class:`Terminated`, which unwinds the write
+    (removing its temporary files); then the default action is restored and the
+    signal sent again, so the process ends as the signal would have ended it.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    state = {"active": True}
+
+    def handler(signum: int, frame: Any) -> None:
+        if state["active"]:
+            state["active"] = False  # a second signal while unwinding: die at once
+            raise Terminated(signum)
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+
+    installed = []
+    for signum in _CAUGHT:
+        try:
+            if signal.getsignal(signum) is signal.SIG_DFL:
+                signal.signal(signum, handler)
+                installed.append(signum)
+        except (ValueError, OSError):
+            pass
+
+    def restore() -> None:
+        for signum in installed:
+            signal.signal(signum, signal.SIG_DFL)
+
+    try:
+        yield
+    except Terminated as exc:
+        restore()
+        os.kill(os.getpid(), exc.signum)
+        raise SystemExit(128 + exc.signum) from None  # the signal was blocked
+    finally:
+        state["active"] = False
+        restore()
 
 
 def format_values(values: np.ndarray, fmt: str, per_line: int) -> Iterator[str]:

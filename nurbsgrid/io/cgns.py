@@ -19,10 +19,17 @@ The SIDS-to-HDF5 mapping, as the CGNS library's ADFH layer writes and reads it:
   dataset of shape (nj, ni);
 - the root group carries the name "HDF5 MotherNode", the label "Root Node of HDF5
   File", type "MT", and the datasets ``" format"`` and ``" hdf5version"``.
+
+HDF5 builds the file in memory and Python writes it out. HDF5 itself never does file
+I/O here: its write errors (a full disk, a file size limit) surface late, when cached
+objects are freed, where h5py can only print and ignore them — the write seemed to
+succeed, a corrupt file replaced the old one, and the process could crash later.
+Python's own writes raise an OSError at the first failure instead.
 """
 
 from __future__ import annotations
 
+import io
 import os
 from typing import Literal
 
@@ -30,7 +37,7 @@ import numpy as np
 
 from .._validate import option
 from ..errors import FormatError
-from ._base import Block, register, require, unique_names
+from ._base import Block, WriteFailure, register, require, unique_names
 from .connectivity import one_to_one
 
 __all__ = ["write", "LIBRARY_VERSION"]
@@ -127,7 +134,33 @@ def write(
         raise FormatError(f"connectivity must be True or False; got {connectivity!r}")
     interfaces = one_to_one([b.points for b in blocks]) if connectivity else []
 
-    with h5py.File(path, "w", track_order=True) as f:
+    image = io.BytesIO()
+    try:
+        _build(h5py, image, blocks, names, base_name, real, index, interfaces)
+        _check_image(h5py, image, base_name, names, blocks)
+    except (RuntimeError, OSError, ValueError, KeyError) as exc:
+        raise WriteFailure(f"HDF5 failed: {' '.join(str(exc).split())}") from None
+    with open(path, "wb") as out:
+        out.write(image.getbuffer())
+
+
+def _check_image(h5py, image: io.BytesIO, base_name: str, names: list[str],
+                 blocks: list[Block]) -> None:
+    """Open the finished file and check that every zone's coordinates are there."""
+    image.seek(0)
+    with h5py.File(image, "r") as f:
+        base = f[base_name]
+        for name, block in zip(names, blocks):
+            ni, nj = block.points.shape[:2]
+            for coord in "XYZ":
+                shape = base[f"{name}/GridCoordinates/Coordinate{coord}/ data"].shape
+                if shape != (nj, ni):
+                    raise ValueError(f"zone {name!r} holds {shape} coordinates, not {(nj, ni)}")
+
+
+def _build(h5py, image: io.BytesIO, blocks: list[Block], names: list[str], base_name: str,
+           real, index, interfaces) -> None:
+    with h5py.File(image, "w", track_order=True) as f:
         _str_attr(f, "name", "HDF5 MotherNode", _NAME_LENGTH + 1)
         _str_attr(f, "label", "Root Node of HDF5 File", _NAME_LENGTH + 1)
         _str_attr(f, "type", "MT", 3)
