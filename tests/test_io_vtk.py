@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+import shutil
+
 import numpy as np
 import pytest
 
@@ -89,38 +92,74 @@ def test_vts_with_several_blocks_is_refused(tmp_path, blocks):
     assert not list(tmp_path.iterdir())
 
 
+def piece_folders(directory, stem="case"):
+    return sorted(p.name for p in directory.iterdir() if p.is_dir() and p.name.startswith(stem))
+
+
+def referenced(path):
+    """The piece files a .vtm names, read by VTK's own reader's rules (relative paths)."""
+    import re
+
+    return re.findall(r'file="([^"]*)"', path.read_text())
+
+
 def test_vtm_pieces_go_to_a_folder_named_after_the_file(tmp_path, blocks):
     ng.write(tmp_path / "case.vtm", blocks)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "case.vtm"]
-    assert sorted(p.name for p in (tmp_path / "case").iterdir()) == ["case_0.vts", "case_1.vts"]
+    (folder,) = piece_folders(tmp_path)
+    assert re.fullmatch(r"case_[0-9a-f]{8}", folder)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([folder, "case.vtm"])
+    assert sorted(p.name for p in (tmp_path / folder).iterdir()) == ["case_0.vts", "case_1.vts"]
+    assert referenced(tmp_path / "case.vtm") == [f"{folder}/case_0.vts", f"{folder}/case_1.vts"]
 
 
 def test_rewriting_a_vtm_replaces_its_old_pieces(tmp_path, blocks):
     path = tmp_path / "case.vtm"
     ng.write(path, blocks + [SurfaceGrid(curved_grid(3, 3), name="tip")])
+    (first,) = piece_folders(tmp_path)
     ng.write(path, blocks[:1])
-    assert sorted(p.name for p in (tmp_path / "case").iterdir()) == ["case_0.vts"]
+    (folder,) = piece_folders(tmp_path)
+    assert folder != first
+    assert sorted(p.name for p in (tmp_path / folder).iterdir()) == ["case_0.vts"]
     reader = vtk.vtkXMLMultiBlockDataReader()
     reader.SetFileName(str(path))
     reader.Update()
     assert reader.GetOutput().GetNumberOfBlocks() == 1
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "case.vtm"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([folder, "case.vtm"])
 
 
-def test_vtm_never_replaces_a_folder_holding_other_files(tmp_path, blocks):
-    folder = tmp_path / "case"
-    folder.mkdir()
-    (folder / "notes.txt").write_text("keep me")
-    with pytest.raises(ng.FormatError, match="holds other files"):
-        ng.write(tmp_path / "case.vtm", blocks)
-    assert (folder / "notes.txt").read_text() == "keep me"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["case"]
+def test_vtm_never_touches_a_folder_holding_other_files(tmp_path, blocks):
+    # A folder named like the pieces' folder of another writer (or of an earlier
+    # nurbsgrid, "case/") that holds other files is left as it is.
+    for name in ("case", "case_0123abcd"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "notes.txt").write_text("keep me")
+    path = tmp_path / "case.vtm"
+    ng.write(path, blocks)
+    ng.write(path, blocks)
+    for name in ("case", "case_0123abcd"):
+        assert (tmp_path / name / "notes.txt").read_text() == "keep me"
+    assert len(piece_folders(tmp_path)) == 3
+
+
+def test_vtm_of_the_earlier_layout_is_replaced_with_its_folder(tmp_path, blocks):
+    # Earlier versions wrote case/case_0.vts ...: that folder goes once a new
+    # case.vtm no longer names it.
+    ng.write(tmp_path / "case.vtm", blocks)
+    (folder,) = piece_folders(tmp_path)
+    (tmp_path / folder).rename(tmp_path / "case")
+    text = (tmp_path / "case.vtm").read_text().replace(f'"{folder}/', '"case/')
+    (tmp_path / "case.vtm").write_text(text)
+    ng.write(tmp_path / "case.vtm", blocks[:1])
+    (folder,) = piece_folders(tmp_path)
+    assert folder != "case"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([folder, "case.vtm"])
 
 
 def test_failed_vtm_write_keeps_the_previous_output(tmp_path, blocks, monkeypatch):
     path = tmp_path / "case.vtm"
     ng.write(path, blocks)
-    before = path.read_bytes(), (tmp_path / "case" / "case_1.vts").read_bytes()
+    (folder,) = piece_folders(tmp_path)
+    before = path.read_bytes(), (tmp_path / folder / "case_1.vts").read_bytes()
     calls = []
 
     def failing(points, encoding, precision):
@@ -133,5 +172,35 @@ def test_failed_vtm_write_keeps_the_previous_output(tmp_path, blocks, monkeypatc
     monkeypatch.setattr(vtk_format, "_structured_grid", failing)
     with pytest.raises(ng.FormatError, match="No space left"):
         ng.write(path, [b.points * 2 for b in blocks])
-    assert (path.read_bytes(), (tmp_path / "case" / "case_1.vts").read_bytes()) == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["case", "case.vtm"]
+    assert (path.read_bytes(), (tmp_path / folder / "case_1.vts").read_bytes()) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([folder, "case.vtm"])
+
+
+def test_vtm_failing_at_its_last_rename_keeps_the_previous_output(tmp_path, blocks, monkeypatch):
+    path = tmp_path / "case.vtm"
+    ng.write(path, blocks)
+    (folder,) = piece_folders(tmp_path)
+    before = {p: p.read_bytes() for p in [path, *(tmp_path / folder).iterdir()]}
+    real_replace = vtk_format.os.replace
+
+    def failing(src, dst):
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(vtk_format.os, "replace", failing)
+    with pytest.raises(ng.FormatError, match="Input/output error"):
+        ng.write(path, [b.points * 2 for b in blocks])
+    monkeypatch.setattr(vtk_format.os, "replace", real_replace)
+    assert {p: p.read_bytes() for p in before} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([folder, "case.vtm"])
+
+
+def test_orphan_folders_of_killed_vtm_writes_go_with_the_next_write(tmp_path, blocks):
+    # What a write killed between its two renames leaves: a complete piece folder
+    # that no .vtm names.
+    path = tmp_path / "case.vtm"
+    ng.write(path, blocks)
+    (folder,) = piece_folders(tmp_path)
+    shutil.copytree(tmp_path / folder, tmp_path / "case_00ff00ff")
+    ng.write(path, blocks)
+    (new,) = piece_folders(tmp_path)
+    assert referenced(path) == [f"{new}/case_0.vts", f"{new}/case_1.vts"]

@@ -55,6 +55,8 @@ __all__ = [
     "as_blocks",
     "atomic_file",
     "temp_path",
+    "create_temp",
+    "new_file_mode",
     "clean_stale",
     "fsync_file",
     "fsync_dir",
@@ -231,7 +233,8 @@ def as_blocks(grids: Any) -> list[Block]:
     return [Block(n, a) for n, a in zip(unique_names(names), arrays)]
 
 
-def _new_file_mode(path: Path) -> int:
+def new_file_mode(path: Path) -> int:
+    """The mode a new ``path`` gets: the old file's, or 0666 less the umask."""
     try:
         return path.stat().st_mode & 0o7777
     except OSError:
@@ -282,7 +285,7 @@ def temp_path(path: Path, suffix: str = ".tmp") -> Path:
             return candidate
 
 
-def _create_temp(path: Path) -> Path:
+def create_temp(path: Path) -> Path:
     """Create an empty temporary file for ``path`` (mode 0600 until renamed)."""
     while True:
         tmp = temp_path(path)
@@ -405,11 +408,11 @@ def atomic_file(path: Path) -> Iterator[Path]:
     """
     path = Path(path)
     clean_stale(path)
-    tmp = _create_temp(path)
+    tmp = create_temp(path)
     try:
         yield tmp
         fsync_file(tmp)
-        os.chmod(tmp, _new_file_mode(path))
+        os.chmod(tmp, new_file_mode(path))
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -3,7 +3,17 @@
 Written with numpy alone (VTK is not needed to write them). A ``.vts`` holds one
 block as a StructuredGrid with extent ni x nj x 1, i varying fastest. A ``.vtm``
 lists one ``.vts`` per block, named after the block, written into a folder beside
-it named after the file (``case.vtm`` -> ``case/case_0.vts``, ...), as ParaView does.
+it named after the file and this write (``case.vtm`` -> ``case_<8 hex digits>/case_0.vts``,
+...).
+
+A ``.vtm`` and its pieces are replaced as one: each write puts its pieces in a new
+folder (hidden while it is written), renames that folder to its name, then renames
+the new ``.vtm``, which names that folder, over the old one, and only then removes
+the old folder. Killed at any moment, ``case.vtm`` names a folder that holds all of
+its pieces: the old output or the new one, never a mix. A folder a killed write left
+behind is removed by the next write of the same ``.vtm``; the renames and removals run
+under a lock on the directory, so two writers of one ``.vtm`` do not remove each
+other's folders.
 """
 
 from __future__ import annotations
@@ -11,8 +21,9 @@ from __future__ import annotations
 import base64
 import html
 import os
+import re
+import secrets
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Literal
 
@@ -20,7 +31,17 @@ import numpy as np
 
 from .._validate import option
 from ..errors import FormatError
-from ._base import Block, atomic_file, format_values, register
+from ._base import (
+    Block,
+    clean_stale,
+    create_temp,
+    directory_lock,
+    format_values,
+    fsync_dir,
+    new_file_mode,
+    register,
+    temp_path,
+)
 
 __all__ = ["write_vts", "write_vtm"]
 
@@ -111,11 +132,50 @@ def write_vts(
 
 
 def _piece_folder_is_ours(folder: Path, stem: str) -> bool:
-    """Whether ``folder`` holds nothing but pieces of an earlier ``stem.vtm``."""
-    return folder.is_dir() and all(
-        p.is_file() and p.name.startswith(f"{stem}_") and p.suffix == ".vts"
-        for p in folder.iterdir()
-    )
+    """Whether ``folder`` holds nothing but pieces of a ``stem.vtm`` (``stem_<k>.vts``)."""
+    piece = re.compile(rf"{re.escape(stem)}_[0-9]+\.vts")
+    try:
+        return folder.is_dir() and not folder.is_symlink() and all(
+            p.is_file() and not p.is_symlink() and piece.fullmatch(p.name)
+            for p in folder.iterdir()
+        )
+    except OSError:
+        return False
+
+
+def _referenced_folders(path: Path) -> set[str]:
+    """The folders (beside ``path``) whose pieces the ``.vtm`` at ``path`` names."""
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return set()
+    out = set()
+    for name in re.findall(r'\bfile="([^"]*)"', text):
+        parts = html.unescape(name).split("/")
+        if len(parts) == 2:
+            out.add(parts[0])
+    return out
+
+
+def _remove_old_pieces(path: Path, keep: str, old: set[str]) -> None:
+    """Remove the piece folders of ``path`` but ``keep``: those of earlier writes.
+
+    They are the folders ``stem_<8 hex digits>`` (this writer's naming) and those the
+    replaced ``.vtm`` named (``old``, e.g. ``stem/`` of earlier versions), each only if
+    it holds nothing but pieces. Best effort: the new output is complete already.
+    """
+    stem = path.stem
+    ours = re.compile(rf"{re.escape(stem)}_[0-9a-f]{{8}}")
+    try:
+        names = os.listdir(path.parent)
+    except OSError:
+        return
+    for name in names:
+        if name == keep or not (ours.fullmatch(name) or name in old):
+            continue
+        folder = path.parent / name
+        if _piece_folder_is_ours(folder, stem):
+            shutil.rmtree(folder, ignore_errors=True)
 
 
 def write_vtm(
@@ -127,15 +187,14 @@ def write_vtm(
 ) -> None:
     """Write blocks as a VTK XML multi-block set (``.vtm`` and a folder of ``.vts``).
 
-    The pieces are written to a temporary folder, then the folder and the ``.vtm``
-    are renamed into place; an earlier output is replaced only once the new one is
-    complete, and a folder of the same name holding other files is never touched.
+    The pieces go to a new folder ``<stem>_<8 hex digits>`` beside the file; the
+    ``.vtm`` and its folder are replaced as one (see the module notes): killed at any
+    moment, the ``.vtm`` and what it names are wholly the old output or the new one.
 
     Parameters
     ----------
     path : path-like
-        The ``.vtm`` file; its pieces go to the folder of the same name without the
-        extension.
+        The ``.vtm`` file.
     blocks : list of Block
         Each block's points are (ni, nj, 3) float64; block names go to the ``name``
         attribute of each ``DataSet``.
@@ -144,47 +203,62 @@ def write_vtm(
     """
     _check(encoding, precision)
     path = Path(path)
-    stem = path.stem
-    folder = path.with_suffix("")
-    if folder.exists() and not _piece_folder_is_ours(folder, stem):
-        raise FormatError(
-            f"{str(folder)!r} exists and holds other files: it would hold the pieces "
-            f"of {path.name}; remove it or choose another name"
-        )
-    staging = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{stem}.", suffix=".tmp"))
-    backup: Path | None = None
-    moved = False
+    parent, stem = path.parent, path.stem
+    clean_stale(path)  # hidden folders and files of killed writes of this .vtm
+    staging: Path | None = temp_path(path, ".d")
+    tmp: Path | None = None
+    folder: Path | None = None
+    os.mkdir(staging)
     try:
-        lines = [
-            '<?xml version="1.0"?>\n',
-            '<VTKFile type="vtkMultiBlockDataSet" version="1.0" byte_order="LittleEndian" '
-            'header_type="UInt64">\n',
-            "<vtkMultiBlockDataSet>\n",
-        ]
+        pieces = []
         for k, block in enumerate(blocks):
             piece = f"{stem}_{k}.vts"
-            (staging / piece).write_bytes(_structured_grid(block.points, encoding, precision))
-            file_attr = _quoteattr(f"{folder.name}/{piece}")
-            lines.append(f'<DataSet index="{k}" name={_quoteattr(block.name)} file={file_attr}/>\n')
-        lines += ["</vtkMultiBlockDataSet>\n", "</VTKFile>\n"]
-        with atomic_file(path) as tmp:
-            tmp.write_text("".join(lines), encoding="utf-8")
-            if folder.exists():
-                backup = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{stem}.", suffix=".old"))
-                os.rmdir(backup)
-                os.rename(folder, backup)
-            os.rename(staging, folder)
-            moved = True
+            with open(staging / piece, "wb") as f:
+                f.write(_structured_grid(block.points, encoding, precision))
+                f.flush()
+                os.fsync(f.fileno())
+            pieces.append((piece, block.name))
+        fsync_dir(staging)
+        tmp = create_temp(path)
+        with directory_lock(parent):
+            folder_name = f"{stem}_{secrets.token_hex(4)}"
+            while os.path.lexists(parent / folder_name):
+                folder_name = f"{stem}_{secrets.token_hex(4)}"
+            with open(tmp, "w", encoding="utf-8") as f:
+                f.write(_multiblock(folder_name, pieces))
+                f.flush()
+                os.fsync(f.fileno())
+            os.chmod(tmp, new_file_mode(path))
+            old = _referenced_folders(path)
+            folder = parent / folder_name
+            os.rename(staging, folder)  # not named by any .vtm yet
+            staging = None
+            os.replace(tmp, path)  # the new output, whole
+            tmp = None
+            fsync_dir(parent)
+            _remove_old_pieces(path, folder_name, old)
     except BaseException:
-        if moved:
-            shutil.rmtree(folder, ignore_errors=True)
-        else:
+        if staging is not None:
             shutil.rmtree(staging, ignore_errors=True)
-        if backup is not None and backup.exists():
-            os.rename(backup, folder)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+            if folder is not None:  # renamed, but the .vtm naming it was not
+                shutil.rmtree(folder, ignore_errors=True)
         raise
-    if backup is not None:
-        shutil.rmtree(backup, ignore_errors=True)
+
+
+def _multiblock(folder_name: str, pieces: list[tuple[str, str]]) -> str:
+    lines = [
+        '<?xml version="1.0"?>\n',
+        '<VTKFile type="vtkMultiBlockDataSet" version="1.0" byte_order="LittleEndian" '
+        'header_type="UInt64">\n',
+        "<vtkMultiBlockDataSet>\n",
+    ]
+    for k, (piece, name) in enumerate(pieces):
+        file_attr = _quoteattr(f"{folder_name}/{piece}")
+        lines.append(f'<DataSet index="{k}" name={_quoteattr(name)} file={file_attr}/>\n')
+    lines += ["</vtkMultiBlockDataSet>\n", "</VTKFile>\n"]
+    return "".join(lines)
 
 
 register("vts", (".vts",), write_vts)
