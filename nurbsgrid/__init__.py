@@ -20,10 +20,12 @@ from typing import TYPE_CHECKING, Any
 from .errors import (
     CADError,
     FaceError,
+    FoldedGridError,
     FoldedParameterSpaceError,
     FormatError,
     GridError,
     InputError,
+    LimitError,
     OffSurfaceError,
     OptionError,
 )
@@ -36,16 +38,21 @@ __all__ = [
     "Distribution",
     "Explicit",
     "FaceError",
+    "FoldedGridError",
     "FoldedParameterSpaceError",
     "FormatError",
     "Geometric",
     "GridError",
+    "GridOptions",
     "InputError",
+    "LimitError",
+    "MeshResult",
     "OffSurfaceError",
     "OptionError",
     "Quality",
     "SearchStats",
     "ShellGrid",
+    "Smoothing",
     "Surface",
     "SurfaceGrid",
     "Tanh",
@@ -70,10 +77,11 @@ if TYPE_CHECKING:
     from .pipeline import generate
     from .grid import BackgroundGrid, SearchStats, Surface, SurfaceGrid
     from .io import read_plot3d, write
-    from .occ.mesh import mesh_cad
+    from .conformal import ShellGrid
+    from .mesh import MeshResult, grid_shell, mesh_cad
+    from .options import GridOptions, Smoothing
     from .occ.read import read_cad
     from .occ.sample import describe_face, sample_face
-    from .occ.shell import ShellGrid, grid_shell
     from .parameter_space import parameterize
     from .metrics import Quality, quality
 
@@ -96,9 +104,12 @@ _LAZY = {
     "read_cad": ("nurbsgrid.occ.read", "read_cad"),
     "sample_face": ("nurbsgrid.occ.sample", "sample_face"),
     "describe_face": ("nurbsgrid.occ.sample", "describe_face"),
-    "mesh_cad": ("nurbsgrid.occ.mesh", "mesh_cad"),
-    "grid_shell": ("nurbsgrid.occ.shell", "grid_shell"),
-    "ShellGrid": ("nurbsgrid.occ.shell", "ShellGrid"),
+    "mesh_cad": ("nurbsgrid.mesh", "mesh_cad"),
+    "MeshResult": ("nurbsgrid.mesh", "MeshResult"),
+    "grid_shell": ("nurbsgrid.mesh", "grid_shell"),
+    "ShellGrid": ("nurbsgrid.conformal", "ShellGrid"),
+    "GridOptions": ("nurbsgrid.options", "GridOptions"),
+    "Smoothing": ("nurbsgrid.options", "Smoothing"),
 }
 
 

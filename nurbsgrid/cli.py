@@ -5,9 +5,11 @@ call that does the work, and reports. Errors nurbsgrid raises on purpose
 (:class:`nurbsgrid.GridError`) and file errors become one line on stderr and exit
 status 2; nothing is written when a command fails.
 
-Only ``argparse`` and ``sys`` are imported here at module level, so that
-``nurbsgrid --help`` answers at once; nurbsgrid's numerics, matplotlib and cadquery
-(about 2 s) are imported by the commands that need them.
+Only ``argparse``, ``sys`` and :mod:`nurbsgrid.options` (which imports no numpy) are
+imported here at module level, so that ``nurbsgrid --help`` answers at once and the
+options are checked by the library's own tables before anything heavy loads;
+nurbsgrid's numerics, matplotlib and cadquery (about 2 s) are imported by the
+commands that need them.
 """
 
 from __future__ import annotations
@@ -17,20 +19,19 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from . import __version__
+from .options import (
+    DERIVATIVES, EDGE_MEASURES, INTERPOLATIONS, MAX_POINTS, SCALES, SIDE_NAMES, SPACES, GridOptions, Smoothing,
+)  # fmt: skip
+
 __all__ = ["main"]
 
 PROG = "nurbsgrid"
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+EXIT_INTERNAL = 1
 
-# The library's option values, repeated here so that parsing imports nothing of
-# nurbsgrid; tests/test_cli.py checks that they match the library's own tuples.
-SPACES = ("uniform", "arclength", "centripetal", "foley")
-EDGE_MEASURES = ("arclength", "parameter")
-INTERPOLATIONS = ("bilinear", "bicubic")
-DERIVATIVES = ("central", "cubic", "akima", "pchip")
-SCALES = ("average", "spline")
 PLOT3D_ENCODINGS = ("fortran", "binary", "ascii")
 PLOT3D_PRECISIONS = ("double", "single")
 PLOT3D_BYTEORDERS = ("little", "big")
@@ -67,16 +68,40 @@ def _cluster(text: str) -> tuple[int, float]:
     return k, _length(h)
 
 
-def _size(text: str) -> tuple[int, int]:
-    """``"41x31"`` -> (41, 31)."""
-    parts = text.lower().replace("×", "x").split("x")
+def _size(metavar: str) -> Any:
+    """A parser of ``"41x31"`` -> (41, 31) whose messages name the option's metavar."""
+
+    def parse(text: str) -> tuple[int, int]:
+        parts = text.lower().replace("×", "x").split("x")
+        try:
+            a, b = (int(p) for p in parts)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {metavar}, two point counts such as 41x31; got {text!r}") from None
+        if a < 2 or b < 2:
+            raise argparse.ArgumentTypeError(f"each count of {metavar} must be at least 2; got {text!r}")
+        return a, b
+
+    parse.__name__ = metavar
+    return parse
+
+
+def _count(text: str) -> int:
     try:
-        a, b = (int(p) for p in parts)
+        value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected two sizes as NxM, e.g. 41x31; got {text!r}") from None
-    if a < 2 or b < 2:
-        raise argparse.ArgumentTypeError(f"each size must be at least 2; got {text!r}")
-    return a, b
+        raise argparse.ArgumentTypeError(f"expected a whole number; got {text!r}") from None
+    if value < 4:
+        raise argparse.ArgumentTypeError(f"must be at least 4; got {text!r}")
+    return value
+
+
+def _sides(text: str) -> tuple[str, ...]:
+    """``"jmin,imax"`` -> ("jmin", "imax")."""
+    sides = tuple(s.strip() for s in text.split(",") if s.strip())
+    for s in sides:
+        if s not in SIDE_NAMES:
+            raise argparse.ArgumentTypeError(f"unknown side {s!r}; the sides are {', '.join(SIDE_NAMES)}")
+    return sides
 
 
 def _faces(text: str) -> list[int]:
@@ -117,13 +142,13 @@ def _face(text: str) -> int:
 # --------------------------------------------------------------------------- the parser
 
 
-def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31") -> None:
+def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31", *, conformal: bool = True) -> None:
     g = p.add_argument_group("grid")
-    g.add_argument("--shape", type=_size, default=_size(shape), metavar="NLxNM",
-                   help=f"CFD grid points along i and j (default: {shape})")  # fmt: skip
-    g.add_argument("--background", type=_size, default=None, metavar="NIxNJ",
-                   help="background samples of each face (default: 101x101; with "
-                        "--spacing, about twice the block's points)")  # fmt: skip
+    g.add_argument("--shape", type=_size("NLxNM"), default=_size("NLxNM")(shape), metavar="NLxNM",
+                   help=f"CFD grid points along i and j, NL x NM (default: {shape})")  # fmt: skip
+    g.add_argument("--background", type=_size("NIxNJ"), default=None, metavar="NIxNJ",
+                   help="background samples of each face along i and j, NI x NJ (default: "
+                        "101x101" + ("; with --spacing, about twice the block's points)" if conformal else ")"))  # fmt: skip
     g.add_argument("--space", choices=SPACES, default="arclength",
                    help="parameter space the grid is made in (default: arclength)")  # fmt: skip
     g.add_argument("--edge-measure", choices=EDGE_MEASURES, default="arclength",
@@ -138,17 +163,41 @@ def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31") -> None:
                         "length (eq. 18) (default: average)")  # fmt: skip
     g.add_argument("--exact", action="store_true",
                    help="put the points on the true CAD surface")  # fmt: skip
+    g.add_argument("--max-points", type=_count, default=MAX_POINTS, metavar="N",
+                   help=f"refuse requests of more grid and background points (default: {MAX_POINTS:,})")  # fmt: skip
+    s = p.add_argument_group("elliptic smoothing")
+    s.add_argument("--smooth", action="store_true",
+                   help="smooth each grid by an elliptic solve in the parameter space, boundary "
+                        "points fixed (Thomas-Middlecoff control)")  # fmt: skip
+    s.add_argument("--orthogonal", type=_sides, metavar="SIDES",
+                   help="with --smooth: grid lines meet these sides at right angles, e.g. jmin,jmax")  # fmt: skip
+    s.add_argument("--first-spacing", type=_length, metavar="H",
+                   help="with --orthogonal: first-cell spacing at those sides, in model units")  # fmt: skip
 
 
-def _generate_options(args: argparse.Namespace) -> dict[str, Any]:
-    return {
-        "space": args.space,
-        "edge_measure": args.edge_measure,
-        "interpolation": args.interpolation,
-        "derivatives": args.derivatives,
-        "derivative_scale": args.derivative_scale,
-        "exact": args.exact,
-    }
+def _grid_value(args: argparse.Namespace) -> GridOptions:
+    """The grid options of the command line, as the library's one value."""
+    smoothing = None
+    if args.smooth:
+        smoothing = Smoothing(orthogonal=args.orthogonal or (), spacing=args.first_spacing)
+    elif args.orthogonal or args.first_spacing is not None:
+        raise _usage("--orthogonal and --first-spacing need --smooth")
+    return GridOptions(
+        space=args.space,
+        edge_measure=args.edge_measure,
+        interpolation=args.interpolation,
+        derivatives=args.derivatives,
+        derivative_scale=args.derivative_scale,
+        exact=args.exact,
+        smoothing=smoothing,
+        max_points=args.max_points,
+    )
+
+
+def _usage(message: str) -> Exception:
+    from .errors import InputError
+
+    return InputError(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,6 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
         "non-uniform parameter space (Samareh-Abolhassani & Stewart, 1994).",
         epilog="Errors are one line on stderr and exit status 2.",
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     mesh = sub.add_parser("mesh", help="grid the faces of a CAD file and write the grids",
@@ -194,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "name, surface type, edges and sides, size, and whether it can be "
                           "gridded or why not.")  # fmt: skip
     info.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
-    info.add_argument("--background", type=_size, default=(101, 101), metavar="NIxNJ",
+    info.add_argument("--background", type=_size("NIxNJ"), default=(101, 101), metavar="NIxNJ",
                       help="background the check samples, as mesh would (default: 101x101)")  # fmt: skip
     info.set_defaults(handler=_info)
 
@@ -205,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--face", type=_face, default=0, metavar="K", help="face index (default: 0)")
     plot.add_argument("-o", "--output", metavar="OUT", required=True,
                       help="picture to write (.png, .pdf, .svg, ...)")  # fmt: skip
-    _grid_options(plot)
+    _grid_options(plot, conformal=False)
     plot.set_defaults(handler=_plot)
     return parser
 
@@ -239,9 +289,10 @@ def _mesh(args: argparse.Namespace) -> int:
             write_options["merge"] = True
         if "connectivity" in fmt.options:
             write_options["connectivity"] = True
+    options = _grid_value(args)
     with _progress("faces") as progress:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
-                             progress=progress, **conformal, **_generate_options(args))  # fmt: skip
+                             progress=progress, options=options, **conformal)  # fmt: skip
     for index, reason in result.skipped:
         _warn(f"face {index} skipped: {reason}")
     if not result.grids:
@@ -310,8 +361,11 @@ def _plot(args: argparse.Namespace) -> int:
             f"{len(faces)} face{'s' if len(faces) != 1 else ''} (0 to {len(faces) - 1})"
         )
     name = faces.names[args.face]
+    options = _grid_value(args)
     bg = ng.sample_face(faces[args.face], args.background or (101, 101), name=name)
-    grid = ng.generate(bg, args.shape, **_generate_options(args))
+    from nurbsgrid.pipeline import make_grid
+
+    grid = make_grid(bg, args.shape, options)
     figure_face(bg, args.space, grid, out, title=f"{Path(args.input).name}, face {args.face} ({name})")
     print(f"{out}: face {args.face} ({name}), background {bg.shape[0]}x{bg.shape[1]}, "
           f"grid {grid.shape[0]}x{grid.shape[1]} in the {args.space} space")  # fmt: skip
@@ -401,26 +455,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 on success, 2 for bad input (a usage error, a file that cannot be read or
         written, a face or option nurbsgrid refuses), 130 when interrupted.
     """
-    parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help, or a usage error already reported
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if args.command is None:
-        parser.print_help(sys.stderr)
+        build_parser().print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
         return args.handler(args)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except Exception as exc:  # noqa: BLE001 - only our errors and file errors are reported
+    except Exception as exc:  # noqa: BLE001 - every failure is one line
         from nurbsgrid.errors import GridError
 
         if isinstance(exc, (GridError, OSError)):
             print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        raise
+        if isinstance(exc, MemoryError):
+            print(f"{PROG}: error: out of memory (try a smaller --shape, --background or a larger --spacing)",
+                  file=sys.stderr)  # fmt: skip
+            return EXIT_BAD_INPUT
+        import os
+
+        if os.environ.get("NURBSGRID_DEBUG"):
+            raise
+        print(f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(a bug: NURBSGRID_DEBUG=1 shows the traceback)", file=sys.stderr)  # fmt: skip
+        return EXIT_INTERNAL
 
 
 def _one_line(exc: BaseException) -> str:

@@ -10,6 +10,7 @@ __all__ = [
     "GridError",
     "InputError",
     "OptionError",
+    "LimitError",
     "FoldedParameterSpaceError",
     "OffSurfaceError",
     "CADError",
@@ -25,6 +26,10 @@ class GridError(Exception):
 
 class InputError(GridError, ValueError):
     """An array or argument is malformed: wrong shape, NaN/inf, too few points."""
+
+
+class LimitError(InputError):
+    """A request asks for more than a limit allows (``max_points``): refused before any work."""
 
 
 class OptionError(InputError):

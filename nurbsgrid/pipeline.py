@@ -9,7 +9,7 @@ import numpy as np
 
 from . import _validate
 from .edges import DistributionSpec, boundary_sides
-from .errors import FoldedGridError, InputError, OffSurfaceError, OptionError
+from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate
 from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
@@ -17,7 +17,7 @@ from .parameter_space import check_unfolded, parameterize
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
-__all__ = ["generate", "make_grid", "check_size", "check_folds", "Mapper"]
+__all__ = ["generate", "make_grid", "check_size", "check_folds", "grid_folds", "Mapper"]
 
 
 class Mapper:
@@ -205,6 +205,7 @@ def make_grid(bg: BackgroundGrid, shape: tuple[int, int], options: GridOptions) 
         w, record = smooth_grid(mapper, w, options.smoothing)
     loc = mapper.locate(w)
     xyz, native = mapper.evaluate(loc)
+    folded = grid_folds(bg.points, w, xyz, loc)
     grid = SurfaceGrid(
         points=xyz,
         uv=w,
@@ -212,9 +213,56 @@ def make_grid(bg: BackgroundGrid, shape: tuple[int, int], options: GridOptions) 
         stats=loc.stats(),
         native_uv=native,
         surface=bg.surface,
+        folded=folded if folded.any() else None,
         smoothing=record,
     )
     return check_folds(grid, options.folds)
+
+
+def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: Location) -> np.ndarray:
+    """Which cells of a grid made on a background fold.
+
+    A cell folds where its orientation is reversed: in the parameter space (the TFI
+    or smoothed grid ``w`` turns over there), or on the surface (its normal turns by
+    more than 120 degrees from the normal of the background patch its first corner
+    lies in: a patch that overshoots), or where it lies on background patches that
+    fold themselves (:func:`nurbsgrid.metrics.fold_mask`: the surface doubles back, a
+    bow tie). A sharp but smooth feature that a coarse grid turns across (a thin
+    leading edge) is not a fold; cells collapsed at a pole are not either.
+
+    Parameters
+    ----------
+    background : (ni, nj, 3) float
+    w : (nl, nm, 2) float
+        The grid in the parameter space.
+    points : (nl, nm, 3) float
+        The grid on the surface.
+    loc : Location
+        Where each grid point lies in the background.
+
+    Returns
+    -------
+    (nl - 1, nm - 1) bool
+    """
+    from .metrics import fold_mask
+
+    a = _cross2(w[1:, 1:] - w[:-1, :-1], w[:-1, 1:] - w[1:, :-1])
+    scale = float(np.abs(a).max()) if a.size else 0.0
+    sign = 1.0 if a.sum() >= 0 else -1.0
+    reversed_uv = sign * a < -1e-12 * scale
+    cell = np.cross(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
+    i, j = loc.i[:-1, :-1], loc.j[:-1, :-1]
+    b = background
+    patch = np.cross(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
+    dot = np.einsum("...k,...k->...", cell, patch)
+    size = np.linalg.norm(cell, axis=-1) * np.linalg.norm(patch, axis=-1)
+    turned = dot < -0.5 * size
+    doubled = fold_mask(background)[i, j]
+    return reversed_uv | turned | doubled
+
+
+def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def check_size(points: int, background: int, limit: int, *, what: str) -> None:
@@ -233,19 +281,20 @@ def check_size(points: int, background: int, limit: int, *, what: str) -> None:
 
     Raises
     ------
-    InputError
+    LimitError
         Naming the estimate and the limit.
     """
     total = int(points) + int(background)
     if total > limit:
-        raise InputError(
+        raise LimitError(
             f"{what} asks for about {total:,} points ({int(points):,} grid, {int(background):,} "
             f"background), more than the limit of {int(limit):,} (max_points=)"
         )
 
 
 def check_folds(grid: SurfaceGrid, folds: Folds = "raise") -> SurfaceGrid:
-    """Return ``grid`` if no cell folds; else raise, or mark the folded cells.
+    """Return ``grid`` if none of its cells folds (``grid.folded``, see
+    :func:`grid_folds`); else raise, or return it with the folded cells marked.
 
     Parameters
     ----------
@@ -255,22 +304,16 @@ def check_folds(grid: SurfaceGrid, folds: Folds = "raise") -> SurfaceGrid:
     Returns
     -------
     SurfaceGrid
-        ``grid`` itself, or with ``folds="mark"`` a copy whose ``folded`` holds the
-        (nl - 1, nm - 1) mask of folded cells.
 
     Raises
     ------
     FoldedGridError
         With ``folds="raise"``, naming the folded cells.
     """
-    from dataclasses import replace
-
-    from .metrics import fold_mask
-
-    mask = fold_mask(grid.points)
-    if not mask.any():
+    mask = grid.folded
+    if mask is None or not mask.any():
         return grid
-    marked = replace(grid, folded=mask)
+    marked = grid
     if folds == "mark":
         return marked
     cells = [(int(a), int(b)) for a, b in np.argwhere(mask)]

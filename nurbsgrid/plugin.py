@@ -15,9 +15,11 @@ from typing import Any
 
 import cadquery as cq
 
-from .errors import FaceError, InputError
+from . import _validate
+from .errors import InputError
 from .grid import SurfaceGrid
-from .occ.mesh import check_options, grid_faces
+from .mesh import grid_faces, grid_options
+from .options import GridOptions
 
 __all__ = ["surfaceGrid"]
 
@@ -28,7 +30,8 @@ def surfaceGrid(
     *,
     background: tuple[int, int] = (101, 101),
     skip: bool = False,
-    **options: Any,
+    options: GridOptions | None = None,
+    **generate_options: Any,
 ) -> list[SurfaceGrid]:
     """Structured surface grids on the selected faces.
 
@@ -40,7 +43,9 @@ def surfaceGrid(
         Samples of each face's background grid.
     skip : bool
         Leave out the faces that cannot be gridded instead of raising.
-    **options
+    options : GridOptions, optional
+        The grid options as one value; keyword options override its fields.
+    **generate_options
         Keyword options of :func:`nurbsgrid.generate`.
 
     Returns
@@ -56,16 +61,21 @@ def surfaceGrid(
         Nothing on the stack has faces (e.g. edges or vertices selected), or a bad
         shape or option.
     FaceError
-        A face cannot be gridded (unless ``skip``); the message says which and why.
+        A face cannot be gridded (unless ``skip``); ``face`` and ``name`` say which,
+        the message why.
     """
-    shape, background = check_options(shape, background, options)
+    opts = grid_options(options, generate_options)
+    shape = _validate.grid_shape("shape", shape)
+    background = _validate.grid_shape("background", background)
     faces = _selected_faces(self)
     names = [f"face{k}" for k in range(len(faces))]
-    grids, skipped, _ = grid_faces(faces, names, shape, background=background, **options)
+    grids, skipped, _ = grid_faces(faces, names, shape, opts, background=background)
     if skipped and not skip:
-        n, reason = skipped[0]
-        more = f" ({len(skipped) - 1} more faces cannot be gridded)" if len(skipped) > 1 else ""
-        raise FaceError(f"{reason}{more}")
+        first = skipped[0]
+        if len(skipped) > 1:
+            more = f" ({len(skipped) - 1} more faces cannot be gridded)"
+            raise type(first)(f"{first}{more}", face=first.face, name=first.name)
+        raise first
     return grids
 
 

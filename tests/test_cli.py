@@ -7,7 +7,6 @@ subprocesses, to see what a user sees. Models in ``models/`` are used when prese
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import shutil
 import subprocess
@@ -22,8 +21,6 @@ from nurbsgrid import cli
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = sorted((ROOT / "models").glob("*.step")) if (ROOT / "models").is_dir() else []
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-HAS_MESH_CAD = importlib.util.find_spec("nurbsgrid.occ.mesh") is not None
-needs_mesh_cad = pytest.mark.skipif(not HAS_MESH_CAD, reason="nurbsgrid.occ.mesh not written yet")
 
 
 # --------------------------------------------------------------------------- fixtures
@@ -73,16 +70,17 @@ def assert_one_line_error(code, err, *words):
 # --------------------------------------------------------------------------- the parser
 
 
-def test_option_choices_match_the_library():
-    from nurbsgrid.edges import EDGE_MEASURES
-    from nurbsgrid.parameter_space import SPACES
-    from nurbsgrid.patches import DERIVATIVES, INTERPOLATIONS, SCALES
+def test_option_choices_are_the_library_tables():
+    from nurbsgrid import options
 
-    assert cli.SPACES == SPACES
-    assert cli.EDGE_MEASURES == EDGE_MEASURES
-    assert cli.INTERPOLATIONS == INTERPOLATIONS
-    assert cli.DERIVATIVES == DERIVATIVES
-    assert cli.SCALES == SCALES
+    parser = cli.build_parser()
+    mesh = next(a for a in parser._subparsers._actions if a.choices).choices["mesh"]
+    choices = {a.dest: tuple(a.choices) for a in mesh._actions if a.choices}
+    assert choices["space"] == options.SPACES
+    assert choices["edge_measure"] == options.EDGE_MEASURES
+    assert choices["interpolation"] == options.INTERPOLATIONS
+    assert choices["derivatives"] == options.DERIVATIVES
+    assert choices["derivative_scale"] == options.SCALES
 
 
 @pytest.mark.parametrize(
@@ -103,13 +101,13 @@ def test_bad_face_lists_are_refused(text):
 
 @pytest.mark.parametrize("text, size", [("41x31", (41, 31)), ("5X7", (5, 7)), ("2x2", (2, 2))])
 def test_sizes(text, size):
-    assert cli._size(text) == size
+    assert cli._size("NLxNM")(text) == size
 
 
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["mesh", "{box}", "-o", "{out}", "--shape", "41"], ["--shape", "NxM"]),
+        (["mesh", "{box}", "-o", "{out}", "--shape", "41"], ["--shape", "NLxNM"]),
         (["mesh", "{box}", "-o", "{out}", "--shape", "1x5"], ["--shape", "at least 2"]),
         (["mesh", "{box}", "-o", "{out}", "--shape", "axb"], ["--shape"]),
         (["mesh", "{box}", "-o", "{out}", "--space", "chord"], ["--space", "chord"]),
@@ -155,13 +153,15 @@ def test_help_imports_nothing_beyond_the_package_itself():
     )
     extra = helped - base
     stdlib = {m for m in extra if m.split(".")[0].lstrip("_") in sys.stdlib_module_names or m.split(".")[0] in sys.stdlib_module_names}
-    assert extra - stdlib <= {"nurbsgrid.cli"}, extra
+    assert extra - stdlib <= {"nurbsgrid.cli", "nurbsgrid.options"}, extra
 
 
 def test_help_loads_no_numerics():
     loaded = _modules_after("from nurbsgrid.cli import main")
     assert not {"numpy", "scipy", "numba", "cadquery", "OCP", "matplotlib"} & loaded
-    assert {m for m in loaded if m.startswith("nurbsgrid")} == {"nurbsgrid", "nurbsgrid.errors", "nurbsgrid.cli"}
+    assert {m for m in loaded if m.startswith("nurbsgrid")} == {
+        "nurbsgrid", "nurbsgrid.errors", "nurbsgrid.options", "nurbsgrid.cli"
+    }
 
 
 # --------------------------------------------------------------------------- info
@@ -255,7 +255,6 @@ def test_plot_bad_output_is_refused(name, words, cad, tmp_path, capsys):
         ("text", ["extension"]),
     ],
 )
-@needs_mesh_cad
 def test_mesh_bad_input_is_one_line_exit_2_and_no_file(file, words, cad, tmp_path, capsys):
     out = tmp_path / "grid.x"
     code, _, err = run(["mesh", cad[file], "-o", out, "--shape", "5x5", "--background", "11x11"], capsys)
@@ -317,9 +316,9 @@ def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monk
     assert Path(path) == cad["box"] and tuple(shape) == (9, 7)
     progress = kwargs.pop("progress")
     assert progress is None  # stderr is not a terminal under pytest
-    assert kwargs == dict(faces=[0, 2, 3], background=(33, 21), space="centripetal",
-                          edge_measure="parameter", interpolation="bilinear", derivatives="akima",
-                          derivative_scale="spline", exact=True)  # fmt: skip
+    assert kwargs == dict(faces=[0, 2, 3], background=(33, 21), options=ng.GridOptions(
+        space="centripetal", edge_measure="parameter", interpolation="bilinear", derivatives="akima",
+        derivative_scale="spline", exact=True))  # fmt: skip
     assert err.strip() == "nurbsgrid: face 3 skipped: face3: it has a hole"
     assert "2 blocks" in stdout and "unit mm" in stdout
     blocks = ng.read_plot3d(out)
@@ -352,19 +351,25 @@ def test_mesh_library_errors_become_one_line(cad, tmp_path, capsys, monkeypatch)
     assert not out.exists()
 
 
-def test_unexpected_errors_are_not_hidden(cad, tmp_path, capsys, monkeypatch):
-    """A bug is not bad input: it keeps its traceback."""
+def test_unexpected_errors_are_one_line_and_keep_their_traceback_on_request(cad, tmp_path, capsys, monkeypatch):
+    """A bug is not bad input (exit 1, not 2), and the command still prints no traceback;
+    NURBSGRID_DEBUG=1 lets it through."""
     import nurbsgrid as ng
 
     def bug(*args, **kwargs):
         raise ZeroDivisionError("a bug")
 
     monkeypatch.setitem(vars(ng), "mesh_cad", bug)
+    monkeypatch.delenv("NURBSGRID_DEBUG", raising=False)
+    code, _, err = run(["mesh", str(cad["box"]), "-o", str(tmp_path / "g.x")], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert "internal error: ZeroDivisionError: a bug" in err and "Traceback" not in err
+    assert not (tmp_path / "g.x").exists()
+    monkeypatch.setenv("NURBSGRID_DEBUG", "1")
     with pytest.raises(ZeroDivisionError):
         cli.main(["mesh", str(cad["box"]), "-o", str(tmp_path / "g.x")])
 
 
-@needs_mesh_cad
 def test_mesh_writes_one_block_per_face(cad, tmp_path, capsys):
     import nurbsgrid as ng
 
@@ -377,7 +382,6 @@ def test_mesh_writes_one_block_per_face(cad, tmp_path, capsys):
     assert "10 blocks" in stdout
 
 
-@needs_mesh_cad
 def test_mesh_selected_faces(cad, tmp_path, capsys):
     import nurbsgrid as ng
 
@@ -388,7 +392,6 @@ def test_mesh_selected_faces(cad, tmp_path, capsys):
     assert len(ng.read_plot3d(out)) == 3
 
 
-@needs_mesh_cad
 def test_mesh_skips_faces_it_cannot_grid_and_says_why(cad, tmp_path, capsys):
     import nurbsgrid as ng
 
@@ -400,7 +403,6 @@ def test_mesh_skips_faces_it_cannot_grid_and_says_why(cad, tmp_path, capsys):
     assert len(skipped) == 2 and all("skipped" in s and "has 1 hole" in s for s in skipped)
 
 
-@needs_mesh_cad
 def test_mesh_face_index_out_of_range(cad, tmp_path, capsys):
     out = tmp_path / "grid.x"
     code, _, err = run(["mesh", cad["box"], "-o", out, "--faces", "3,10"], capsys)
@@ -408,7 +410,6 @@ def test_mesh_face_index_out_of_range(cad, tmp_path, capsys):
     assert not out.exists()
 
 
-@needs_mesh_cad
 @pytest.mark.parametrize("model", MODELS, ids=[m.name for m in MODELS])
 def test_mesh_the_models(model, tmp_path, capsys):
     import nurbsgrid as ng

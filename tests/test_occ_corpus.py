@@ -133,7 +133,7 @@ GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds, turning by mor
 @pytest.mark.parametrize("key", FILES or [None])
 def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipped_with_a_reason(key):
     from nurbsgrid.metrics import quality
-    from nurbsgrid.occ.mesh import mesh_cad
+    from nurbsgrid.mesh import mesh_cad
     from nurbsgrid.occ.read import read_cad
 
     if key is None:

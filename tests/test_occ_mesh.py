@@ -14,7 +14,7 @@ from OCP.gp import gp_Pnt
 
 import nurbsgrid as ng
 from nurbsgrid.errors import CADError, InputError, OptionError
-from nurbsgrid.occ.mesh import MeshResult, mesh_cad
+from nurbsgrid.mesh import MeshResult, mesh_cad
 from nurbsgrid.occ.read import read_cad
 from nurbsgrid.occ.surface import FaceSurface
 from occ_helpers import REPO, corpus_file

@@ -16,7 +16,8 @@ from nurbsgrid.errors import InputError
 from nurbsgrid.io.mesh import merged_quads
 from nurbsgrid.io._base import as_blocks
 from nurbsgrid.occ.read import read_cad
-from nurbsgrid.occ.shell import edge_mismatch, grid_shell
+from nurbsgrid.conformal import edge_mismatch
+from nurbsgrid.mesh import grid_shell
 from occ_helpers import REPO, corpus_file
 
 
@@ -285,7 +286,7 @@ def test_multiblock_plot3d_keeps_the_shared_points(tmp_path):
 
 
 def test_split_loop_makes_a_disc_four_sided():
-    from nurbsgrid.occ.sample import _sample_oriented
+    from nurbsgrid.occ.sample import sample_layout
     from nurbsgrid.occ.topology import face_loop, grid_layout, split_loop
 
     disc = cq.Face.makeFromWires(cq.Wire.makeCircle(1.0, cq.Vector(), cq.Vector(0, 0, 1)))
@@ -296,7 +297,7 @@ def test_split_loop_makes_a_disc_four_sided():
     assert lengths[0] == pytest.approx(math.pi / 2, rel=1e-3)  # the chords of the loop tables
     layout = grid_layout(loop)
     assert layout.corners == (0, 1, 2, 3) and not any(layout.collapsed)
-    bg, _ = _sample_oriented(loop, layout, (21, 21), name="disc")
+    bg, _ = sample_layout(loop, layout, (21, 21), name="disc")
     assert np.linalg.norm(bg.points[[0, -1, -1, 0], [0, 0, -1, -1]], axis=1) == pytest.approx([1.0] * 4)
 
 

@@ -217,7 +217,7 @@ def test_background_rejects_bad_arrays():
 
 def test_points_off_the_surface_are_reported_not_clamped():
     bg = ng.BackgroundGrid(sphere_patch(11, 9))
-    m = Mapper(bg, interpolation="bilinear")
+    m = Mapper(bg, ng.GridOptions(interpolation="bilinear"))
     w = np.array([[0.5, 0.5], [1.2, 0.5], [0.3, -0.01]])
     from nurbsgrid.locate import locate
 
@@ -259,3 +259,51 @@ def test_fine_backgrounds_locate_every_point_whatever_the_rounding_of_large_para
     g = ng.generate(bg, (61, 61), interpolation="bilinear")
     assert g.stats.failures == 0
     assert g.stats.newton <= 3
+
+
+# --------------------------------------------------------------------------- honest results
+
+
+def test_a_misspelled_option_names_the_allowed_ones():
+    bg = ng.BackgroundGrid(plane(*np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 9), indexing="ij")))
+    with pytest.raises(ng.OptionError, match=r"'spaec'.*space, edge_measure"):
+        ng.generate(bg, (5, 5), spaec="foley")
+
+
+def test_a_request_over_max_points_is_refused_before_allocating():
+    bg = ng.BackgroundGrid(plane(*np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 9), indexing="ij")))
+    with pytest.raises(ng.LimitError, match=r"10,000,000,081 points .* limit of 50,000,000"):
+        ng.generate(bg, (100000, 100000))
+    with pytest.raises(ng.LimitError, match="limit of 100"):
+        ng.generate(bg, (5, 5), max_points=100)  # 25 + 81 points
+
+
+def _bow_tie_background() -> ng.BackgroundGrid:
+    from backgrounds import bow_tie
+
+    return ng.BackgroundGrid(bow_tie(9))
+
+
+def test_a_grid_on_a_background_that_doubles_back_is_refused_naming_its_cells():
+    with pytest.raises(ng.FoldedGridError) as info:
+        ng.generate(_bow_tie_background(), (9, 11))
+    err = info.value
+    assert err.cells and all(0 <= l < 8 and 0 <= m < 10 for l, m in err.cells)
+    assert f"cells (l, m) ({err.cells[0][0]}, {err.cells[0][1]})" in str(err)
+    # asked for anyway, the same grid comes back with those cells marked
+    grid = ng.generate(_bow_tie_background(), (9, 11), folds="mark")
+    assert grid.folded.shape == (8, 10)
+    assert sorted(map(tuple, np.argwhere(grid.folded).tolist())) == sorted(err.cells)
+
+
+def test_a_coarse_grid_around_a_thin_leading_edge_is_not_a_fold():
+    """Neighbouring cells of a coarse grid turn by more than 120 degrees across a thin,
+    smooth leading edge; the surface does not fold there, and neither does the grid."""
+    th = np.linspace(0.0, 2.0 * np.pi, 201)
+    y = np.linspace(0.0, 1.0, 21)
+    T, Y = np.meshgrid(th, y, indexing="ij")
+    pts = np.stack([np.cos(T), Y, 0.04 * np.sin(T)], axis=-1)
+    pts[-1] = pts[0]
+    grid = ng.generate(ng.BackgroundGrid(pts, periodic=True), (9, 5))
+    assert grid.folded is None
+    assert ng.quality(grid.points).folded > 0  # the neighbour test alone would call it folded

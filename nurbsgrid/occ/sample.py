@@ -127,6 +127,14 @@ def _sample(loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name:
     return _sample_oriented(loop, layout, shape, name=name)[0]
 
 
+def sample_layout(
+    loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name: str
+) -> tuple[BackgroundGrid, bool]:
+    """The background of a face's loop with the given layout, and whether its j was
+    reversed to make the normal point out (see :func:`_sample_oriented`)."""
+    return _sample_oriented(loop, layout, shape, name=name)
+
+
 def _sample_oriented(
     loop: FaceLoop, layout: GridLayout, shape: tuple[int, int], *, name: str
 ) -> tuple[BackgroundGrid, bool]:

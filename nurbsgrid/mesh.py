@@ -1,0 +1,568 @@
+"""The job: CAD faces to grids, through one face path with one skip policy.
+
+Data flows one way: a file is read into faces (:mod:`nurbsgrid.occ.read`); each face
+is planned either by a fixed ``shape`` or, for conformal shells, by the shared points
+of its sides (counts from :mod:`nurbsgrid.conformal`, points from
+:mod:`nurbsgrid.occ.shell`); :func:`grid_face` samples it (:mod:`nurbsgrid.occ.sample`)
+and grids it (:func:`nurbsgrid.pipeline.make_grid`). Every mode — ``mesh_cad`` with
+``shape=`` or ``spacing=``, :func:`grid_shell`, the cadquery plugin and the command
+line — goes through :func:`grid_face`, and a face that cannot be gridded is skipped
+the same way in all of them (:func:`attempt`): a reason naming the face, never an
+exception raised through, never a folded grid.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, TypeVar
+
+import numpy as np
+
+from . import _validate
+from .conformal import SideRun, ShellGrid, assign_counts, side_line, weld
+from .distribution import Explicit
+from .errors import FaceError, FoldedGridError, GridError, InputError, LimitError
+from .grid import SurfaceGrid
+from .options import GridOptions
+from .pipeline import check_folds, check_size, make_grid
+
+__all__ = ["MeshResult", "mesh_cad", "grid_faces", "grid_shell", "grid_face", "attempt", "grid_options"]
+
+#: progress(done, total), called after each face.
+Progress = Callable[[int, int], Any]
+T = TypeVar("T")
+
+# Default background of a face in shape mode.
+BACKGROUND = (101, 101)
+
+
+@dataclass(frozen=True)
+class MeshResult:
+    """The grids of a CAD file, one block per face that could be gridded.
+
+    Attributes
+    ----------
+    grids : list of SurfaceGrid
+        One grid per gridded face, named after it (see :attr:`CADModel.names`).
+    skipped : list of (int, str)
+        Face index (0-based, the order of :func:`read_cad`) and the reason, for each
+        face that could not be gridded.
+    unit : str or None
+        The length unit of the grids' coordinates (the file's; None for BREP).
+    indices : list of int
+        The face index of each grid, parallel to ``grids``.
+    shell : ShellGrid or None
+        With ``spacing=``: the conformal shell (edges, block sides on them); None
+        otherwise.
+    """
+
+    grids: list[SurfaceGrid]
+    skipped: list[tuple[int, str]]
+    unit: str | None
+    indices: list[int] = field(default_factory=list)
+    shell: ShellGrid | None = field(default=None, repr=False)
+
+    def blocks_of(self, face: int) -> list[SurfaceGrid]:
+        """The blocks made from face ``face`` (its index in the file)."""
+        return [g for g, k in zip(self.grids, self.indices) if k == face]
+
+
+def grid_options(options: GridOptions | None, keywords: Mapping[str, Any]) -> GridOptions:
+    """One :class:`GridOptions` from an options value and/or keyword options.
+
+    Raises
+    ------
+    OptionError
+        An unknown keyword (naming the allowed ones) or a bad value.
+    """
+    if options is not None and not isinstance(options, GridOptions):
+        raise InputError(f"options must be a GridOptions; got {type(options).__name__}")
+    if not keywords:
+        return options if options is not None else GridOptions()
+    return GridOptions.from_keywords(keywords, base=options)
+
+
+# -- one face ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BlockSides:
+    """The shared points of a block's four sides, by layout side (loop direction).
+
+    Attributes
+    ----------
+    lines : tuple of 4 (n, 3) float
+    positions : tuple of 4 (n,) float
+        Normalized arc-length positions, 0 to 1.
+    runs : tuple of 4 list of SideRun
+    """
+
+    lines: tuple[np.ndarray, ...]
+    positions: tuple[np.ndarray, ...]
+    runs: tuple[list[SideRun], ...]
+
+
+@dataclass(frozen=True)
+class FaceGrid:
+    """A face's grid, and for a shell block the edge stretches of its sides."""
+
+    grid: SurfaceGrid
+    sides: dict[str, tuple[SideRun, ...]] | None = None
+    shift: float = 0.0
+
+
+def grid_face(
+    face: Any,
+    name: str,
+    options: GridOptions,
+    *,
+    shape: tuple[int, int] | None = None,
+    background: tuple[int, int] | None = None,
+    loop: Any = None,
+    layout: Any = None,
+    sides: BlockSides | None = None,
+) -> FaceGrid:
+    """Grid one face: from a shape, or on the shared points of its sides.
+
+    Parameters
+    ----------
+    face : cadquery.Face or TopoDS_Face
+        The face (with ``shape``).
+    name : str
+        Its block name.
+    options : GridOptions
+    shape : (nl, nm) int, optional
+        The grid's points: the face is sampled by
+        :func:`~nurbsgrid.occ.sample.sample_face` on ``background``.
+    background : (ni, nj) int, optional
+        Background samples (default 101 x 101 with ``shape``; about twice the
+        block's points with ``sides``).
+    loop, layout, sides : optional
+        Instead of ``shape``: the face's loop and layout
+        (:mod:`nurbsgrid.occ.topology`) and the points its sides must take; the grid
+        is made with those points' arc-length positions as its distributions and
+        its boundary lines are then those points exactly.
+
+    Returns
+    -------
+    FaceGrid
+
+    Raises
+    ------
+    GridError
+        The face cannot be gridded (its sampling, parameter space or grid fails, or
+        the grid folds).
+    """
+    from .occ.sample import sample_face, sample_layout
+
+    if sides is None:
+        if shape is None:
+            raise InputError("grid_face needs shape= or sides=")
+        bg = sample_face(face, background or BACKGROUND, name=name)
+        return FaceGrid(make_grid(bg, shape, options))
+    from .occ.shell import grid_sides
+
+    lines, positions, runs = list(sides.lines), list(sides.positions), list(sides.runs)
+    n_i, n_j = len(lines[0]), len(lines[1])
+    if background is None:
+        background = tuple(int(min(max(2 * n + 1, 41), 301)) for n in (n_i, n_j))
+    check_size(n_i * n_j, background[0] * background[1], options.max_points, what=f"block {name!r}")
+    bg, flipped = sample_layout(loop, layout, background, name=name)
+    dist, target, side_runs = {}, {}, {}
+    for side, (s, rev) in grid_sides(layout, flipped).items():
+        x, t, r = lines[s], positions[s], runs[s]
+        if rev:
+            x, t = x[::-1], 1.0 - t[::-1]
+            m = len(x) - 1
+            r = [SideRun(q.edge, not q.forward, m - q.stop, m - q.start, q.last, q.first) for q in r][::-1]
+        target[side], dist[side], side_runs[side] = x, Explicit(tuple(t.tolist())), tuple(r)
+    nl, nm = len(target["jmin"]), len(target["imin"])
+    grid = make_grid(bg, (nl, nm), replace(options, distribution=dist, folds="mark"))
+    pts = grid.points.copy()
+    views = {"imin": pts[0, :], "imax": pts[-1, :], "jmin": pts[:, 0], "jmax": pts[:, -1]}
+    moved = 0.0
+    for side, view in views.items():
+        moved = max(moved, float(np.abs(view - target[side]).max()))
+        view[...] = target[side]
+    # the boundary moved by ``moved`` only (edge tolerance): the folds stand
+    grid = check_folds(replace(grid, points=pts), options.folds)
+    return FaceGrid(grid, side_runs, moved)
+
+
+def attempt(index: int, name: str, work: Callable[[], T]) -> T | FaceError:
+    """Run ``work`` for face ``index``; a face that cannot be gridded becomes a FaceError.
+
+    The one skip policy of every mode: errors nurbsgrid raises on purpose
+    (:class:`~nurbsgrid.errors.GridError`) and OpenCASCADE's exceptions on one odd
+    face become a :class:`~nurbsgrid.errors.FaceError` with the face's index, name
+    and reason (a folded grid says whether its background folds too); anything else
+    is a bug and is raised.
+
+    Returns
+    -------
+    The result of ``work``, or the FaceError.
+    """
+    try:
+        return work()
+    except FoldedGridError as exc:
+        return FaceError(_label(name, _fold_reason(exc)), face=index, name=name)
+    except LimitError:
+        raise  # a request too large is the caller's, not the face's
+    except GridError as exc:
+        return FaceError(_label(name, str(exc)), face=index, name=name)
+    except Exception as exc:
+        # OpenCASCADE's exceptions (Standard_Failure and kin) on one odd face
+        if not type(exc).__module__.startswith("OCP"):
+            raise
+        return FaceError(_label(name, f"OpenCASCADE failed: {type(exc).__name__}: {exc}"), face=index, name=name)
+
+
+def _fold_reason(exc: FoldedGridError) -> str:
+    grid = exc.grid
+    if grid is None:
+        return str(exc)
+    mask = grid.folded
+    cells = mask.size
+    return (
+        f"its {grid.shape[0]}x{grid.shape[1]} grid folds, turning by more than 120 degrees "
+        f"between neighbouring cells ({int(mask.sum())} of {cells} cells, the first at (l, m) = "
+        f"{exc.cells[0]}); a finer grid or background may help"
+    )
+
+
+def _label(name: str, message: str) -> str:
+    return message if message.startswith(f"{name}:") or message.startswith(f"{name} ") else f"{name}: {message}"
+
+
+# -- faces by shape ---------------------------------------------------------------------
+
+
+def grid_faces(
+    faces: Sequence[Any],
+    names: Sequence[str],
+    shape: tuple[int, int],
+    options: GridOptions,
+    *,
+    background: tuple[int, int] = BACKGROUND,
+    progress: Progress | None = None,
+) -> tuple[list[SurfaceGrid], list[FaceError], list[int]]:
+    """Grid each face by shape; faces that cannot be gridded are skipped with the reason.
+
+    Parameters
+    ----------
+    faces : sequence of cadquery.Face or TopoDS_Face
+    names : sequence of str
+        A block name per face.
+    shape : (nl, nm) int
+    options : GridOptions
+    background : (ni, nj) int
+    progress : callable, optional
+        ``progress(done, total)`` after each face.
+
+    Returns
+    -------
+    grids : list of SurfaceGrid
+    skipped : list of FaceError
+        ``face`` is the position in ``faces``.
+    indices : list of int
+        Position in ``faces`` of each grid.
+    """
+    shape = _validate.grid_shape("shape", shape)
+    background = _validate.grid_shape("background", background)
+    per_face = shape[0] * shape[1]
+    check_size(per_face * len(faces), background[0] * background[1] * len(faces), options.max_points,
+               what=f"{len(faces)} faces of {shape[0]}x{shape[1]}")  # fmt: skip
+    grids, skipped, indices = [], [], []
+    for n, (face, name) in enumerate(zip(faces, names, strict=True)):
+        out = attempt(n, name, lambda: grid_face(face, name, options, shape=shape, background=background))
+        if isinstance(out, FaceError):
+            skipped.append(out)
+        else:
+            grids.append(out.grid)
+            indices.append(n)
+        if progress is not None:
+            progress(n + 1, len(faces))
+    return grids, skipped, indices
+
+
+# -- conformal shells -------------------------------------------------------------------
+
+
+def grid_shell(
+    faces: Sequence[Any],
+    names: Sequence[str] | None = None,
+    *,
+    spacing: float,
+    cluster: Mapping[int, float] | None = None,
+    background: tuple[int, int] | None = None,
+    skip: bool = False,
+    options: GridOptions | None = None,
+    progress: Progress | None = None,
+    **generate_options: Any,
+) -> ShellGrid:
+    """Grid faces conformally: one block per face, identical points on shared edges.
+
+    Every edge of the faces gets one interval count and one set of points, computed
+    once on its true 3-D curve and used by every face it bounds, so neighbouring
+    blocks meet point for point (bitwise) and a triangulation of all blocks is
+    watertight. Counts: :mod:`nurbsgrid.conformal`; edges and points:
+    :mod:`nurbsgrid.occ.shell`; each block is made by :func:`grid_face` with its
+    sides' distributions set to the shared points' arc-length positions
+    (``Explicit``), its four boundary lines then those points themselves.
+
+    Parameters
+    ----------
+    faces : sequence of cadquery.Face or TopoDS_Face, or a shape
+        The faces (e.g. of a solid or a whole file), or a cadquery Shape / OCP
+        TopoDS_Shape whose faces are taken (``TopExp.MapShapes`` order).
+    names : sequence of str, optional
+        Block names (default ``face0``, ``face1``, ...).
+    spacing : float
+        Target point spacing along the edges, in model units: each edge segment gets
+        ``ceil(length / spacing)`` intervals, raised where a block's opposite sides
+        need equal counts.
+    cluster : mapping of int to float, optional
+        Edge index (the order of :attr:`ShellGrid.edge_points`) -> first spacing: the
+        edges that meet the chosen edge's vertices are clustered toward them by a
+        :class:`~nurbsgrid.distribution.Tanh` with that first interval.
+    background : (ni, nj) int, optional
+        Background samples per face (default: about twice the block's points, 41 to
+        301 a direction).
+    skip : bool
+        Leave out faces that cannot be gridded (listed in :attr:`ShellGrid.skipped`)
+        instead of raising; the other blocks stay conformal with each other.
+    options : GridOptions, optional
+    progress : callable, optional
+        ``progress(done, total)`` after each block.
+    **generate_options
+        Options of :func:`nurbsgrid.generate` (``space``, ``interpolation``,
+        ``exact``, ...); ``distribution`` is set here.
+
+    Returns
+    -------
+    ShellGrid
+
+    Raises
+    ------
+    FaceError
+        A face cannot be gridded (without ``skip``; ``face`` and ``name`` say which).
+    InputError
+        A bad spacing, cluster or option, or more points than ``max_points``.
+    """
+    from .occ.shell import edge_points, faces_of, shell_topology
+
+    if not (isinstance(spacing, (int, float)) and not isinstance(spacing, bool)
+            and math.isfinite(spacing) and spacing > 0):  # fmt: skip
+        raise InputError(f"spacing must be a positive length; got {spacing!r}")
+    opts = grid_options(options, generate_options)
+    if opts.distribution is not None:
+        raise InputError("grid_shell sets the distributions itself; do not pass distribution=")
+    if background is not None:
+        background = _validate.grid_shape("background", background)
+    faces = faces_of(faces)
+    names = list(names) if names is not None else [f"face{k}" for k in range(len(faces))]
+    topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
+    skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
+    plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
+    for b, reason in plan.dropped:
+        skipped.append(FaceError(reason, face=topo.faces[b], name=topo.blocks[b].name))
+    welded = weld(topo.edges, plan.counts, len(topo.vertices))
+    points, arcs = edge_points(topo, plan.counts, welded, cluster)
+
+    dropped = {b for b, _ in plan.dropped}
+    grids, all_sides, indices = [], [], []
+    shift = 0.0
+    edge_faces: list[list[int]] = [[] for _ in topo.edges]
+    todo = [b for b in range(len(topo.blocks)) if b not in dropped]
+    for done, b in enumerate(todo):
+        block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
+        layout = block.layouts[k]
+
+        def work(b=b, k=k, block=block, layout=layout) -> FaceGrid:
+            sides = _block_sides(layout, plan.counts, points, arcs, block.name, spacing)
+            return grid_face(None, block.name, opts, background=background, loop=topo.loops[b],
+                             layout=topo.layouts[b][k], sides=sides)  # fmt: skip
+
+        out = attempt(n, block.name, work)
+        if progress is not None:
+            progress(done + 1, len(todo))
+        if isinstance(out, FaceError):
+            if not skip:
+                raise out
+            skipped.append(out)
+            continue
+        for side in layout.sides:
+            # once per loop edge: a seam's face twice, a cap's split edge four times
+            previous = None
+            for r in side:
+                if r.edge != previous:
+                    edge_faces[r.edge].append(len(grids))
+                previous = r.edge
+        grids.append(out.grid)
+        all_sides.append(out.sides)
+        indices.append(n)
+        shift = max(shift, out.shift)
+    reasons = sorted((e.face, str(e)) for e in skipped)
+    if reasons and not skip:
+        n, reason = reasons[0]
+        raise FaceError(reason, face=n, name=names[n])
+    return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons)
+
+
+def _block_sides(layout, counts, points, arcs, name: str, spacing: float) -> BlockSides:
+    """The four layout sides' shared points; collapsed sides take the opposite side's
+    count (or, both collapsed, the width between the open sides) and the corner point."""
+    made = [side_line(layout.sides[s], counts, points, arcs, name) for s in range(4)]
+    lines = [m[0] if m else None for m in made]
+    positions = [m[1] if m else None for m in made]
+    runs = [m[2] if m else None for m in made]
+    for s in range(4):
+        if lines[s] is not None:
+            continue
+        if lines[(s + 2) % 4] is not None:
+            n = len(lines[(s + 2) % 4])
+        else:
+            a, b = lines[(s + 1) % 4], lines[(s + 3) % 4]
+            width = float(np.linalg.norm(a[len(a) // 2] - b[len(b) // 2]))
+            n = max(3, math.ceil(width / spacing) + 1)
+        corner = lines[(s - 1) % 4][-1]
+        lines[s] = np.repeat(corner[None], n, axis=0)
+        positions[s] = np.linspace(0.0, 1.0, n)
+        runs[s] = [SideRun(-1, True, 0, n - 1, 0, 0)]
+    return BlockSides(tuple(lines), tuple(positions), tuple(runs))
+
+
+# -- whole files ------------------------------------------------------------------------
+
+
+def mesh_cad(
+    path: str | os.PathLike,
+    shape: tuple[int, int] = (41, 41),
+    faces: int | Iterable[int] | None = None,
+    *,
+    background: tuple[int, int] | None = None,
+    spacing: float | None = None,
+    cluster: Mapping[int, float] | None = None,
+    options: GridOptions | None = None,
+    progress: Progress | None = None,
+    **generate_options: Any,
+) -> MeshResult:
+    """Grid the faces of a STEP, IGES or BREP file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CAD file (see :func:`~nurbsgrid.occ.read.read_cad`).
+    shape : (nl, nm) int
+        Points of each CFD grid along i and j.
+    faces : int, iterable of int, or None
+        Face indices to grid (0-based, the order of :func:`read_cad`); None for all.
+    background : (ni, nj) int, optional
+        Samples of each face's background grid (default 101 x 101; with ``spacing``,
+        about twice the block's points).
+    spacing : float, optional
+        Conformal, watertight blocks instead of a fixed ``shape``: each edge gets
+        ``ceil(length / spacing)`` intervals (model units), shared by the faces it
+        bounds, and opposite sides of each block equal counts (see
+        :func:`grid_shell`); ``shape`` is then not used.
+    cluster : mapping of int to float, optional
+        With ``spacing``: edge index -> first spacing, clustering the edges that meet
+        that edge toward it (tanh).
+    options : GridOptions, optional
+        The grid options as one value; keyword options override its fields.
+    progress : callable, optional
+        ``progress(done, total)``, called after each face.
+    **generate_options
+        Keyword options of :func:`nurbsgrid.generate` (``space``, ``edge_measure``,
+        ``distribution``, ``interpolation``, ``derivatives``, ``derivative_scale``,
+        ``exact``, ``smoothing``, ``folds``, ``max_points``).
+
+    Returns
+    -------
+    MeshResult
+
+    Raises
+    ------
+    CADError
+        The file cannot be read.
+    InputError, OptionError
+        A bad shape, background or option, a face index out of range, or a request
+        over ``max_points``; checked before any face is gridded.
+
+    Notes
+    -----
+    A face that cannot be gridded (holes, too few sides, a parameter space that
+    folds, a grid point off the surface, a grid that folds, an OpenCASCADE failure
+    on that face) does not stop the others: it is listed in ``skipped`` with the
+    reason, in both modes.
+    """
+    from .occ.read import read_cad
+
+    opts = grid_options(options, generate_options)
+    if spacing is not None:
+        if not isinstance(spacing, (int, float)) or isinstance(spacing, bool) or not spacing > 0:
+            raise InputError(f"spacing must be a positive length; got {spacing!r}")
+        if opts.distribution is not None:
+            raise InputError("spacing= sets the distributions; do not pass distribution= with it")
+        if background is not None:
+            background = _validate.grid_shape("background", background)
+        model = read_cad(path)
+        selected = _select(faces, len(model), path)
+        shell = grid_shell(
+            [model[k] for k in selected], [model.names[k] for k in selected],
+            spacing=float(spacing), cluster=cluster, background=background, skip=True,
+            options=opts, progress=progress,
+        )  # fmt: skip
+        return MeshResult(
+            grids=shell.grids,
+            skipped=[(selected[n], r) for n, r in shell.skipped],
+            unit=model.unit,
+            indices=[selected[n] for n in shell.indices],
+            shell=shell,
+        )
+    if cluster is not None:
+        raise InputError("cluster= needs spacing=")
+    shape = _validate.grid_shape("shape", shape)
+    background = _validate.grid_shape("background", background or BACKGROUND)
+    check_size(shape[0] * shape[1], background[0] * background[1], opts.max_points,
+               what=f"a {shape[0]}x{shape[1]} grid on a {background[0]}x{background[1]} background")  # fmt: skip
+    model = read_cad(path)
+    selected = _select(faces, len(model), path)
+    grids, skipped, indices = grid_faces(
+        [model[k] for k in selected], [model.names[k] for k in selected], shape, opts,
+        background=background, progress=progress,
+    )  # fmt: skip
+    return MeshResult(
+        grids=grids,
+        skipped=[(selected[e.face], str(e)) for e in skipped],
+        unit=model.unit,
+        indices=[selected[n] for n in indices],
+    )
+
+
+def _select(faces: int | Iterable[int] | None, count: int, path: Any) -> list[int]:
+    if faces is None:
+        return list(range(count))
+    if isinstance(faces, int) and not isinstance(faces, bool):
+        faces = [faces]
+    try:
+        selected = list(faces)  # type: ignore[arg-type]
+    except TypeError:
+        raise InputError(f"faces must be None, a face index or a list of them; got {faces!r}") from None
+    plural = "face" if count == 1 else "faces"
+    seen = set()
+    for k in selected:
+        if isinstance(k, bool) or not isinstance(k, int) and not hasattr(k, "__index__"):
+            raise InputError(f"face index {k!r} is not an integer")
+        if not 0 <= int(k) < count:
+            raise InputError(
+                f"{path}: face index {k} out of range: the file has {count} {plural}"
+                + (f" (0 to {count - 1})" if count else "")
+            )
+        if int(k) in seen:
+            raise InputError(f"face index {k} is listed twice")
+        seen.add(int(k))
+    return [int(k) for k in selected]
