@@ -1,0 +1,36 @@
+"""Block decomposition of a face's loops: pure combinatorics and plane geometry.
+
+A face given as loops of edges in a 2-D plane (its native (u, v) or an arc-length
+parameter space) is cut into 4-sided blocks whose opposite sides have equal counts
+and whose neighbours share their points on every cut:
+
+- outer loops whose vertices close a block lattice by submapping (L, T, U, ...
+  outlines, reflex corners): cuts along lattice lines from each reflex vertex;
+- n-sided faces (a triangle, a regular pentagon): a centre joined to the middle of
+  each side;
+- caps: a butterfly (O-H), a central block and four around it;
+- holes: each in a block of its own, with an O-grid ring around it.
+
+Nothing here imports OpenCASCADE: ``nurbsgrid.occ.topology`` builds the records and
+``nurbsgrid.mesh`` grids the blocks.
+"""
+
+from ._classify import CLASS_NAMES, classify_vertices
+from ._decompose import assign_intervals, decompose
+from ._geometry import coons
+from ._records import Block, Cut, Decomposition, FaceLoops, Loop, LoopEdge, Piece
+
+__all__ = [
+    "CLASS_NAMES",
+    "Block",
+    "Cut",
+    "Decomposition",
+    "FaceLoops",
+    "Loop",
+    "LoopEdge",
+    "Piece",
+    "assign_intervals",
+    "classify_vertices",
+    "coons",
+    "decompose",
+]

@@ -1,0 +1,302 @@
+"""The decomposition of one face: classes, topology, counts, geometry."""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping
+from typing import Literal
+
+import numpy as np
+
+from ..errors import FaceError, InputError, OptionError
+from . import _geometry as geo
+from ._classify import CLASS_NAMES, closed_classes, deviation
+from ._counts import solve_counts
+from ._graph import Graph
+from ._holes import _Hole, ring_holes
+from ._polar import butterfly, polar
+from ._records import Block, Cut, Decomposition, FaceLoops, Piece
+from ._submap import submap
+
+Method = Literal["auto", "submap", "polar", "butterfly"]
+_METHODS = ("auto", "submap", "polar", "butterfly")
+_REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for polar / butterfly
+_TOPOLOGY_INTERVALS = 240
+# relative weights of the deviations from target counts: an edge's total (shared with
+# other faces, set by the user's spacing), a piece of an edge (1), a cut (most cut
+# counts follow from the edges'; the weight decides the free ones, across rings)
+_EDGE_WEIGHT, _CUT_WEIGHT = 4.0, 0.1  # the outer loop's provisional resolution for topological decisions
+
+
+def _targets(face: FaceLoops, spacing, targets) -> np.ndarray:
+    edges = face.edges
+    if (spacing is None) == (targets is None):
+        raise OptionError(f"face {face.name!r}: give exactly one of spacing= and targets=")
+    if spacing is not None:
+        if not (np.isfinite(spacing) and spacing > 0):
+            raise OptionError(f"spacing must be > 0, got {spacing!r}")
+        t = np.array([e.length / spacing for e in edges])
+    else:
+        missing = [e.id for e in edges if e.id not in targets]
+        if missing:
+            raise InputError(f"face {face.name!r}: no target count for edges {missing}")
+        t = np.array([float(targets[e.id]) for e in edges])
+        if np.any(~np.isfinite(t)) or np.any(t <= 0):
+            raise InputError(f"face {face.name!r}: target counts must be > 0, got {t}")
+    return np.maximum(t, 1.0)
+
+
+def _oriented(face: FaceLoops):
+    """Per loop: [(flat edge index, forward)], angles in that order; outer CCW, holes CW."""
+    out, e0 = [], 0
+    for i, loop in enumerate(face.loops):
+        m = len(loop.edges)
+        area = geo.signed_area(loop.polyline())
+        want_ccw = i == 0
+        if (area > 0) == want_ccw:
+            ori = [(e0 + k, True) for k in range(m)]
+            ang = np.array(loop.angles)
+        else:
+            ori = [(e0 + k, False) for k in reversed(range(m))]
+            ang = np.array([loop.angles[(k + 1) % m] for k in reversed(range(m))])
+        out.append((ori, ang))
+        e0 += m
+    return out
+
+
+def _loop_terms(oriented, classes, nvar_of_edge):
+    """Lattice closure of a loop: sum of counts along +i equals along -i, and for j."""
+    rows = [{}, {}]
+    d = 0
+    for j, (e, _) in enumerate(oriented):
+        if j > 0:
+            d = (d + 2 - int(classes[j])) % 4
+        sign = 1.0 if d < 2 else -1.0
+        row = rows[d % 2]
+        row[nvar_of_edge[e]] = row.get(nvar_of_edge[e], 0.0) + sign
+    return rows
+
+
+def assign_intervals(
+    face: FaceLoops,
+    targets: Mapping[Hashable, float],
+    *,
+    fixed: Mapping[Hashable, int] | None = None,
+) -> dict[Hashable, int]:
+    """Integer counts of a face's edges that close every loop in the submap lattice.
+
+    For every loop whose vertices can be classified (:func:`classify_vertices` with
+    ``loop="outer"`` or ``"hole"``), the counts along +i equal those along -i and
+    likewise for j. Counts are >= 1 and minimize ``sum |n - t| / t``.
+
+    Parameters
+    ----------
+    face : FaceLoops
+    targets : mapping edge id -> float
+        Wanted counts (length / spacing).
+    fixed : mapping edge id -> int, optional
+        Counts that must be kept (edges already counted in a shell).
+
+    Returns
+    -------
+    dict edge id -> int
+
+    Raises
+    ------
+    FaceError
+        When the fixed counts leave no solution.
+    """
+    t = _targets(face, None, targets)
+    fixed = dict(fixed or {})
+    edges = face.edges
+    ids = {e.id: k for k, e in enumerate(edges)}
+    unknown = set(fixed) - set(ids)
+    if unknown:
+        raise InputError(f"face {face.name!r}: fixed counts for edges not on it: {sorted(map(str, unknown))}")
+    eqs = []
+    for i, (ori, ang) in enumerate(_oriented(face)):
+        cls = closed_classes(ang, 4 if i == 0 else -4)
+        if cls is not None:
+            eqs += _loop_terms(ori, cls, list(range(len(edges))))
+    terms = [({k: 1.0}, t[k], 1.0 / t[k]) for k, e in enumerate(edges) if e.id not in fixed]
+    fx = [({ids[i]: 1.0}, int(n)) for i, n in fixed.items()]
+    x = solve_counts(len(edges), terms, eqs, fx, name=face.name)
+    return {e.id: int(x[k]) for k, e in enumerate(edges)}
+
+
+def decompose(
+    face: FaceLoops,
+    *,
+    spacing: float | None = None,
+    targets: Mapping[Hashable, float] | None = None,
+    fixed: Mapping[Hashable, int] | None = None,
+    method: Method = "auto",
+    ring: float | None = 0.35,
+    max_deviation: float = np.radians(45.0),
+) -> Decomposition:
+    """Cut a face into 4-sided blocks with matching counts.
+
+    Parameters
+    ----------
+    face : FaceLoops
+        The outer loop first, then the holes.
+    spacing : float, optional
+        Wanted 3-D spacing: an edge's target count is its length / spacing.
+    targets : mapping edge id -> float, optional
+        Target counts per edge instead of ``spacing``.
+    fixed : mapping edge id -> int, optional
+        Counts that must be kept exactly (edges shared with faces already counted).
+    method : {"auto", "submap", "polar", "butterfly"}
+        How the outer loop is cut. ``"auto"``: submapping when its vertices close a
+        lattice with no vertex more than ``max_deviation`` away from its class angle;
+        else the polar split of a face with three or more real corners (below 160
+        degrees) and none reflex; else the butterfly of a cap.
+    ring : float or None
+        Each hole gets a ring of blocks at this fraction of its clearance to the
+        surrounding block's boundary; None: the joining blocks reach the hole itself.
+    max_deviation : float
+        Radians; see ``method``.
+
+    Returns
+    -------
+    Decomposition
+
+    Raises
+    ------
+    FaceError
+        When the face cannot be decomposed; the message says why.
+    """
+    if method not in _METHODS:
+        raise OptionError(f"method must be one of {_METHODS}, got {method!r}")
+    if ring is not None and not (0 < ring < 1):
+        raise OptionError(f"ring must be in (0, 1) or None, got {ring!r}")
+    name = face.name
+    t = _targets(face, spacing, targets)
+    fixed = dict(fixed or {})
+    edges = face.edges
+    ids = {e.id: k for k, e in enumerate(edges)}
+    unknown = set(fixed) - set(ids)
+    if unknown:
+        raise InputError(f"face {name!r}: fixed counts for edges not on it: {sorted(map(str, unknown))}")
+    loops = _oriented(face)
+    (outer, angles), holes = loops[0], loops[1:]
+    plane_len = np.array([np.linalg.norm(np.diff(e.points, axis=0), axis=1).sum() for e in edges])
+    density = float(t.sum() / plane_len.sum())  # intervals per unit plane length, for cuts
+    n_outer = sum(t[e] for e, _ in outer)
+    scale = max(1.0, _TOPOLOGY_INTERVALS / n_outer)
+    prov = np.maximum(2, np.rint(t * scale)).astype(int)
+
+    classes = closed_classes(angles, 4)
+    corners = [k for k in range(len(angles)) if angles[k] < _REAL_CORNER]
+    convex = bool(np.all(angles < np.pi + np.radians(20)))
+    if method == "auto":
+        if classes is not None and not np.any(classes == 4) and deviation(angles, classes).max() <= max_deviation:
+            method = "submap"
+        elif len(corners) >= 3 and convex:
+            method = "polar"
+        elif len(corners) <= 2 and convex:
+            method = "butterfly"
+        else:
+            raise FaceError(f"face {name!r}: its outer loop (angles {np.round(np.degrees(angles), 1)} degrees) "
+                            "is neither submappable, nor convex with three or more corners, nor a cap")
+    if method == "submap" and classes is None:
+        raise FaceError(f"face {name!r}: the outer loop's vertex angles cannot close a submap lattice")
+
+    if method == "submap":
+        # provisional counts that close the lattice, at the topology resolution
+        order = [e for e, _ in outer]
+        eqs = _loop_terms(outer, classes, {e: i for i, e in enumerate(order)})
+        terms = [({i: 1.0}, t[e] * scale, 1.0 / (t[e] * scale)) for i, e in enumerate(order)]
+        x = solve_counts(len(order), terms, eqs, name=name)
+        for i, e in enumerate(order):
+            prov[e] = x[i]
+    g = Graph(face, prov)
+    obstacles = [_Hole(g, i + 1, ori, ang).poly for i, (ori, ang) in enumerate(holes)]
+    if method == "submap":
+        submap(g, outer, classes, density * scale, obstacles, name)
+        used = tuple(CLASS_NAMES[c - 1] for c in classes)
+    elif method == "polar":
+        if len(corners) < 3:
+            raise FaceError(f"face {name!r}: the polar split needs 3 or more corners, the loop has {len(corners)}")
+        polar(g, outer, corners, density * scale, name)
+        used = tuple("end" if k in corners else "side" for k in range(len(angles)))
+    else:
+        butterfly(g, outer, angles, density * scale, name)
+        used = ()
+    if holes:
+        ring_holes(g, [_Hole(g, i + 1, ori, ang) for i, (ori, ang) in enumerate(holes)], ring, density * scale, name)
+        method = method + "+holes"
+
+    _final_counts(g, t, density, fixed, ids, name)
+    return _assemble(g, method, used)
+
+
+def _final_counts(g: Graph, t, density, fixed, ids, name) -> None:
+    n = len(g.chains)
+    terms, fx, eqs = [], [], []
+    for e, ln in enumerate(g.lines[: len(g.edges)]):
+        coef = {c: 1.0 for c in ln.chains}
+        eid = g.edges[e].id
+        if eid in fixed:
+            fx.append((coef, int(fixed[eid])))
+        else:
+            terms.append((coef, t[e], _EDGE_WEIGHT / t[e]))
+    for c, ch in enumerate(g.chains):
+        if g.lines[ch.line].kind == "derived":
+            continue  # its count is its base's
+        if ch.line < len(g.edges):
+            tc = t[ch.line] * (ch.fb - ch.fa)
+        else:
+            tc = density * float(np.linalg.norm(np.diff(g.chain_points(c), axis=0), axis=1).sum())
+        tc = max(tc, 1.0)
+        terms.append(({c: 1.0}, tc, (1.0 if ch.line < len(g.edges) else _CUT_WEIGHT) / tc))
+    for blk in g.blocks:
+        if blk is None:
+            continue
+        for a, b in ((0, 2), (1, 3)):
+            row: dict[int, float] = {}
+            for c, _ in blk[a]:
+                row[c] = row.get(c, 0.0) + 1.0
+            for c, _ in blk[b]:
+                row[c] = row.get(c, 0.0) - 1.0
+            eqs.append(row)
+    x = solve_counts(n, terms, eqs, fx, name=name)
+    g.set_counts(x)
+
+
+def _assemble(g: Graph, method: str, classes) -> Decomposition:
+    n_edges = len(g.edges)
+    cut_of: dict[int, int] = {}
+    cuts = []
+    for c, ch in enumerate(g.chains):
+        if ch.line >= n_edges:
+            cut_of[c] = len(cuts)
+            cuts.append(Cut(len(cuts), _frozen(g.chain_points(c))))
+
+    def piece(c, fwd):
+        ch = g.chains[c]
+        if ch.line < n_edges:
+            i = g.chain_start_index(c)
+            a, b = i, i + ch.count
+            return Piece("edge", g.edges[ch.line].id, a if fwd else b, b if fwd else a)
+        return Piece("cut", cut_of[c], 0 if fwd else ch.count, ch.count if fwd else 0)
+
+    blocks = []
+    for blk, role in zip(g.blocks, g.roles):
+        if blk is None:
+            continue
+        sides = tuple(tuple(piece(c, f) for c, f in s) for s in blk)
+        b = Block(sides, role)
+        if any(not s for s in sides) or sum(p.count for p in sides[0]) != sum(p.count for p in sides[2]) or \
+                sum(p.count for p in sides[1]) != sum(p.count for p in sides[3]):
+            raise FaceError(f"face {g.face.name!r}: internal error, block {len(blocks)} has sides {sides}")
+        blocks.append(b)
+    counts = {g.edges[e].id: sum(g.chains[c].count for c in g.lines[e].chains) for e in range(n_edges)}
+    points = {g.edges[e].id: _frozen(g.line_points(e)) for e in range(n_edges)}
+    params = {g.edges[e].id: _frozen(g.line_params(e)) for e in range(n_edges)}
+    return Decomposition(method, tuple(blocks), tuple(cuts), counts, points, params, tuple(classes))
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=np.float64)
+    a.flags.writeable = False
+    return a

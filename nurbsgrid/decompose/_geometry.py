@@ -1,0 +1,135 @@
+"""Small plane-geometry helpers over numpy arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["coons", "resample", "signed_area", "centroid", "inside", "segment_crosses", "offset_normals"]
+
+
+def coons(imin: np.ndarray, imax: np.ndarray, jmin: np.ndarray, jmax: np.ndarray) -> np.ndarray:
+    """Linear Coons patch (TFI with blending linear in the point index) of four sides.
+
+    Parameters
+    ----------
+    imin, imax : (nj + 1, k) float
+        The sides l = 0 and l = ni.
+    jmin, jmax : (ni + 1, k) float
+        The sides m = 0 and m = nj; corners shared with imin and imax.
+
+    Returns
+    -------
+    (ni + 1, nj + 1, k) float64
+    """
+    imin, imax, jmin, jmax = (np.asarray(x, dtype=np.float64) for x in (imin, imax, jmin, jmax))
+    xi = np.linspace(0.0, 1.0, jmin.shape[0])[:, None, None]
+    eta = np.linspace(0.0, 1.0, imin.shape[0])[None, :, None]
+    p00, p10, p01, p11 = jmin[0], jmin[-1], jmax[0], jmax[-1]
+    w = (
+        (1 - xi) * imin[None] + xi * imax[None] + (1 - eta) * jmin[:, None] + eta * jmax[:, None]
+        - ((1 - xi) * (1 - eta) * p00 + xi * (1 - eta) * p10 + (1 - xi) * eta * p01 + xi * eta * p11)
+    )
+    w[0], w[-1], w[:, 0], w[:, -1] = imin, imax, jmin, jmax
+    return w
+
+
+def resample(points: np.ndarray, param: np.ndarray, count: int) -> np.ndarray:
+    """(count + 1, 2): points at equal steps of ``param`` (0 to 1) along a polyline."""
+    s = np.linspace(0.0, 1.0, count + 1)
+    out = np.column_stack([np.interp(s, param, points[:, 0]), np.interp(s, param, points[:, 1])])
+    out[0], out[-1] = points[0], points[-1]
+    return out
+
+
+def resample_index(points: np.ndarray, count: int) -> np.ndarray:
+    """(count + 1, 2): a run of points resampled by index to ``count`` intervals."""
+    n = points.shape[0] - 1
+    if n == count:
+        return points.copy()
+    t = np.linspace(0.0, n, count + 1)
+    return np.column_stack([np.interp(t, np.arange(n + 1), points[:, k]) for k in range(2)])
+
+
+def signed_area(poly: np.ndarray) -> float:
+    """Signed area of a closed polygon (n, 2) (first point not repeated): > 0 counter-clockwise."""
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def centroid(poly: np.ndarray) -> np.ndarray:
+    """(2,): area centroid of a closed polygon (vertex mean when its area vanishes)."""
+    x, y = poly[:, 0], poly[:, 1]
+    cr = x * np.roll(y, -1) - np.roll(x, -1) * y
+    a = 0.5 * cr.sum()
+    if abs(a) < 1e-300:
+        return poly.mean(axis=0)
+    return np.array([((x + np.roll(x, -1)) * cr).sum(), ((y + np.roll(y, -1)) * cr).sum()]) / (6.0 * a)
+
+
+def inside(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """(m,) bool: whether each point lies inside a closed polygon (even-odd rule)."""
+    pts = np.atleast_2d(pts)
+    a, b = poly, np.roll(poly, -1, axis=0)
+    px, py = pts[:, 0:1], pts[:, 1:2]
+    straddle = (a[None, :, 1] > py) != (b[None, :, 1] > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+    return (np.count_nonzero(straddle & (px < x), axis=1) % 2) == 1
+
+
+def segment_crosses(p: np.ndarray, q: np.ndarray, poly: np.ndarray, *, closed: bool, margin: float = 1e-6) -> bool:
+    """Whether the segment p-q crosses a polyline away from its own end points.
+
+    Intersections within ``margin`` (a fraction of |pq|) of p or q are ignored: a cut
+    starts and ends on the boundary.
+    """
+    a = poly if not closed else np.vstack([poly, poly[:1]])
+    a0, a1 = a[:-1], a[1:]
+    r = q - p
+    s = a1 - a0
+    den = r[0] * s[:, 1] - r[1] * s[:, 0]
+    qp = a0 - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / den
+        u = (qp[:, 0] * r[1] - qp[:, 1] * r[0]) / den
+    hit = (np.abs(den) > 1e-300) & (t > margin) & (t < 1 - margin) & (u >= 0) & (u <= 1)
+    return bool(hit.any())
+
+
+def offset_normals(poly: np.ndarray, cap: float = 2.0):
+    """A function giving, at points on a closed polyline, the unit left normal scaled
+    for a mitred offset (1 / cos of half the turn at a vertex, at most ``cap``).
+
+    Parameters
+    ----------
+    poly : (n, 2) float
+        The closed polyline (first point not repeated).
+
+    Returns
+    -------
+    callable (m, 2) -> (m, 2)
+    """
+    a, b = poly, np.roll(poly, -1, axis=0)
+    t = b - a
+    t = t / np.linalg.norm(t, axis=1, keepdims=True)
+    seg_n = np.column_stack([-t[:, 1], t[:, 0]])
+    prev = np.roll(seg_n, 1, axis=0)
+    vn = seg_n + prev
+    vn = vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
+    cos_half = np.einsum("ij,ij->i", vn, seg_n)
+    vn = vn / np.clip(cos_half, 1.0 / cap, None)[:, None]
+    scale = max(float(np.ptp(poly, axis=0).max()), 1e-300)
+
+    def normals(pts: np.ndarray) -> np.ndarray:
+        pts = np.atleast_2d(pts)
+        d_v = np.linalg.norm(pts[:, None, :] - a[None], axis=2)
+        kv = np.argmin(d_v, axis=1)
+        ab = b - a
+        w = np.einsum("mnk,nk->mn", pts[:, None, :] - a[None], ab) / np.einsum("nk,nk->n", ab, ab)
+        w = np.clip(w, 0.0, 1.0)
+        foot = a[None] + w[..., None] * ab[None]
+        ks = np.argmin(np.linalg.norm(pts[:, None, :] - foot, axis=2), axis=1)
+        at_vertex = d_v[np.arange(len(pts)), kv] < 1e-9 * scale
+        return np.where(at_vertex[:, None], vn[kv], seg_n[ks])
+
+    return normals
