@@ -1,7 +1,5 @@
 """``python -m nurbsgrid``: the ``nurbsgrid`` command (see :mod:`nurbsgrid.cli`)."""
 
-import sys
+from .cli import run
 
-from .cli import main
-
-sys.exit(main())
+run()

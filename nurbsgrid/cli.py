@@ -24,7 +24,7 @@ from .options import (
     DERIVATIVES, EDGE_MEASURES, INTERPOLATIONS, MAX_POINTS, SCALES, SIDE_NAMES, SPACES, GridOptions, Smoothing,
 )  # fmt: skip
 
-__all__ = ["main"]
+__all__ = ["main", "run"]
 
 PROG = "nurbsgrid"
 EXIT_OK = 0
@@ -275,9 +275,9 @@ def _mesh(args: argparse.Namespace) -> int:
     }
     if args.iblank:
         write_options["iblank"] = True
-    # refuse a bad OUT before the (long) meshing: its format, options and directory
-    check_options(find_format(out, args.format), write_options)
+    # refuse a bad OUT before the (long) meshing: its directory, format and options
     _check_output_dir(out)
+    check_options(find_format(out, args.format), write_options)
 
     fmt = find_format(out, args.format)
     if args.cluster and args.spacing is None:
@@ -460,16 +460,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, or a usage error already reported
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupted()
     if args.command is None:
         build_parser().print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
         return args.handler(args)
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupted()
     except Exception as exc:  # noqa: BLE001 - every failure is one line
         from nurbsgrid.errors import GridError
 
@@ -489,6 +487,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERNAL
 
 
+def _interrupted() -> int:
+    """One line on stderr; status 130. A second Ctrl-C is ignored from here on."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    print(f"{PROG}: interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def run() -> None:
+    """The program: :func:`main`, then exit with its status.
+
+    Interrupted while extension modules were half imported, the interpreter's own
+    shutdown may raise the interrupt again and end the process by SIGINT instead of
+    status 130: after an interrupt the process ends at once (every output file was
+    already removed or kept whole by the ``with`` blocks the interrupt unwound).
+    """
+    import os
+
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        sys.stderr.flush()
+        sys.stdout.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 def _one_line(exc: BaseException) -> str:
     if isinstance(exc, OSError) and exc.strerror:
         text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
@@ -498,4 +523,4 @@ def _one_line(exc: BaseException) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

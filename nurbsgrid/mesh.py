@@ -227,9 +227,8 @@ def _fold_reason(exc: FoldedGridError) -> str:
     mask = grid.folded
     cells = mask.size
     return (
-        f"its {grid.shape[0]}x{grid.shape[1]} grid folds, turning by more than 120 degrees "
-        f"between neighbouring cells ({int(mask.sum())} of {cells} cells, the first at (l, m) = "
-        f"{exc.cells[0]}); a finer grid or background may help"
+        f"its {grid.shape[0]}x{grid.shape[1]} grid folds: {int(mask.sum())} of {cells} cells turn "
+        f"over, the first at (l, m) = {exc.cells[0]}; a finer grid or background may help"
     )
 
 

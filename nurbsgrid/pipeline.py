@@ -227,8 +227,11 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     more than 120 degrees from the normal of the background patch its first corner
     lies in: a patch that overshoots), or where it lies on background patches that
     fold themselves (:func:`nurbsgrid.metrics.fold_mask`: the surface doubles back, a
-    bow tie). A sharp but smooth feature that a coarse grid turns across (a thin
-    leading edge) is not a fold; cells collapsed at a pole are not either.
+    bow tie); and wherever :func:`nurbsgrid.metrics.fold_mask` of the grid itself
+    finds a cell turned by more than 120 degrees from a neighbour, which also refuses
+    grids too coarse for their surface (a few cells around a thin leading edge, a
+    thread), as :func:`nurbsgrid.quality` reports them. Cells collapsed at a pole
+    are not folds.
 
     Parameters
     ----------
@@ -258,7 +261,7 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     size = np.linalg.norm(cell, axis=-1) * np.linalg.norm(patch, axis=-1)
     turned = dot < -0.5 * size
     doubled = fold_mask(background)[i, j]
-    return reversed_uv | turned | doubled
+    return reversed_uv | turned | doubled | fold_mask(points)
 
 
 def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -320,8 +323,8 @@ def check_folds(grid: SurfaceGrid, folds: Folds = "raise") -> SurfaceGrid:
     listed = ", ".join(f"({a}, {b})" for a, b in cells[:5]) + (", ..." if len(cells) > 5 else "")
     raise FoldedGridError(
         f"the {grid.shape[0]}x{grid.shape[1]} grid of {grid.name!r} folds: {len(cells)} of "
-        f"{mask.size} cells turn by more than 120 degrees from a neighbour, cells (l, m) "
-        f"{listed} (folds=\"mark\" returns it with them marked)",
+        f"{mask.size} cells turn over, cells (l, m) {listed} (folds=\"mark\" returns it with "
+        "them marked)",
         cells,
         marked,
     )

@@ -11,6 +11,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -452,3 +453,52 @@ def test_console_script_usage_error(cad, tmp_path):
                           capture_output=True, text=True)  # fmt: skip
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (["--shape", "100000x100000"], ["10,000,010,201 points", "limit of 50,000,000"]),
+        (["--spacing", "1e-9"], ["spacing 1e-09 asks for about", "limit of 50,000,000"]),
+        (["--shape", "41x41", "--max-points", "1000"], ["limit of 1,000"]),
+    ],
+)
+def test_requests_too_large_are_refused_before_any_work(extra, words, tmp_path, capsys):
+    out = tmp_path / "w.x"
+    code, _, err = run(["mesh", str(ROOT / "models" / "wing.step"), "-o", str(out), *extra], capsys)
+    assert_one_line_error(code, err, *words)
+    assert not out.exists()
+
+
+def test_version():
+    import nurbsgrid
+
+    proc = subprocess.run([sys.executable, "-m", "nurbsgrid", "--version"], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"nurbsgrid {nurbsgrid.__version__}"
+
+
+def test_plot_help_names_only_its_own_options():
+    proc = subprocess.run([sys.executable, "-m", "nurbsgrid", "plot", "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0
+    assert "--spacing" not in proc.stdout and "--faces" not in proc.stdout and "--encoding" not in proc.stdout
+
+
+def test_an_output_path_that_is_a_directory_says_so(tmp_path, capsys):
+    code, _, err = run(["mesh", str(ROOT / "models" / "wing.step"), "-o", str(tmp_path)], capsys)
+    assert_one_line_error(code, err, "is a directory")
+
+
+def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
+    """SIGINT while the command still loads numpy and cadquery (the first second)."""
+    import signal
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "nurbsgrid", "mesh", str(ROOT / "models" / "wing.step"), "-o", str(tmp_path / "w.x")],
+        stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(0.4)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip() == "nurbsgrid: interrupted"
+    assert not (tmp_path / "w.x").exists()

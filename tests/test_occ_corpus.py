@@ -127,7 +127,7 @@ GRIDDED = {
     "occt/linkrods.step": 31,
     "tmr/ucrm_final_surface.igs": 11,
 }
-GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds, turning by more than 120 degrees between neighbouring cells \(\d+ of \d+ cells\); ")
+GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\); ")
 
 
 @pytest.mark.parametrize("key", FILES or [None])
@@ -145,7 +145,7 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
     assert len(result.grids) + len(result.skipped) == len(model)
     for grid, k in zip(result.grids, result.indices):
         assert grid.name == model.names[k]
-        assert quality(grid.points).folded == 0, grid.name
+        assert grid.folded is None and quality(grid.points).folded == 0, grid.name
         assert np.isfinite(grid.points).all()
     kinds = Counter()
     for k, reason in result.skipped:

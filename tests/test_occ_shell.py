@@ -64,7 +64,7 @@ SOLIDS = {
     "cone": (_cone, 0.15),
     "cylinder": (_cylinder, 0.1),
     "filleted_box": (_filleted_box, 0.08),
-    "closed_wing": (_closed_wing, 0.25),
+    "closed_wing": (_closed_wing, 0.1),
 }
 
 
@@ -210,17 +210,28 @@ def test_777_components_are_watertight(k, tmp_path):
 
 
 def test_mesh_cad_spacing_gives_the_conformal_shell():
-    result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.25)
+    result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.1)
     assert not result.skipped and len(result.grids) == 3
     assert result.shell is not None and edge_mismatch(result.shell) == 0.0
     assert result.indices == [0, 1, 2]
+
+
+def test_a_spacing_too_coarse_for_the_leading_edge_skips_that_face_and_keeps_the_rest_conformal():
+    """At 0.25 the wing's face gets a few cells around its thin leading edge, which turn
+    by more than 120 degrees (ng.quality calls them folded): it is skipped with that
+    reason, as shape mode would, and the tip and root stay conformal with each other."""
+    result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.25)
+    assert [k for k, _ in result.skipped] == [0]
+    assert "grid folds" in result.skipped[0][1] and result.skipped[0][1].startswith("wing: ")
+    assert result.indices == [1, 2] and edge_mismatch(result.shell) == 0.0
+    assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
 
 
 def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
     from nurbsgrid.cli import main
 
     wing, out = str(REPO / "models" / "closed_wing.step"), tmp_path / "wing.stl"
-    assert main(["mesh", wing, "-o", str(out), "--spacing", "0.25"]) == 0
+    assert main(["mesh", wing, "-o", str(out), "--spacing", "0.1"]) == 0
     assert trimesh.load(out).is_watertight
     assert main(["mesh", wing, "-o", str(out), "--cluster", "0:0.01"]) == 2
     assert "--cluster needs --spacing" in capsys.readouterr().err

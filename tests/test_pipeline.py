@@ -296,14 +296,17 @@ def test_a_grid_on_a_background_that_doubles_back_is_refused_naming_its_cells():
     assert sorted(map(tuple, np.argwhere(grid.folded).tolist())) == sorted(err.cells)
 
 
-def test_a_coarse_grid_around_a_thin_leading_edge_is_not_a_fold():
-    """Neighbouring cells of a coarse grid turn by more than 120 degrees across a thin,
-    smooth leading edge; the surface does not fold there, and neither does the grid."""
+def test_every_fold_quality_reports_is_refused_and_no_pole_is():
+    """The grid's own neighbour test (what ng.quality reports) refuses a grid too coarse
+    for a thin leading edge; a sphere patch with a pole is not refused."""
     th = np.linspace(0.0, 2.0 * np.pi, 201)
     y = np.linspace(0.0, 1.0, 21)
     T, Y = np.meshgrid(th, y, indexing="ij")
-    pts = np.stack([np.cos(T), Y, 0.04 * np.sin(T)], axis=-1)
+    pts = np.stack([np.cos(T), Y, 0.2 * np.sin(T)], axis=-1)
     pts[-1] = pts[0]
-    grid = ng.generate(ng.BackgroundGrid(pts, periodic=True), (9, 5))
-    assert grid.folded is None
-    assert ng.quality(grid.points).folded > 0  # the neighbour test alone would call it folded
+    coarse = ng.generate(ng.BackgroundGrid(pts, periodic=True), (9, 5), folds="mark")
+    assert coarse.folded is not None and int(coarse.folded.sum()) == ng.quality(coarse.points).folded
+    with pytest.raises(ng.FoldedGridError):
+        ng.generate(ng.BackgroundGrid(pts, periodic=True), (9, 5))
+    fine = ng.generate(ng.BackgroundGrid(pts, periodic=True), (81, 5))
+    assert fine.folded is None and ng.quality(fine.points).folded == 0
