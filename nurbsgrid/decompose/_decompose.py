@@ -241,7 +241,7 @@ def _final_counts(g: Graph, t, density, fixed, ids, name) -> None:
         else:
             terms.append((coef, t[e], _EDGE_WEIGHT / t[e]))
     for c, ch in enumerate(g.chains):
-        if g.lines[ch.line].kind == "derived":
+        if g.lines[ch.line].base:
             continue  # its count is its base's
         if ch.line < len(g.edges):
             tc = t[ch.line] * (ch.fb - ch.fa)

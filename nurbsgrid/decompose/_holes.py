@@ -5,13 +5,14 @@
    in the widest gap between the holes' extents, until each block holds one
    (``separate``).
 3. Around a hole that is small in its block, lines of the block's patch cut off the
-   rest so that the hole sits in a block about twice its size (``isolate``; the H of
-   an H-O topology). Near the boundary that cut is left out.
+   rest so that the hole sits in a block reaching 20% of its extent beyond it on every
+   side (``isolate``; the H of an H-O topology). Near the boundary that cut is left out.
 4. The hole's block becomes an O-grid: four points on the hole, in the directions of
    the block's corners from the hole's centre (or the hole's own four corners when it
    has exactly four), an optional ring of four blocks at an offset ``ring`` times the
    clearance to the block's boundary (mitred at corners), and four blocks joining the
-   ring (or the hole) to the block's sides by straight cuts from its corners.
+   ring (or the hole) to the block's sides by cuts from its corners (cubics leaving
+   each corner along its bisector and meeting the ring along its normal).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from ._classify import closed_classes, deviation
 from ._graph import Graph
 
 
-_HALF_SIZE = 0.7  # the block of a hole spans 1.4 times its extent: perimeter ~ 1.8 times a circle's
+_MARGIN = 0.2  # a hole's block reaches this fraction of its extent beyond it (a circle's: 1.8 times its perimeter)
 
 
 class _Hole:
@@ -125,14 +126,14 @@ def _isolate(g: Graph, b: int, hole: _Hole) -> int:
     for axis in (0, 1):
         ext, n = _extents(g, b, [hole])
         l0, l1, m0, m1 = ext[0]
-        size = max(l1 - l0, m1 - m0, 1)
+        margin = _MARGIN * max(l1 - l0, m1 - m0, 1)
         lo_h, hi_h = (l0, l1) if axis == 0 else (m0, m1)
-        centre = 0.5 * (lo_h + hi_h)
-        lo, hi = int(round(centre - _HALF_SIZE * size)), int(round(centre + _HALF_SIZE * size))
-        keep = max(2.0, 0.4 * size)
-        if hi <= n[axis] - keep and hi > hi_h:
+        lo, hi = int(np.floor(lo_h - margin)), int(np.ceil(hi_h + margin))
+        # no strip narrower than a quarter of the hole between the hole's block and the boundary
+        keep = max(2.0, 0.25 * max(l1 - l0, m1 - m0))
+        if hi <= n[axis] - keep:
             b, _ = split_block(g, b, axis, hi)
-        if lo >= keep and lo < lo_h:
+        if lo >= keep:
             _, b = split_block(g, b, axis, lo)
     return b
 
@@ -206,8 +207,32 @@ def _ogrid(g: Graph, b: int, hole: _Hole, ring: float | None, density: float, na
             g.add_block([arcs[k], [(radials[k], True)], [(ring_arcs[k], False)], [(radials[(k + 1) % 4], False)]],
                         "hole ring")
         inner, anchors = [[(ring_arcs[k], True)] for k in range(4)], rs
-    joins = [g.add_cut(corners[k], anchors[k], round(density * np.linalg.norm(g.position(corners[k]) - g.position(anchors[k]))))
+    anchor_normal = normals if ring else geo.offset_normals(hole.poly)
+    joins = [g.add_cut(corners[k], anchors[k],
+                       round(density * np.linalg.norm(g.position(corners[k]) - g.position(anchors[k]))),
+                       fn=_join(g, sides[k], sides[k - 1], hs[k], anchor_normal))
              for k in range(4)]
     for k in range(4):
         g.add_block([sides[k], [(joins[(k + 1) % 4], True)], inner[k], [(joins[k], False)]], "hole join")
     g.remove_block(b)
+
+
+def _join(g: Graph, after: list, before: list, foot: int, normals):
+    """A cut from a block's corner to a ring point: a cubic leaving the corner along
+    the bisector of the block's angle there and meeting the ring along its normal, so
+    that neither end makes a sharp angle (the normal is the hole's at ``foot``)."""
+
+    def fn(base, pa, pb, count):
+        u1 = g.run_points(after)[1] - pa
+        u2 = g.run_points(before)[-2] - pa
+        bis = u1 / np.linalg.norm(u1) + u2 / np.linalg.norm(u2)
+        nb = np.linalg.norm(bis)
+        bis = bis / nb if nb > 1e-12 else np.array([-u1[1], u1[0]]) / np.linalg.norm(u1)
+        n = normals(g.position(foot))[0]
+        n = n / np.linalg.norm(n)
+        L = np.linalg.norm(pb - pa) / 3.0
+        p1, p2 = pa + L * bis, pb + L * n
+        t = np.linspace(0.0, 1.0, count + 1)[:, None]
+        return (1 - t) ** 3 * pa + 3 * (1 - t) ** 2 * t * p1 + 3 * (1 - t) * t**2 * p2 + t**3 * pb
+
+    return fn
