@@ -200,6 +200,9 @@ def decompose(
                             "is neither submappable, nor convex with three or more corners, nor a cap")
     if method == "submap" and classes is None:
         raise FaceError(f"face {name!r}: the outer loop's vertex angles cannot close a submap lattice")
+    if method in ("polar", "butterfly") and not convex:
+        raise FaceError(f"face {name!r}: the {method} split needs an outer loop without reflex vertices "
+                        f"(angles {np.round(np.degrees(angles), 1)} degrees)")
 
     if method == "submap":
         # provisional counts that close the lattice, at the topology resolution

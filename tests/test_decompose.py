@@ -1,0 +1,343 @@
+"""Block decomposition of a face's loops, in the plane (no CAD)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nurbsgrid.decompose import (
+    FaceLoops,
+    Loop,
+    LoopEdge,
+    assign_intervals,
+    classify_vertices,
+    coons,
+    decompose,
+)
+from nurbsgrid.errors import FaceError, InputError, OptionError
+from nurbsgrid.metrics import quality
+
+
+# ---------------------------------------------------------------- faces in the plane
+def polygon_loop(verts, prefix: str, n: int = 2) -> Loop:
+    """A loop of straight edges through ``verts``; interior angles on the left."""
+    v = np.asarray(verts, dtype=float)
+    m = len(v)
+    edges, angles = [], []
+    for k in range(m):
+        a, b = v[k], v[(k + 1) % m]
+        edges.append(LoopEdge(f"{prefix}{k}", float(np.linalg.norm(b - a)), a + np.linspace(0, 1, n)[:, None] * (b - a)))
+        d1, d2 = v[k - 1] - v[k], b - a
+        angles.append((np.arctan2(d1[1], d1[0]) - np.arctan2(d2[1], d2[0])) % (2 * np.pi))
+    return Loop(tuple(edges), np.array(angles))
+
+
+def circle_loop(c, r, prefix: str, *, hole: bool = False, pieces: int = 1, n: int = 64) -> Loop:
+    edges = []
+    for k in range(pieces):
+        th = np.linspace(2 * np.pi * k / pieces, 2 * np.pi * (k + 1) / pieces, n // pieces + 1)
+        th = -th if hole else th
+        pts = np.column_stack([c[0] + r * np.cos(th), c[1] + r * np.sin(th)])
+        edges.append(LoopEdge(f"{prefix}{k}", 2 * np.pi * r / pieces, pts))
+    return Loop(tuple(edges), np.full(pieces, np.pi))
+
+
+PLATE = [(0, 0), (3, 0), (3, 2), (0, 2)]
+OUTLINES = {
+    "rectangle": [(0, 0), (2, 0), (2, 1), (0, 1)],
+    "L": [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)],
+    "T": [(0, 0), (1, 0), (1, 1), (2, 1), (2, 2), (-1, 2), (-1, 1), (0, 1)],
+    "U": [(0, 0), (3, 0), (3, 2), (2, 2), (2, 1), (1, 1), (1, 2), (0, 2)],
+    "two reflex steps": [(0, 0), (3, 0), (3, 1), (2, 1), (2, 2), (1, 2), (1, 3), (0, 3)],
+    "pentagon": [(np.cos(a), np.sin(a)) for a in np.linspace(0, 2 * np.pi, 6)[:-1] + np.pi / 2],
+    "fillet pentagon": [(0, 0), (2, 0), (2, 1), (1.5, 1.6), (0, 2)],
+    "triangle": [(0, 0), (1, 0), (0.5, 0.9)],
+}
+
+
+def _face(name: str) -> FaceLoops:
+    if name in OUTLINES:
+        return FaceLoops((polygon_loop(OUTLINES[name], "e"),), name)
+    plate = polygon_loop(PLATE, "e")
+    holes = {
+        "disc": [],
+        "disc of two edges": [],
+        "1 hole": [circle_loop((1.5, 1.0), 0.35, "h", hole=True)],
+        "2 holes": [circle_loop((0.8, 1.0), 0.35, "h", hole=True), circle_loop((2.2, 1.0), 0.35, "g", hole=True)],
+        "5 holes": [circle_loop(c, 0.2, f"h{i}_", hole=True)
+                    for i, c in enumerate([(0.6, 0.5), (0.6, 1.5), (1.5, 1.0), (2.4, 0.5), (2.4, 1.5)])],
+        "hole near the boundary": [circle_loop((1.5, 0.4), 0.3, "h", hole=True)],
+        "square hole": [polygon_loop([(1, 0.6), (1, 1.4), (2, 1.4), (2, 0.6)], "h")],
+    }[name]
+    if name == "disc":
+        return FaceLoops((circle_loop((0, 0), 1.0, "c"),), name)
+    if name == "disc of two edges":
+        return FaceLoops((circle_loop((0, 0), 1.0, "c", pieces=2),), name)
+    return FaceLoops((plate, *holes), name)
+
+
+def _l_with_hole() -> FaceLoops:
+    return FaceLoops((polygon_loop([(0, 0), (3, 0), (3, 1), (1, 1), (1, 3), (0, 3)], "e"),
+                      circle_loop((2.0, 0.5), 0.25, "h", hole=True)), "L with a hole")
+
+
+# (face, method, blocks, largest equiangle skewness allowed)
+CASES = {
+    "rectangle": ("submap", 1, 1e-9),
+    "L": ("submap", 2, 1e-9),
+    "T": ("submap", 3, 1e-9),
+    "U": ("submap", 3, 1e-9),
+    "two reflex steps": ("submap", 3, 1e-9),
+    "pentagon": ("polar", 5, 0.25),
+    "fillet pentagon": ("polar", 5, 0.65),
+    "triangle": ("polar", 3, 0.4),
+    "disc": ("butterfly", 5, 0.4),
+    "disc of two edges": ("butterfly", 5, 0.4),
+    "1 hole": ("submap+holes", None, 0.6),
+    "2 holes": ("submap+holes", None, 0.6),
+    "5 holes": ("submap+holes", None, 0.6),
+    "hole near the boundary": ("submap+holes", None, 0.6),
+    "square hole": ("submap+holes", None, 0.65),
+    "L with a hole": ("submap+holes", None, 0.6),
+}
+
+
+def face_of(name: str) -> FaceLoops:
+    return _l_with_hole() if name == "L with a hole" else _face(name)
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request):
+    face = face_of(request.param)
+    return request.param, face, decompose(face, spacing=0.05)
+
+
+def _grids(dec):
+    return [coons(*dec.block_sides(k)) for k in range(len(dec.blocks))]
+
+
+def _cell_areas(G: np.ndarray) -> np.ndarray:
+    a = G[1:, 1:] - G[:-1, :-1]
+    b = G[:-1, 1:] - G[1:, :-1]
+    return 0.5 * (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0])
+
+
+# ---------------------------------------------------------------- vertex classes
+def test_nearest_classes_split_at_135_225_315_degrees():
+    deg = np.radians([90, 134, 136, 180, 224, 226, 270, 314, 316, 359])
+    assert classify_vertices(deg) == ("end", "end", "side", "side", "side", "corner", "corner",
+                                      "corner", "reversal", "reversal")
+
+
+def test_closed_classes_make_one_side_of_a_regular_pentagon():
+    cls = classify_vertices(np.full(5, np.radians(108.0)), loop="outer")
+    assert sorted(cls) == ["end"] * 4 + ["side"]
+
+
+def test_closed_classes_of_an_l_have_five_ends_and_one_corner():
+    loop = polygon_loop(OUTLINES["L"], "e")
+    assert classify_vertices(loop.angles, loop="outer") == ("end", "end", "end", "corner", "end", "end")
+
+
+def test_a_rectangular_hole_has_four_corners():
+    loop = polygon_loop([(1, 0.6), (1, 1.4), (2, 1.4), (2, 0.6)], "h")  # clockwise: face outside
+    assert classify_vertices(loop.angles, loop="hole") == ("corner",) * 4
+
+
+def test_an_ambiguous_angle_goes_where_the_loop_closes():
+    # a quadrilateral with one 150-degree vertex: the nearest class is a side, but four ends close it
+    cls = classify_vertices(np.radians([90, 60, 150, 60]), loop="outer")
+    assert cls == ("end",) * 4
+
+
+def test_a_triangle_cannot_close_a_lattice():
+    with pytest.raises(InputError, match="cannot close"):
+        classify_vertices(np.radians([60, 60, 60]), loop="outer")
+
+
+# ---------------------------------------------------------------- interval assignment
+def _lattice_sums(face, counts):
+    loop = face.loops[0]
+    cls = classify_vertices(loop.angles, loop="outer")
+    turn = {"end": 1, "side": 0, "corner": -1, "reversal": -2}
+    d, sums = 0, np.zeros(4)
+    for k, e in enumerate(loop.edges):
+        if k:
+            d = (d + turn[cls[k]]) % 4
+        sums[d] += counts[e.id]
+    return sums
+
+
+@pytest.mark.parametrize("name", ["L", "T", "U", "two reflex steps"])
+def test_assigned_intervals_close_the_loop_in_the_lattice(name):
+    face = face_of(name)
+    rng = np.random.default_rng(3)
+    targets = {e.id: e.length / 0.07 * rng.uniform(0.8, 1.25) for e in face.edges}
+    counts = assign_intervals(face, targets)
+    s = _lattice_sums(face, counts)
+    assert s[0] == s[2] and s[1] == s[3]
+    assert min(counts.values()) >= 1
+
+
+def test_assigned_intervals_keep_fixed_counts():
+    face = face_of("L")
+    targets = {e.id: e.length / 0.1 for e in face.edges}
+    counts = assign_intervals(face, targets, fixed={"e0": 31, "e2": 7})
+    assert counts["e0"] == 31 and counts["e2"] == 7
+    s = _lattice_sums(face, counts)
+    assert s[0] == s[2] and s[1] == s[3]
+
+
+def test_contradictory_fixed_counts_are_refused():
+    face = face_of("rectangle")
+    with pytest.raises(FaceError, match="no integer counts"):
+        assign_intervals(face, {e.id: 10.0 for e in face.edges}, fixed={"e0": 10, "e2": 11})
+
+
+# ---------------------------------------------------------------- decompositions
+def test_method_and_block_count(case):
+    name, _, dec = case
+    method, blocks, _ = CASES[name]
+    assert dec.method == method
+    if blocks is not None:
+        assert len(dec.blocks) == blocks
+    else:
+        # an O-grid of 4 ring and 4 joining blocks per hole, plus the blocks that separate them
+        n_holes = len(face_of(name).loops) - 1
+        assert len(dec.blocks) >= 8 * n_holes
+
+
+def test_opposite_sides_have_equal_counts(case):
+    _, _, dec = case
+    for k, b in enumerate(dec.blocks):
+        c = [sum(p.count for p in s) for s in b.sides]
+        assert c[0] == c[2] >= 1 and c[1] == c[3] >= 1, (k, c)
+        imin, imax, jmin, jmax = dec.block_sides(k)
+        assert imin.shape == imax.shape == (c[1] + 1, 2) and jmin.shape == jmax.shape == (c[0] + 1, 2)
+
+
+def test_sides_meet_at_the_corners(case):
+    _, _, dec = case
+    for k in range(len(dec.blocks)):
+        imin, imax, jmin, jmax = dec.block_sides(k)
+        for p, q in ((imin[0], jmin[0]), (jmin[-1], imax[0]), (imax[-1], jmax[-1]), (jmax[0], imin[-1])):
+            np.testing.assert_allclose(p, q, atol=1e-12)
+
+
+def test_every_block_is_unfolded(case):
+    name, _, dec = case
+    for k, G in enumerate(_grids(dec)):
+        assert _cell_areas(G).min() > 0, (name, k)
+
+
+def test_skewness_within_target(case):
+    name, _, dec = case
+    worst = max(quality(np.concatenate([G, np.zeros(G.shape[:2] + (1,))], axis=2)).skewness_max for G in _grids(dec))
+    assert worst <= CASES[name][2], (name, worst)
+
+
+def test_every_edge_interval_is_covered_once(case):
+    _, face, dec = case
+    cover = {e.id: np.zeros(dec.edge_counts[e.id], int) for e in face.edges}
+    for b in dec.blocks:
+        for side in b.sides:
+            for p in side:
+                if p.kind == "edge":
+                    lo, hi = sorted((p.start, p.stop))
+                    cover[p.id][lo:hi] += 1
+    for eid, c in cover.items():
+        assert np.all(c == 1), (eid, c)
+
+
+def test_every_cut_is_used_twice_in_opposite_directions(case):
+    _, _, dec = case
+    uses = {c.id: [] for c in dec.cuts}
+    for b in dec.blocks:
+        for side in b.sides:
+            for p in side:
+                if p.kind == "cut":
+                    assert p.count == dec.cuts[p.id].count
+                    uses[p.id].append(p.stop > p.start)
+    for cid, u in uses.items():
+        assert sorted(u) == [False, True], (cid, u)
+
+
+def test_grid_points_lie_in_the_face(case):
+    _, face, dec = case
+    from matplotlib.path import Path
+
+    outer = Path(face.loops[0].polyline())
+    holes = [Path(lp.polyline()) for lp in face.loops[1:]]
+    pts = np.concatenate([G[1:-1, 1:-1].reshape(-1, 2) for G in _grids(dec) if min(G.shape[:2]) > 2])
+    assert outer.contains_points(pts).all()
+    for h in holes:
+        assert not h.contains_points(pts).any()
+
+
+def test_edge_points_are_at_their_params(case):
+    _, face, dec = case
+    for e in face.edges:
+        s = dec.edge_params[e.id]
+        assert s[0] == 0 and s[-1] == 1 and np.all(np.diff(s) > 0)
+        want = np.column_stack([np.interp(s, e.param, e.points[:, k]) for k in range(2)])
+        np.testing.assert_allclose(dec.edge_points[e.id], want, atol=1e-12)
+
+
+def test_counts_follow_the_spacing():
+    face = face_of("L")
+    dec = decompose(face, spacing=0.05)
+    for e in face.edges:
+        assert dec.edge_counts[e.id] == round(e.length / 0.05)
+
+
+def test_fixed_counts_are_kept_on_a_holed_plate():
+    face = face_of("1 hole")
+    dec = decompose(face, spacing=0.05, fixed={"e0": 50, "h0": 60})
+    assert dec.edge_counts["e0"] == 50 and dec.edge_counts["h0"] == 60
+    assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
+
+
+def test_a_clockwise_outer_loop_is_reoriented():
+    v = OUTLINES["L"][::-1]
+    loop = polygon_loop(v, "e")
+    # the polygon helper measures angles on the left: on a clockwise loop that is outside; give the inside
+    loop = Loop(loop.edges, 2 * np.pi - loop.angles)
+    dec = decompose(FaceLoops((loop,)), spacing=0.05)
+    assert len(dec.blocks) == 2
+    assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
+    # pieces of edges taken against their polyline run backwards
+    assert any(p.kind == "edge" and p.stop < p.start for b in dec.blocks for s in b.sides for p in s)
+
+
+def test_a_curved_edge_with_its_own_arc_length():
+    # an L whose long bottom edge bulges and whose 3-D arc length is not the plane's
+    loop = polygon_loop(OUTLINES["L"], "e")
+    x = np.linspace(0, 2, 41)
+    bottom = np.column_stack([x, -0.15 * np.sin(np.pi * x / 2)])
+    param = np.linspace(0, 1, 41) ** 1.3
+    edges = (LoopEdge("e0", 2.3, bottom, param),) + loop.edges[1:]
+    face = FaceLoops((Loop(edges, loop.angles),))
+    dec = decompose(face, spacing=0.05)
+    # the lattice ties e0 to e2 + e4 (20 + 20): its target of 46 is met half-way at most
+    assert 40 <= dec.edge_counts["e0"] <= 46
+    s = _lattice_sums(face, dec.edge_counts)
+    assert s[0] == s[2] and s[1] == s[3]
+    assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
+    # the bottom's points are at equal steps of its 3-D arc length, not of the plane's
+    pts = dec.edge_points["e0"]
+    np.testing.assert_allclose(np.interp(dec.edge_params["e0"], param, x), pts[:, 0], atol=1e-12)
+
+
+def test_bad_options_are_refused():
+    face = face_of("rectangle")
+    with pytest.raises(OptionError, match="method"):
+        decompose(face, spacing=0.1, method="paving")
+    with pytest.raises(OptionError, match="exactly one"):
+        decompose(face, spacing=0.1, targets={e.id: 3 for e in face.edges})
+    with pytest.raises(OptionError, match="ring"):
+        decompose(face, spacing=0.1, ring=1.5)
+
+
+def test_a_reflex_face_cannot_be_split_polar():
+    with pytest.raises(FaceError, match="without reflex vertices"):
+        decompose(face_of("L"), spacing=0.05, method="polar")
