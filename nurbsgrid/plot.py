@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LABELS",
+    "NAMES",
     "plot_background",
     "plot_parameter_space",
     "plot_grid",
@@ -39,6 +40,7 @@ __all__ = [
     "plot_case",
     "save",
     "MAX_LINES",
+    "BACKGROUND_LINES",
 ]
 
 #: The paper's names of the four parameter spaces.
@@ -49,13 +51,25 @@ LABELS: dict[str, str] = {
     "foley": "FPS",
 }
 
+#: The four parameter spaces spelled out, with the paper's names.
+NAMES: dict[str, str] = {
+    "uniform": "uniform parameter space (UPS)",
+    "arclength": "arc-length parameter space (APS)",
+    "centripetal": "centripetal parameter space (CPS)",
+    "foley": "Foley parameter space (FPS)",
+}
+
 View = Union[Literal["auto", "3d", "xy", "xz", "yz"], tuple[float, float]]
 _PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 _BACKGROUND_COLOR = "0.25"
+_UNDER_GRID_COLOR = "0.65"  # a background's lines under a CFD grid: lighter, so both show
 _GRID_COLOR = "tab:blue"
 _DPI = 150
-#: Default most lines drawn of each family.
+#: Default most lines drawn of each family of a CFD grid.
 MAX_LINES = 100
+#: Default most lines drawn of each family of a background: a background is sampled
+#: densely (101 x 101 by default), and more lines than this run together in a panel.
+BACKGROUND_LINES = 30
 
 
 def plot_background(
@@ -63,8 +77,9 @@ def plot_background(
     ax: Axes | None = None,
     *,
     view: View = "auto",
-    max_lines: int | None = MAX_LINES,
+    max_lines: int | None = BACKGROUND_LINES,
     title: str | None = None,
+    unit: str | None = None,
     path: str | os.PathLike | None = None,
 ) -> Figure:
     """Draw a background surface grid (the paper's Figs. 1a, 3a, 5a).
@@ -86,6 +101,9 @@ def plot_background(
         the last one), so that a dense grid stays readable; None draws them all.
         The title says when lines were left out.
     title : str, optional
+    unit : str, optional
+        The length unit of the coordinates (a CAD file's, e.g. ``"mm"``), shown on
+        the axes: ``x (mm)``.
     path : path, optional
         Save the figure there.
 
@@ -94,7 +112,7 @@ def plot_background(
     matplotlib.figure.Figure
     """
     points = _points("bg", bg)
-    return _draw_lines(points, ax, view, _BACKGROUND_COLOR, 0.6, max_lines, title, path)
+    return _draw_lines(points, ax, view, _BACKGROUND_COLOR, 0.6, max_lines, title, unit, path)
 
 
 def plot_grid(
@@ -104,6 +122,7 @@ def plot_grid(
     view: View = "auto",
     max_lines: int | None = MAX_LINES,
     title: str | None = None,
+    unit: str | None = None,
     path: str | os.PathLike | None = None,
 ) -> Figure:
     """Draw a CFD surface grid (the paper's Figs. 1b-e, 3b-e, 5b-e).
@@ -112,15 +131,15 @@ def plot_grid(
     ----------
     grid : SurfaceGrid or (nl, nm, 3) float
         The CFD grid.
-    ax, view, max_lines, title, path
-        As for :func:`plot_background`.
+    ax, view, max_lines, title, unit, path
+        As for :func:`plot_background` (``max_lines`` defaults to :data:`MAX_LINES`).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
     points = _points("grid", grid)
-    return _draw_lines(points, ax, view, _GRID_COLOR, 0.8, max_lines, title, path)
+    return _draw_lines(points, ax, view, _GRID_COLOR, 0.8, max_lines, title, unit, path)
 
 
 def plot_parameter_space(
@@ -129,7 +148,7 @@ def plot_parameter_space(
     ax: Axes | None = None,
     *,
     uv: np.ndarray | None = None,
-    max_lines: int | None = MAX_LINES,
+    max_lines: int | None = BACKGROUND_LINES,
     title: str | None = None,
     path: str | os.PathLike | None = None,
 ) -> Figure:
@@ -142,9 +161,10 @@ def plot_parameter_space(
     ax : matplotlib Axes, optional
         A 2-D axes; a new figure when not given.
     uv : (nl, nm, 2) float, optional
-        A CFD grid in the same space (``SurfaceGrid.uv``), drawn over it.
+        A CFD grid in the same space (``SurfaceGrid.uv``), drawn over it (at most
+        :data:`MAX_LINES` lines of each family), with a legend telling the two apart.
     max_lines : int or None
-        As for :func:`plot_background`, for the background's lines and the grid's.
+        As for :func:`plot_background`, for the background's lines.
     title : str, optional
     path : path, optional
         Save the figure there.
@@ -160,12 +180,20 @@ def plot_parameter_space(
     W = _validate.grid_array("U, V", np.stack([U, V], axis=-1), 2)
     fig, ax = _axes(ax, three_d=False)
     lines, thinned = _grid_lines(W, max_lines)
-    # under a CFD grid the background's lines are lighter, so that both show
-    color, width = ("0.6", 0.4) if uv is not None else (_BACKGROUND_COLOR, 0.6)
-    ax.add_collection(_collection(lines, color, width))
+    color, width = (_UNDER_GRID_COLOR, 0.5) if uv is not None else (_BACKGROUND_COLOR, 0.6)
+    background = _collection(lines, color, width)
+    ax.add_collection(background)
     if uv is not None:
         w = _validate.grid_array("uv", uv, 2)
-        ax.add_collection(_collection(_grid_lines(w, max_lines)[0], _GRID_COLOR, 0.8))
+        grid_lines, grid_stride = _grid_lines(w, MAX_LINES)
+        grid = _collection(grid_lines, _GRID_COLOR, 0.8)
+        ax.add_collection(grid)
+        background.set_label(_described("background grid", W.shape, thinned))
+        grid.set_label(_described("CFD grid", w.shape, grid_stride))
+        # below the square, so that it hides no line
+        ax.legend(handles=[background, grid], loc="upper center", bbox_to_anchor=(0.5, -0.12),
+                  ncol=1, frameon=False, fontsize="small")  # fmt: skip
+        thinned = 1  # the legend says it
     lo = np.minimum(W.reshape(-1, 2).min(axis=0), 0.0)
     hi = np.maximum(W.reshape(-1, 2).max(axis=0), 1.0)
     pad = 0.02 * (hi - lo)
@@ -178,6 +206,12 @@ def plot_parameter_space(
     return _finish(fig, path)
 
 
+def _described(what: str, shape: tuple[int, ...], stride: int) -> str:
+    """``"background grid, 101 x 101 (every 4th line)"``."""
+    text = f"{what}, {shape[0]} \u00d7 {shape[1]}"
+    return f"{text} ({_every(stride)})" if stride > 1 else text
+
+
 def figure_face(
     bg: Any,
     space: str,
@@ -186,7 +220,9 @@ def figure_face(
     *,
     view: View = "auto",
     max_lines: int | None = MAX_LINES,
+    background_lines: int | None = BACKGROUND_LINES,
     title: str | None = None,
+    unit: str | None = None,
 ) -> Figure:
     """Background, parameter space and CFD grid side by side.
 
@@ -200,10 +236,18 @@ def figure_face(
         The CFD grid; when it has ``uv`` it is drawn in the parameter space too.
     path : path, optional
         Save the figure there.
-    view, max_lines : as for :func:`plot_background`
-        The view applies to the background and the CFD grid.
+    view : as for :func:`plot_background`
+        The view of the background and the CFD grid.
+    max_lines : int or None
+        At most this many lines of each family of the CFD grid.
+    background_lines : int or None
+        At most this many lines of each family of the background, in its panel and
+        under the CFD grid in the parameter space.
     title : str, optional
         A title over the three panels.
+    unit : str, optional
+        The length unit of the coordinates (a CAD file's, e.g. ``"mm"``), shown on
+        the axes of the two 3-D (or planar) panels.
 
     Returns
     -------
@@ -222,13 +266,13 @@ def figure_face(
         _add_axes(fig, (1, 3, 3), three_d),
     ]
     U, V = parameterize(points, space)
-    label = LABELS[space]
-    plot_background(points, axes[0], view=view, max_lines=max_lines, title="background grid")
-    plot_parameter_space(U, V, axes[1], uv=_uv(grid), max_lines=max_lines,
-                         title=f"parameter space ({label})")  # fmt: skip
-    plot_grid(grid_points, axes[2], view=view, max_lines=max_lines, title=f"CFD grid ({label})")
+    plot_background(points, axes[0], view=view, max_lines=background_lines, unit=unit,
+                    title=_described("background grid", points.shape, 1))  # fmt: skip
+    plot_parameter_space(U, V, axes[1], uv=_uv(grid), max_lines=background_lines, title=NAMES[space])
+    plot_grid(grid_points, axes[2], view=view, max_lines=max_lines, unit=unit,
+              title=_described("CFD grid", grid_points.shape, 1) + f" in the {LABELS[space]}")  # fmt: skip
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize="large", fontweight="bold")
     return _finish(fig, path)
 
 
@@ -239,7 +283,9 @@ def plot_case(
     *,
     view: View = "auto",
     max_lines: int | None = MAX_LINES,
+    background_lines: int | None = BACKGROUND_LINES,
     title: str | None = None,
+    unit: str | None = None,
 ) -> Figure:
     """One test case on one page: the background, then each space above its CFD grid.
 
@@ -256,8 +302,8 @@ def plot_case(
         or ``"foley"``; drawn in the mapping's order.
     path : path, optional
         Save the figure there.
-    view, max_lines : as for :func:`plot_background`
-    title : str, optional
+    view, max_lines, background_lines, title, unit
+        As for :func:`figure_face`.
 
     Returns
     -------
@@ -274,17 +320,18 @@ def plot_case(
     n = len(grids_by_space)
     fig = _new_figure((4.0 * (n + 1), 8.0))
     spec = fig.add_gridspec(2, n + 1)
-    plot_background(points, _add_axes(fig, spec[:, 0], three_d), view=view, max_lines=max_lines,
-                    title="background grid")  # fmt: skip
+    plot_background(points, _add_axes(fig, spec[:, 0], three_d), view=view, max_lines=background_lines,
+                    unit=unit, title=_described("background grid", points.shape, 1))  # fmt: skip
     for k, (space, grid) in enumerate(grids_by_space.items(), start=1):
-        label = LABELS[space]
         U, V = parameterize(points, space)
-        plot_parameter_space(U, V, _add_axes(fig, spec[0, k], False), max_lines=max_lines,
-                             title=label)  # fmt: skip
-        plot_grid(_points(f"grid {space!r}", grid), _add_axes(fig, spec[1, k], three_d),
-                  view=view, max_lines=max_lines, title=f"CFD grid ({label})")  # fmt: skip
+        # spelled out on two lines: the columns are narrow
+        name = NAMES[space].replace(" parameter space", "\nparameter space")
+        plot_parameter_space(U, V, _add_axes(fig, spec[0, k], False), max_lines=background_lines,
+                             title=name)  # fmt: skip
+        plot_grid(_points(f"grid {space!r}", grid), _add_axes(fig, spec[1, k], three_d), view=view,
+                  max_lines=max_lines, unit=unit, title=f"CFD grid in the {LABELS[space]}")  # fmt: skip
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize="large", fontweight="bold")
     return _finish(fig, path)
 
 
@@ -378,12 +425,16 @@ def _collection(lines: list[np.ndarray], color: str, width: float) -> Any:
     return LineCollection(lines, colors=color, linewidths=width)
 
 
+def _every(stride: int) -> str:
+    return "every 2nd line" if stride == 2 else f"every {_ordinal(stride)} line"
+
+
 def _title(ax: Axes, title: str | None, stride: int) -> None:
+    # the note on a line of its own: a long title would run into its neighbours'
     if stride > 1:
-        suffix = "every 2nd line" if stride == 2 else f"every {_ordinal(stride)} line"
-        title = f"{title} ({suffix})" if title else suffix
+        title = f"{title}\n({_every(stride)})" if title else _every(stride)
     if title:
-        ax.set_title(title)
+        ax.set_title(title, fontsize="medium")
 
 
 def _ordinal(k: int) -> str:
@@ -426,8 +477,12 @@ def _draw_lines(
     width: float,
     max_lines: int | None,
     title: str | None,
+    unit: str | None,
     path: str | os.PathLike | None,
 ) -> Figure:
+    if unit is not None and not isinstance(unit, str):
+        raise InputError(f"unit must be a string such as 'mm'; got {unit!r}")
+    label = (lambda axis: f"{axis} ({unit})") if unit else (lambda axis: axis)
     three_d = _is_3d(points, view)
     fig, ax = _axes(ax, three_d)
     if three_d:
@@ -446,8 +501,7 @@ def _draw_lines(
         angles = view if isinstance(view, tuple) else _auto_view(points) if view == "auto" else None
         if angles is not None:
             ax.view_init(elev=angles[0], azim=angles[1])
-        # as in the paper's figures: the surface alone; ticks crowd a thin axis
-        ax.set_axis_off()
+        _axes_3d(ax, span, label, unit)
     else:
         a, b = _PLANES[view] if view in _PLANES else (_flat_plane(points) or (0, 1))
         w = np.ascontiguousarray(points[..., [a, b]])
@@ -455,10 +509,41 @@ def _draw_lines(
         ax.add_collection(_collection(lines, color, width))
         ax.autoscale_view()
         ax.set_aspect("equal")
-        ax.set_xlabel("xyz"[a])
-        ax.set_ylabel("xyz"[b])
+        ax.set_xlabel(label("xyz"[a]))
+        ax.set_ylabel(label("xyz"[b]))
     _title(ax, title, stride)
     return _finish(fig, path)
+
+
+def _axes_3d(ax: Axes, span: np.ndarray, label: Any, unit: str | None) -> None:
+    """Axes with units, ticks as many as each axis has room for, quiet panes.
+
+    The axes are drawn to scale (equal units on the three), so a thin axis has no room
+    for tick labels; an axis label sits off its axis along the other two, so it has
+    room only when one of them is not thin. Where labels are left out, a note under
+    the panel gives the unit.
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    room = span / float(np.max(span))
+    unlabelled = []
+    for k, axis in enumerate((ax.xaxis, ax.yaxis, ax.zaxis)):
+        ticked = room[k] > 0.12
+        if ticked:
+            axis.set_major_locator(MaxNLocator(nbins=max(2, int(round(4 * room[k])))))
+        else:
+            axis.set_ticks([])
+        axis.set_pane_color((1.0, 1.0, 1.0, 0.0))
+        axis._axinfo["grid"]["linewidth"] = 0.3  # no public setter in matplotlib 3.11
+        axis.set_tick_params(labelsize="x-small", pad=1)
+        labelled = ticked and float(np.max(np.delete(room, k))) > 0.2
+        axis.set_label_text(label("xyz"[k]) if labelled else "", fontsize="small")
+        if ticked and not labelled:
+            unlabelled.append("xyz"[k])
+    if unlabelled:
+        axes = " and ".join(unlabelled)
+        ax.text2D(0.5, 0.02, f"ticks: {axes} in {unit}" if unit else f"ticks: {axes}",
+                  transform=ax.transAxes, ha="center", fontsize="small")  # fmt: skip
 
 
 def _finish(fig: Figure, path: str | os.PathLike | None) -> Figure:

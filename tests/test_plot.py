@@ -96,7 +96,13 @@ def test_plot_case_has_background_then_space_over_grid(tmp_path):
     grids = {s: ng.generate(bg, (5, 5), space=s) for s in ("uniform", "arclength")}
     fig = plot.plot_case(bg, grids, tmp_path / "case.png")
     titles = [ax.get_title() for ax in fig.axes]
-    assert titles == ["background grid", "UPS", "CFD grid (UPS)", "APS", "CFD grid (APS)"]
+    assert titles == [
+        "background grid, 9 \u00d7 7",
+        "uniform\nparameter space (UPS)",
+        "CFD grid in the UPS",
+        "arc-length\nparameter space (APS)",
+        "CFD grid in the APS",
+    ]
     assert (tmp_path / "case.png").is_file()
 
 
@@ -151,7 +157,7 @@ def test_dense_grids_are_thinned_to_max_lines_and_the_title_says_so():
     segments = ax.collections[0].get_segments()
     # every 3rd line of 201 (0, 3, ..., 198, and 200) and of 51 (0, 3, ..., 48, and 50)
     assert len(segments) == (67 + 1) + (17 + 1)
-    assert ax.get_title() == "bg (every 3rd line)"
+    assert ax.get_title() == "bg\n(every 3rd line)"
     assert all(len(s) in (201, 51) for s in segments)  # whole lines, every point
     ax = plot.plot_background(points, max_lines=None).axes[0]
     assert _lines(ax) == 201 + 51 and ax.get_title() == ""
@@ -165,3 +171,98 @@ def test_auto_view_looks_at_a_surface_from_its_normal_side():
     assert ax.elev == pytest.approx(65.0, abs=5.0)  # from above (normal +z), tilted
     ax = plot.plot_background(bump[:, ::-1]).axes[0]  # the same surface, normal -z
     assert ax.elev == pytest.approx(-65.0, abs=5.0)
+
+
+def _wing_like(ni=101, nj=101):
+    """A swept, slightly cambered panel: long in y, thin in z (as models/wing.step)."""
+    s, t = np.meshgrid(np.linspace(0, 1, ni), np.linspace(0, 1, nj), indexing="ij")
+    x = (1 - 0.4 * t) * 4.0 * s + 3.0 * t
+    return np.stack([x, 10.0 * t, 0.3 * np.sin(np.pi * s)], axis=-1)
+
+
+def test_3d_panels_have_axes_labelled_with_the_unit_and_no_ticks_on_a_thin_axis():
+    bg = ng.BackgroundGrid(_wing_like())
+    grid = ng.generate(bg, (21, 17))
+    fig = plot.figure_face(bg, "arclength", grid, unit="mm")
+    for ax in (fig.axes[0], fig.axes[2]):
+        assert ax.name == "3d"
+        assert (ax.get_xlabel(), ax.get_ylabel()) == ("x (mm)", "y (mm)")
+        assert len(ax.get_xticks()) >= 2 and len(ax.get_yticks()) >= 2
+        assert list(ax.get_zticks()) == [] and ax.get_zlabel() == ""  # 0.3 of 10: no room
+    ax = plot.plot_grid(grid, unit=None).axes[0]
+    assert ax.get_xlabel() == "x"
+    ax = plot.plot_background(_plane(), unit="ft").axes[0]  # a planar view has them too
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("x (ft)", "y (ft)")
+
+
+def test_an_axis_with_ticks_but_no_room_for_its_label_gets_the_unit_under_the_panel():
+    s, t = np.meshgrid(np.linspace(0, 1, 21), np.linspace(0, 1, 11), indexing="ij")
+    body = np.stack([80.0 * s, 1.5 * np.cos(np.pi * t), 1.5 * np.sin(np.pi * t) * np.sin(np.pi * s)], -1)
+    ax = plot.plot_background(body, unit="m").axes[0]
+    assert len(ax.get_xticks()) >= 2 and ax.get_xlabel() == ""
+    assert [t.get_text() for t in ax.texts] == ["ticks: x in m"]
+
+
+def test_the_parameter_space_has_a_legend_when_a_cfd_grid_is_drawn_over_it():
+    bg = _plane()
+    U, V = ng.parameterize(bg.points, "arclength")
+    ax = plot.plot_parameter_space(U, V).axes[0]
+    assert ax.get_legend() is None
+    grid = ng.generate(bg, (5, 4))
+    ax = plot.plot_parameter_space(U, V, uv=grid.uv).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["background grid, 9 \u00d7 7", "CFD grid, 5 \u00d7 4"]
+
+
+def test_the_space_is_spelled_out_and_dense_background_lines_are_thinned_for_reading():
+    bg = ng.BackgroundGrid(_wing_like(101, 101))
+    grid = ng.generate(bg, (41, 31))
+    fig = plot.figure_face(bg, "arclength", grid)
+    _boxes(fig)  # drawn: the 3-D panels' lines are projected
+    assert fig.axes[1].get_title() == "arc-length parameter space (APS)"
+    # the background: every 4th of 101 lines (0, 4, ..., 100), at most BACKGROUND_LINES a family
+    assert _lines(fig.axes[0]) == 26 + 26 and 26 <= plot.BACKGROUND_LINES
+    assert "every 4th line" in fig.axes[0].get_title()
+    background, cfd = fig.axes[1].collections
+    assert len(background.get_segments()) == 26 + 26
+    assert len(cfd.get_segments()) == 41 + 31  # the CFD grid whole
+    assert "every 4th line" in fig.axes[1].get_legend().get_texts()[0].get_text()
+    assert _lines(fig.axes[2]) == 41 + 31
+    assert [plot.NAMES[s] for s in ("uniform", "centripetal", "foley")] == [
+        "uniform parameter space (UPS)",
+        "centripetal parameter space (CPS)",
+        "Foley parameter space (FPS)",
+    ]
+
+
+def _boxes(fig):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)  # the layout as it is saved
+    texts = [fig._suptitle] + [ax.title for ax in fig.axes]
+    texts += [t for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    return [(t.get_text(), t.get_window_extent(renderer)) for t in texts if t is not None and t.get_text()]
+
+
+@pytest.mark.parametrize("layout", ["face", "case"])
+def test_titles_and_legend_do_not_overlap_each_other_or_leave_the_picture(layout):
+    bg = ng.BackgroundGrid(_wing_like(101, 101))
+    if layout == "face":
+        fig = plot.figure_face(bg, "centripetal", ng.generate(bg, (21, 17), space="centripetal"),
+                               title="wing_like.step, face 0 (wing_upper_left_outboard)", unit="mm")  # fmt: skip
+    else:
+        grids = {s: ng.generate(bg, (11, 9), space=s) for s in ("uniform", "arclength", "centripetal", "foley")}
+        fig = plot.plot_case(bg, grids, title="a case with a long title over every panel", unit="mm")
+    boxes = _boxes(fig)
+    assert len(boxes) >= 4
+    page = fig.bbox
+    for k, (text, box) in enumerate(boxes):
+        assert page.x0 <= box.x0 and box.x1 <= page.x1 and page.y0 <= box.y0 and box.y1 <= page.y1, text
+        for other, box2 in boxes[k + 1 :]:
+            assert not box.overlaps(box2), (text, other)
+
+
+def test_a_unit_that_is_not_a_string_is_refused():
+    with pytest.raises(ng.InputError, match="unit must be a string"):
+        plot.plot_background(_plane(), unit=1000)
