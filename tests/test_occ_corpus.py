@@ -160,3 +160,46 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
         f"\n{key}: {len(model)} faces, {len(result.grids)} gridded, {len(result.skipped)} skipped "
         f"({', '.join(f'{n} {k}' for k, n in kinds.most_common()) or 'none'}) in {time.perf_counter() - t:.1f} s"
     )
+
+
+def _kind(body: str) -> str:
+    """The kind of a skip reason (its patterns above, numbers aside)."""
+    kinds = [k for k, pattern in GRID_REASONS.items() if re.match(pattern, body)]
+    assert kinds, f"unexpected reason {body!r}"
+    return kinds[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", FILES or [None])
+def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in_both(key):
+    """Shape mode and conformal mode (spacing 1/40 of the model's diagonal) on one file:
+    no returned block folds; every skip names the face and a known reason; a face
+    skipped for a reason of its own (holes, zero area, a point, a seam, a background
+    folding in (u, v)) is skipped for that reason in both modes. Only folds of the grid
+    depend on its resolution, and so may differ between the modes."""
+    from nurbsgrid.mesh import mesh_cad
+    from nurbsgrid.metrics import quality
+    from nurbsgrid.occ.read import read_cad
+
+    if key is None:
+        pytest.skip("no CAD corpus: set NURBSGRID_CORPUS or put it at ../shared/corpus")
+    path = corpus_file(key)
+    model = read_cad(path)
+    spacing = model.shape.BoundingBox().DiagonalLength / 40
+    shape = mesh_cad(path, (21, 21), background=(41, 41))
+    shell = mesh_cad(path, spacing=spacing)
+    kinds = []
+    for result in (shape, shell):
+        assert len(result.grids) + len(result.skipped) == len(model)
+        assert sorted(result.indices + [k for k, _ in result.skipped]) == list(range(len(model)))
+        for grid in result.grids:
+            assert grid.folded is None and quality(grid.points).folded == 0, grid.name
+        own = {}
+        for k, reason in result.skipped:
+            name = model.names[k]
+            assert reason.startswith(f"{name}: "), reason
+            kind = _kind(reason[len(name) + 2:])
+            if kind != "grid_folds":
+                own[k] = kind
+        kinds.append(own)
+    assert kinds[0] == kinds[1]
