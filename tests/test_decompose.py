@@ -89,7 +89,7 @@ CASES = {
     "U": ("submap", 3, 1e-9),
     "two reflex steps": ("submap", 3, 1e-9),
     "pentagon": ("polar", 5, 0.25),
-    "fillet pentagon": ("polar", 5, 0.65),
+    "fillet pentagon": ("submap", 1, 0.6),  # one block skews less than five
     "triangle": ("polar", 3, 0.4),
     "disc": ("butterfly", 5, 0.4),
     "disc of two edges": ("butterfly", 5, 0.4),
@@ -336,6 +336,17 @@ def test_bad_options_are_refused():
         decompose(face, spacing=0.1, targets={e.id: 3 for e in face.edges})
     with pytest.raises(OptionError, match="ring"):
         decompose(face, spacing=0.1, ring=1.5)
+
+
+def test_auto_keeps_the_less_skewed_of_submap_and_polar():
+    face = face_of("fillet pentagon")
+    worst = {}
+    for method in ("submap", "polar"):
+        dec = decompose(face, spacing=0.05, method=method)
+        worst[method] = max(quality(np.concatenate([G, np.zeros(G.shape[:2] + (1,))], axis=2)).skewness_max
+                            for G in _grids(dec))
+    auto = decompose(face, spacing=0.05)
+    assert auto.method == min(worst, key=worst.get)
 
 
 def test_a_reflex_face_cannot_be_split_polar():

@@ -149,7 +149,8 @@ def decompose(
         How the outer loop is cut. ``"auto"``: submapping when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160
-        degrees) and none reflex; else the butterfly of a cap.
+        degrees) and none reflex (when submapping closes too, the one of the two whose
+        blocks' Coons patches are the less skewed); else the butterfly of a cap.
     ring : float or None
         Each hole gets a ring of blocks at this fraction of its clearance to the
         surrounding block's boundary; None: the joining blocks reach the hole itself.
@@ -188,16 +189,41 @@ def decompose(
     classes = closed_classes(angles, 4)
     corners = [k for k in range(len(angles)) if angles[k] < _REAL_CORNER]
     convex = bool(np.all(angles < np.pi + np.radians(20)))
+    job = dict(t=t, fixed=fixed, ids=ids, ring=ring, classes=classes, angles=angles, corners=corners,
+               convex=convex, outer=outer, holes=holes, density=density, scale=scale, prov=prov)
+    submappable = classes is not None and not np.any(classes == 4)
     if method == "auto":
-        if classes is not None and not np.any(classes == 4) and deviation(angles, classes).max() <= max_deviation:
+        if submappable and deviation(angles, classes).max() <= max_deviation:
             method = "submap"
         elif len(corners) >= 3 and convex:
-            method = "polar"
+            if not submappable:
+                method = "polar"
+            else:
+                # both close: keep the one whose blocks are the less skewed
+                tries, why = [], []
+                for m in ("submap", "polar"):
+                    try:
+                        tries.append(_build(face, m, **job))
+                    except FaceError as err:
+                        why.append(err)
+                if not tries:
+                    raise why[0]
+                return min(tries, key=_skewness)
         elif len(corners) <= 2 and convex:
             method = "butterfly"
         else:
             raise FaceError(f"face {name!r}: its outer loop (angles {np.round(np.degrees(angles), 1)} degrees) "
                             "is neither submappable, nor convex with three or more corners, nor a cap")
+    return _build(face, method, **job)
+
+
+def _skewness(dec: Decomposition) -> float:
+    return max(geo.skewness(geo.coons(*dec.block_sides(k))) for k in range(len(dec.blocks)))
+
+
+def _build(face, method, *, t, fixed, ids, ring, classes, angles, corners, convex, outer, holes, density, scale, prov):
+    name = face.name
+    prov = prov.copy()
     if method == "submap" and classes is None:
         raise FaceError(f"face {name!r}: the outer loop's vertex angles cannot close a submap lattice")
     if method in ("polar", "butterfly") and not convex:

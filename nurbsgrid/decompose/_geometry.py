@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["coons", "resample", "signed_area", "centroid", "inside", "segment_crosses", "offset_normals"]
+__all__ = ["coons", "skewness", "resample", "signed_area", "centroid", "inside", "segment_crosses", "offset_normals"]
 
 
 def coons(imin: np.ndarray, imax: np.ndarray, jmin: np.ndarray, jmax: np.ndarray) -> np.ndarray:
@@ -133,3 +133,25 @@ def offset_normals(poly: np.ndarray, cap: float = 2.0):
         return np.where(at_vertex[:, None], vn[kv], seg_n[ks])
 
     return normals
+
+
+def skewness(grid: np.ndarray) -> float:
+    """Largest equiangle skewness ``max((amax - 90) / 90, (90 - amin) / 90)`` of the
+    cells of a plane grid (ni, nj, 2); cells with a side of zero length are left out."""
+    p = np.asarray(grid, dtype=np.float64)
+    corners = [p[:-1, :-1], p[1:, :-1], p[1:, 1:], p[:-1, 1:]]
+    worst = 0.0
+    angles = []
+    for k in range(4):
+        a = corners[k - 1] - corners[k]
+        b = corners[(k + 1) % 4] - corners[k]
+        la, lb = np.linalg.norm(a, axis=-1), np.linalg.norm(b, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.einsum("...k,...k->...", a, b) / (la * lb)
+        angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    angles = np.stack(angles)
+    ok = np.all(np.isfinite(angles), axis=0)
+    if ok.any():
+        s = np.maximum((angles.max(axis=0) - 90.0) / 90.0, (90.0 - angles.min(axis=0)) / 90.0)
+        worst = float(s[ok].max())
+    return worst
