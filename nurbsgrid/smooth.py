@@ -320,7 +320,7 @@ def _solve_level(w, evaluate, opts, orient, extent, index, x0, stretch, coarse_c
                 c.add_sources(Phi, Psi)
             np.clip(Phi, -_SOURCE_LIMIT, _SOURCE_LIMIT, out=Phi)
             np.clip(Psi, -_SOURCE_LIMIT, _SOURCE_LIMIT, out=Psi)
-        change = _sweep(w, x, T, M, Phi, Psi, omega) / extent
+        change = _sweep(w, x, T, M, Phi, Psi, omega, orient) / extent
         it += 1
         since += 1
         moved += change / cell
@@ -462,8 +462,25 @@ def _control_update(x, axis, b, f, normal, d, src, relax):
         src[k, 1] = min(max(src[k, 1] + relax * dq, -2.0), 2.0)
 
 
+@numba.njit(cache=True, inline="always")
+def _ring(w, l, m, u, v, orient):
+    """Bit k set if (u, v) and neighbours k, k + 1 of (l, m) (counter-clockwise from
+    (l + 1, m)) make a triangle of the grid's orientation."""
+    ring_l = (1, 1, 0, -1, -1, -1, 0, 1, 1)
+    ring_m = (0, 1, 1, 1, 0, -1, -1, -1, 0)
+    bits = 0
+    for k in range(8):
+        au = w[l + ring_l[k], m + ring_m[k], 0] - u
+        av = w[l + ring_l[k], m + ring_m[k], 1] - v
+        bu = w[l + ring_l[k + 1], m + ring_m[k + 1], 0] - u
+        bv = w[l + ring_l[k + 1], m + ring_m[k + 1], 1] - v
+        if orient * (au * bv - av * bu) > 0.0:
+            bits |= 1 << k
+    return bits
+
+
 @numba.njit(cache=True)
-def _sweep(w, x, T, M, Phi, Psi, omega):
+def _sweep(w, x, T, M, Phi, Psi, omega, orient):
     """One SOR sweep over the interior points; returns the largest change of (U, V)."""
     nl, nm = w.shape[0], w.shape[1]
     r = np.empty(3)
@@ -510,6 +527,18 @@ def _sweep(w, x, T, M, Phi, Psi, omega):
                 f = 0.5 * h / step
                 du *= f
                 dv *= f
+            # no triangle of the point and two consecutive of its eight neighbours that
+            # turns the right way may turn the wrong way after the step: cells do not
+            # fold and no point crosses the (fixed) boundary, while folded cells unfold
+            before = _ring(w, l, m, u0, v0, orient)
+            tries = 0
+            while tries < 5 and (_ring(w, l, m, u0 + du, v0 + dv, orient) & before) != before:
+                du *= 0.5
+                dv *= 0.5
+                tries += 1
+            if tries == 5:
+                du = 0.0
+                dv = 0.0
             w[l, m, 0] = u0 + du
             w[l, m, 1] = v0 + dv
             for c in range(3):
@@ -586,8 +615,9 @@ def _orientation(w: np.ndarray) -> int:
 
 
 def folded_cells_uv(w: np.ndarray, orient: int | None = None) -> int:
-    """Cells of a parameter-space grid that are not strictly convex with the grid's
-    orientation (a corner turns the wrong way: the grid folds there).
+    """Folded cells of a parameter-space grid: cells with two or more corners that turn
+    against the grid's orientation (inverted or crossed quadrilaterals; a cell with one
+    reflex corner is not convex, but it does not fold).
 
     Parameters
     ----------
@@ -604,12 +634,12 @@ def folded_cells_uv(w: np.ndarray, orient: int | None = None) -> int:
         orient = _orientation(w) or 1
     a, b, c, d = w[:-1, :-1], w[1:, :-1], w[1:, 1:], w[:-1, 1:]
 
-    def turn(p, q, r):  # (q - p) x (r - p)
-        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+    def wrong(p, q, r):  # the corner at p, between q and r, turns the wrong way
+        turn = (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+        return (orient * turn <= 0).astype(np.int8)
 
-    bad = (orient * turn(a, b, d) <= 0) | (orient * turn(b, c, a) <= 0)
-    bad |= (orient * turn(c, d, b) <= 0) | (orient * turn(d, a, c) <= 0)
-    return int(np.count_nonzero(bad))
+    count = wrong(a, b, d) + wrong(b, c, a) + wrong(c, d, b) + wrong(d, a, c)
+    return int(np.count_nonzero(count >= 2))
 
 
 def _coarser(idx: np.ndarray) -> np.ndarray:
