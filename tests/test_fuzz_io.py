@@ -340,7 +340,7 @@ def kill_driver(spec: dict) -> list[dict]:
                 code = 3
             os._exit(code)
         # From before the write starts to a little after it ends.
-        time.sleep(case["moment"] * 1.3 * durations[ext])
+        time.sleep(case["moment"] * 2.0 * durations[ext])
         os.kill(pid, sig)
         _, status = os.waitpid(pid, 0)
         if os.WIFSIGNALED(status):

@@ -86,6 +86,8 @@ def write(path: str | os.PathLike, grids: Any, format: str | None = None, **opti
 def _os_error(exc: OSError) -> str:
     """``exc`` as "File too large (EFBIG)"; the temporary file's name is left out."""
     if exc.errno is None or not exc.strerror:
+        if " requested and " in str(exc):  # numpy's tofile loses the errno
+            return f"a short write ({exc}): the disk is full or a file size limit was reached"
         return str(exc)
     return f"{exc.strerror} ({errno.errorcode.get(exc.errno, exc.errno)})"
 

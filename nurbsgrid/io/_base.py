@@ -62,6 +62,7 @@ __all__ = [
     "fsync_dir",
     "directory_lock",
     "terminate_cleanly",
+    "deferred_signals",
     "WriteFailure",
     "unique_names",
     "format_values",
@@ -289,13 +290,14 @@ def create_temp(path: Path) -> Path:
     """Create an empty temporary file for ``path`` (mode 0600 until renamed)."""
     while True:
         tmp = temp_path(path)
-        try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0),
-                         0o600)
-        except FileExistsError:
-            continue
-        os.close(fd)
-        return tmp
+        with deferred_signals():  # created and returned, or not created
+            try:
+                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL
+                             | getattr(os, "O_CLOEXEC", 0), 0o600)
+            except FileExistsError:
+                continue
+            os.close(fd)
+            return tmp
 
 
 def _writer_gone(host: str, pid: int, start: int) -> bool:
@@ -408,15 +410,17 @@ def atomic_file(path: Path) -> Iterator[Path]:
     """
     path = Path(path)
     clean_stale(path)
-    tmp = create_temp(path)
+    tmp: Path | None = None
     try:
+        tmp = create_temp(path)
         yield tmp
         fsync_file(tmp)
         os.chmod(tmp, new_file_mode(path))
         os.replace(tmp, path)
     except BaseException:
         try:
-            tmp.unlink(missing_ok=True)
+            if tmp is not None:
+                tmp.unlink(missing_ok=True)
         except OSError:
             pass
         raise
@@ -442,6 +446,25 @@ class Terminated(BaseException):
 
 
 _CAUGHT = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+_DEFERRED = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                  if hasattr(signal, name))
+
+
+@contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP back for a few steps that must not be split
+    (renames that commit a write and the clean-up after them); they are delivered
+    when the block ends. Only in the main thread, where Python handles signals."""
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 @contextmanager

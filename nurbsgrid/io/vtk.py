@@ -35,6 +35,7 @@ from ._base import (
     Block,
     clean_stale,
     create_temp,
+    deferred_signals,
     directory_lock,
     format_values,
     fsync_dir,
@@ -205,11 +206,13 @@ def write_vtm(
     path = Path(path)
     parent, stem = path.parent, path.stem
     clean_stale(path)  # hidden folders and files of killed writes of this .vtm
-    staging: Path | None = temp_path(path, ".d")
+    staging: Path | None = None
     tmp: Path | None = None
     folder: Path | None = None
-    os.mkdir(staging)
     try:
+        with deferred_signals():  # made and known, or not made
+            staging = temp_path(path, ".d")
+            os.mkdir(staging)
         pieces = []
         for k, block in enumerate(blocks):
             piece = f"{stem}_{k}.vts"
@@ -231,19 +234,23 @@ def write_vtm(
             os.chmod(tmp, new_file_mode(path))
             old = _referenced_folders(path)
             folder = parent / folder_name
-            os.rename(staging, folder)  # not named by any .vtm yet
-            staging = None
-            os.replace(tmp, path)  # the new output, whole
-            tmp = None
-            fsync_dir(parent)
-            _remove_old_pieces(path, folder_name, old)
+            # Ctrl-C, SIGTERM and SIGHUP wait until the new output is in place and
+            # the old one gone.
+            with deferred_signals():
+                os.rename(staging, folder)  # not named by any .vtm yet
+                staging = None
+                os.replace(tmp, path)  # the new output, whole
+                tmp = None
+                fsync_dir(parent)
+                _remove_old_pieces(path, folder_name, old)
     except BaseException:
         if staging is not None:
             shutil.rmtree(staging, ignore_errors=True)
         if tmp is not None:
             tmp.unlink(missing_ok=True)
-            if folder is not None:  # renamed, but the .vtm naming it was not
-                shutil.rmtree(folder, ignore_errors=True)
+        # A folder renamed into place but named by no .vtm (the last rename failed).
+        if folder is not None and folder.name not in _referenced_folders(path):
+            shutil.rmtree(folder, ignore_errors=True)
         raise
 
 
