@@ -4,8 +4,10 @@ Gmsh; read_plot3d on our files, on files others wrote, and on malformed files.""
 from __future__ import annotations
 
 import itertools
+import os
 import shutil
 import subprocess
+import sys
 import tracemalloc
 
 import numpy as np
@@ -322,10 +324,10 @@ def assert_rejected(path, *words):
 
 
 @pytest.mark.parametrize("encoding", ["fortran", "binary", "ascii"])
-@pytest.mark.parametrize("keep", [0.3, 0.9, -30], ids=["30%", "90%", "all-but-30-bytes"])
+@pytest.mark.parametrize("keep", [0.3, 0.9, -30, -1], ids=["30%", "90%", "all-but-30-bytes",
+                                                          "all-but-1-byte"])
 def test_truncated_files_are_rejected(tmp_path, blocks, encoding, keep):
-    # 30 bytes hold at least one whole ASCII number (a number cut short is still a
-    # number, which no reader can tell).
+    # tests/test_fuzz_io.py tries every length; these are the classic ones.
     path = tmp_path / "grid.x"
     ng.write(path, blocks, encoding=encoding)
     data = path.read_bytes()
@@ -478,3 +480,179 @@ def test_fortran_record_over_2gb_is_refused_and_leaves_no_file(tmp_path, blocks,
     with pytest.raises(ng.FormatError, match="encoding='binary'"):
         ng.write(tmp_path / "grid.x", blocks)
     assert not list(tmp_path.iterdir())
+
+
+
+# --------------------------------------------------------------------------- strict reading
+
+
+def test_ascii_cut_inside_a_number_is_rejected(tmp_path, blocks):
+    # "...e-01\n" cut to "...e-0": still a number, a different one; the missing line
+    # end tells.
+    path = tmp_path / "grid.x"
+    ng.write(path, blocks, encoding="ascii")
+    path.write_bytes(path.read_bytes()[:-2])
+    assert_rejected(path, "ends inside a number")
+
+
+def test_ascii_file_without_a_final_line_end_is_rejected(tmp_path):
+    path = tmp_path / "grid.x"
+    path.write_text("1\n2 2 1\n" + " ".join(["0.5"] * 12))
+    assert_rejected(path, "no line end")
+    path.write_text("1\n2 2 1\n" + " ".join(["0.5"] * 12) + "\n")
+    assert ng.read_plot3d(path)[0].shape == (2, 2, 3)
+
+
+@pytest.mark.parametrize("precision", ["double", "single"])
+@pytest.mark.parametrize("iblank", [False, True], ids=["no-iblank", "iblank"])
+def test_c_stream_cut_to_the_size_of_another_layout_is_rejected(tmp_path, blocks, precision,
+                                                                iblank):
+    # A double stream cut to the size of a single one (or one with iblank cut to the
+    # size of one without) fits a layout exactly: its values give it away.
+    path = tmp_path / "grid.x"
+    ng.write(path, blocks, encoding="binary", precision=precision,
+             iblank=iblank_arrays() if iblank else None)
+    data = path.read_bytes()
+    n = 35 + 36
+    header = 4 + 24
+    sizes = {header + per * n for per in (12, 16, 24, 28)} - {len(data)}
+    for size in sorted(s for s in sizes if s < len(data)):
+        path.write_bytes(data[:size])
+        assert_rejected(path)
+
+
+def test_fortran_file_is_never_read_as_a_c_stream(tmp_path, blocks):
+    # Its first records are well formed: every later problem is a Fortran problem.
+    path = tmp_path / "grid.x"
+    ng.write(path, blocks)
+    data = path.read_bytes()
+    for size in (12 + 32 + 4 + 12 * 35, 12 + 32 + 8 + 24 * 35 + 4 + 12 * 36):
+        path.write_bytes(data[:size])
+        message = assert_rejected(path, "truncated")
+        assert "C stream" not in message
+
+
+def test_header_that_reads_as_surface_blocks_is_not_read_another_way(tmp_path, blocks):
+    # Cut to the size the header would state read as 2-D blocks (7 x 5 and 1 x 4).
+    path = tmp_path / "grid.x"
+    ng.write(path, blocks, encoding="binary")
+    data = path.read_bytes()
+    path.write_bytes(data[: 4 + 16 + 16 * (35 + 4)])
+    assert_rejected(path, "header states 2 block(s) of 71 points")
+
+
+@pytest.mark.parametrize("value", [3, -3, 1000, -(2**31)])
+def test_iblank_out_of_range_in_a_file_is_rejected(tmp_path, value):
+    path = tmp_path / "grid.x"
+    ints = np.ones(4, dtype=int)
+    ints[2] = value
+    with open(path, "wb") as f:
+        for part in (np.array([1, 2, 2, 1], "<i4"), np.zeros(12, "<f8") + 0.5, ints.astype("<i4")):
+            f.write(part.tobytes())
+    assert_rejected(path, "iblank value", "(i, j) = (0, 1)", "from -1 to 2")
+
+
+def test_non_integer_iblank_in_an_ascii_file_is_rejected(tmp_path):
+    path = tmp_path / "grid.x"
+    path.write_text("1\n2 2 1\n" + " ".join(["0.5"] * 12) + "\n1 1 0.5 1\n")
+    assert_rejected(path, "iblank value 0.5")
+
+
+def test_ascii_that_may_be_an_iblank_file_cut_short_is_rejected(tmp_path, blocks):
+    # Two blocks with iblank, cut after as many numbers as the points: the count is
+    # that of the same blocks without iblank, block 2 starting with block 1's iblank.
+    path = tmp_path / "grid.x"
+    ng.write(path, blocks, encoding="ascii", iblank=iblank_arrays())
+    # Cut after a space, after the 7 + 3 * 71 numbers (lines hold 4 or 10 numbers).
+    text, count = "", 0
+    for line in path.read_text().splitlines(keepends=True):
+        take = line.split()[: 7 + 3 * 71 - count]
+        count += len(take)
+        text += " ".join(take) + ("\n" if len(take) == len(line.split()) else " ")
+        if count == 7 + 3 * 71:
+            break
+    path.write_text(text)
+    assert_rejected(path, "ambiguous")
+
+
+def test_integer_coordinates_in_ascii_are_not_taken_for_iblank(tmp_path):
+    # A hand-written two-block file of integer coordinates: read as it says.
+    path = tmp_path / "grid.x"
+    square = "0 1 0 1\n0 0 1 1\n0 0 0 0\n"
+    path.write_text("2\n2 2 1\n2 2 1\n" + square + square)
+    read = ng.read_plot3d(path)
+    assert len(read) == 2 and read[1][1, 1].tolist() == [1.0, 1.0, 0.0]
+
+
+@pytest.mark.parametrize("value, real", [(1e31, "<f8"), (-1e300, "<f8"), (1e-310, "<f8"),
+                                         (3.4e38, "<f4"), (1e-40, "<f4")])
+def test_coordinates_no_grid_holds_are_rejected_in_a_file(tmp_path, value, real):
+    path = tmp_path / "grid.x"
+    xyz = np.zeros(12) + 0.5
+    xyz[5] = value
+    with open(path, "wb") as f:
+        f.write(np.array([1, 2, 2, 1], "<i4").tobytes() + xyz.astype(real).tobytes())
+    assert_rejected(path, "block 1", "y at (i, j) = (1, 0)")
+
+
+@pytest.mark.parametrize("value, precision", [(1e31, "double"), (1e-310, "double"),
+                                              (1e39, "single"), (1e-40, "single")])
+def test_writer_refuses_coordinates_the_reader_would(tmp_path, value, precision):
+    points = curved_grid(3, 4)
+    points[1, 2, 2] = value
+    with pytest.raises(ng.InputError, match=r"block 1 .*z = .* at \(i, j\) = \(1, 2\)"):
+        ng.write(tmp_path / "grid.x", points, precision=precision)
+    assert not list(tmp_path.iterdir())
+
+
+def test_writer_refuses_iblank_outside_the_convention(tmp_path, blocks):
+    with pytest.raises(ng.InputError, match=r"iblank of block 2 .*value 3.*from -2 to 2"):
+        ng.write(tmp_path / "grid.x", blocks, iblank=[np.ones((7, 5)), np.full((4, 9), 3)])
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_fifo_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "grid.x"
+    os.mkfifo(fifo)
+    code = (
+        "import sys, nurbsgrid as ng\n"
+        "try:\n    ng.read_plot3d(sys.argv[1])\n"
+        "except ng.FormatError as exc:\n    print(exc)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code, str(fifo)], capture_output=True,
+                          text=True, timeout=120)
+    assert "a FIFO (named pipe), not a regular file" in done.stdout, done.stderr
+    assert str(fifo) in done.stdout
+
+
+def test_directory_and_device_are_refused(tmp_path):
+    assert_rejected(tmp_path, "a directory")
+    if os.path.exists("/dev/zero"):
+        with pytest.raises(ng.FormatError, match="character device"):
+            ng.read_plot3d("/dev/zero")
+
+
+_MEMORY = r"""
+import sys, tracemalloc
+import nurbsgrid as ng
+tracemalloc.start()
+blocks = ng.read_plot3d(sys.argv[1])
+print(tracemalloc.get_traced_memory()[1])
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_ascii_read_peak_memory_is_at_most_three_times_the_file(tmp_path, precision):
+    # Measured (tracemalloc counts numpy's buffers) in a process of its own.
+    path = tmp_path / "grid.x"
+    ng.write(path, [curved_grid(400, 300, offset=k) for k in range(3)], encoding="ascii",
+             precision=precision, iblank=True)
+    size = path.stat().st_size
+    done = subprocess.run([sys.executable, "-c", _MEMORY, str(path)], capture_output=True,
+                          text=True, timeout=300, check=True)
+    peak = int(done.stdout)
+    # The blocks returned alone are 24 bytes a point, and a point takes 3 numbers
+    # and an iblank of 17 or 9 digits in the file.
+    assert peak <= 3 * size, (peak, size)
+    assert peak >= 24 * 3 * 400 * 300

@@ -788,9 +788,12 @@ def _check_iblank(path: Path, b: int, ib: np.ndarray, nblocks: int, ni: int, nj:
     if bad.any():
         k = int(np.argmax(bad))
         j, i = divmod(k, ni)
+        value = ib[k].item()
+        if value == int(value):
+            value = int(value)
         raise _fail(
             path,
-            f"block {b} has the iblank value {ib[k]!r} at (i, j) = ({i}, {j}); iblank values "
+            f"block {b} has the iblank value {value!r} at (i, j) = ({i}, {j}); iblank values "
             f"are integers from -{nblocks} to 2 (0 hole, 1 field, 2 wall, -n: next to block n)",
         )
 
