@@ -453,7 +453,11 @@ def _control_update(x, axis, b, f, normal, d, src, relax):
         det = aa * bb - ab * ab
         if not det > 1e-12 * aa * bb:
             continue
-        scale = 2.0 * (alpha + gamma)
+        # the first line moves as a whole under smooth sources: only the coupling
+        # across the side resists (2 gamma for jmin/jmax, 2 alpha for imin/imax), not
+        # the point's whole diagonal 2 (alpha + gamma); the smaller gain keeps cells long
+        # along the side stable
+        scale = 2.0 * gamma if axis == 1 else 2.0 * alpha
         ra = scale * (a0 * dx0 + a1 * dx1 + a2 * dx2)
         rb = scale * (b0 * dx0 + b1 * dx1 + b2 * dx2)
         dp = (bb * ra - ab * rb) / det
