@@ -77,7 +77,8 @@ def test_no_writable_cache_location_compiles_in_memory_with_one_warning_line(tmp
     assert len(lines) == 1 and "JitCacheWarning" in lines[0] and "compiling in memory" in lines[0]
 
     out = tmp_path / "wing.x"
-    done = run(["-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out), "--shape", "11x11"], env, tmp_path)
+    command = ["-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out), "--shape", "11x11"]
+    done = run(command, env, tmp_path)
     assert done.returncode == 0, done.stderr
     assert out.stat().st_size > 0 and "121 points" in done.stdout
     assert len(warning_lines(done.stderr)) <= 1
@@ -116,7 +117,13 @@ def _flip(path: Path) -> None:  # object code whose bytes are wrong: LLVM refuse
 
 @pytest.mark.parametrize(
     "suffix, damage",
-    [(".nbi", _garbage), (".nbi", _truncate), (".nbc", _truncate), (".nbc", _flip), (".nbc", lambda p: p.write_bytes(b""))],
+    [
+        (".nbi", _garbage),
+        (".nbi", _truncate),
+        (".nbc", _truncate),
+        (".nbc", _flip),
+        (".nbc", lambda p: p.write_bytes(b"")),
+    ],
     ids=["index-garbage", "index-truncated", "data-truncated", "data-flipped", "data-empty"],
 )
 def test_a_corrupt_cache_is_compiled_over_with_one_warning_line_and_healed(tmp_path, healthy, suffix, damage):
