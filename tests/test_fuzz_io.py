@@ -425,6 +425,7 @@ def table(directory: Path, full: bool) -> str:
         by_format[r["ext"]][kill_outcome(r)] += 1
     rows += [f"  {ext:6s} " + ", ".join(f"{k} {v}" for k, v in sorted(c.items()))
              for ext, c in by_format.items()]
+    rows += [f"  {r}" for r in results if kill_outcome(r) not in ("old kept", "new whole")]
     return "\n".join(rows)
 
 

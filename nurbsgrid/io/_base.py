@@ -287,17 +287,20 @@ def temp_path(path: Path, suffix: str = ".tmp") -> Path:
 
 
 def create_temp(path: Path) -> Path:
-    """Create an empty temporary file for ``path`` (mode 0600 until renamed)."""
+    """Create an empty temporary file for ``path`` (mode 0600 until renamed).
+
+    Call it inside :func:`deferred_signals`, assigning the result there, so that an
+    interruption cannot come between the file's creation and its name being known.
+    """
     while True:
         tmp = temp_path(path)
-        with deferred_signals():  # created and returned, or not created
-            try:
-                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL
-                             | getattr(os, "O_CLOEXEC", 0), 0o600)
-            except FileExistsError:
-                continue
-            os.close(fd)
-            return tmp
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0),
+                         0o600)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return tmp
 
 
 def _writer_gone(host: str, pid: int, start: int) -> bool:
@@ -412,7 +415,8 @@ def atomic_file(path: Path) -> Iterator[Path]:
     clean_stale(path)
     tmp: Path | None = None
     try:
-        tmp = create_temp(path)
+        with deferred_signals():  # made and known, or not made
+            tmp = create_temp(path)
         yield tmp
         fsync_file(tmp)
         os.chmod(tmp, new_file_mode(path))

@@ -222,7 +222,8 @@ def write_vtm(
                 os.fsync(f.fileno())
             pieces.append((piece, block.name))
         fsync_dir(staging)
-        tmp = create_temp(path)
+        with deferred_signals():
+            tmp = create_temp(path)
         with directory_lock(parent):
             folder_name = f"{stem}_{secrets.token_hex(4)}"
             while os.path.lexists(parent / folder_name):
