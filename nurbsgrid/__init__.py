@@ -61,6 +61,7 @@ __all__ = [
     "generate",
     "grid_shell",
     "mesh_cad",
+    "mesh_many",
     "parameterize",
     "quality",
     "read_cad",
@@ -78,7 +79,7 @@ if TYPE_CHECKING:
     from .grid import BackgroundGrid, SearchStats, Surface, SurfaceGrid
     from .io import read_plot3d, write
     from .conformal import ShellGrid
-    from .mesh import MeshResult, grid_shell, mesh_cad
+    from .mesh import MeshResult, grid_shell, mesh_cad, mesh_many
     from .options import GridOptions, Smoothing
     from .occ.read import read_cad
     from .occ.sample import describe_face, sample_face
@@ -105,6 +106,7 @@ _LAZY = {
     "sample_face": ("nurbsgrid.occ.sample", "sample_face"),
     "describe_face": ("nurbsgrid.occ.sample", "describe_face"),
     "mesh_cad": ("nurbsgrid.mesh", "mesh_cad"),
+    "mesh_many": ("nurbsgrid.mesh", "mesh_many"),
     "MeshResult": ("nurbsgrid.mesh", "MeshResult"),
     "grid_shell": ("nurbsgrid.mesh", "grid_shell"),
     "ShellGrid": ("nurbsgrid.conformal", "ShellGrid"),

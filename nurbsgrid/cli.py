@@ -95,6 +95,16 @@ def _count(text: str) -> int:
     return value
 
 
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of processes; got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1; got {text!r}")
+    return value
+
+
 def _sides(text: str) -> tuple[str, ...]:
     """``"jmin,imax"`` -> ("jmin", "imax")."""
     sides = tuple(s.strip() for s in text.split(",") if s.strip())
@@ -220,6 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     mesh.add_argument("-o", "--output", metavar="OUT", required=True, help="grid file to write")
     mesh.add_argument("--faces", type=_faces, metavar="LIST",
                       help="face indices to grid, e.g. 0,2-5 (default: all)")  # fmt: skip
+    mesh.add_argument("--jobs", "-j", type=_jobs, default=1, metavar="N",
+                      help="grid the faces on N worker processes (default: 1)")  # fmt: skip
     _grid_options(mesh)
     c = mesh.add_argument_group("conformal blocks")
     c.add_argument("--spacing", type=_length, metavar="H",
@@ -292,7 +304,7 @@ def _mesh(args: argparse.Namespace) -> int:
     options = _grid_value(args)
     with _progress("faces") as progress:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
-                             progress=progress, options=options, **conformal)  # fmt: skip
+                             progress=progress, options=options, jobs=args.jobs, **conformal)  # fmt: skip
     for index, reason in result.skipped:
         _warn(f"face {index} skipped: {reason}")
     if not result.grids:

@@ -9,6 +9,14 @@ and grids it (:func:`nurbsgrid.pipeline.make_grid`). Every mode — ``mesh_cad``
 line — goes through :func:`grid_face`, and a face that cannot be gridded is skipped
 the same way in all of them (:func:`attempt`): a reason naming the face, never an
 exception raised through, never a folded grid.
+
+Faces and files can be spread over a :class:`concurrent.futures.Executor`
+(``executor=``, or ``jobs=N`` worker processes): processes on one machine, or a Dask
+``Client.get_executor()`` for a cluster. Workers read the file themselves (once per
+process) or get the faces as cadquery shapes, which travel as OpenCASCADE's binary
+BRep; a conformal shell's edges and counts are made first, in the caller, and its
+blocks then in parallel. Results are the same, bitwise, as a serial run, in the same
+order, and a face that fails in a worker is a skip with its reason.
 """
 
 from __future__ import annotations
@@ -16,6 +24,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
 from typing import Any, TypeVar
 
@@ -29,7 +38,9 @@ from .grid import SurfaceGrid
 from .options import GridOptions
 from .pipeline import check_folds, check_size, make_grid
 
-__all__ = ["MeshResult", "mesh_cad", "grid_faces", "grid_shell", "grid_face", "attempt", "grid_options"]
+__all__ = [
+    "MeshResult", "mesh_cad", "mesh_many", "grid_faces", "grid_shell", "grid_face", "attempt", "grid_options",
+]
 
 #: progress(done, total), called after each face.
 Progress = Callable[[int, int], Any]
@@ -236,6 +247,176 @@ def _label(name: str, message: str) -> str:
     return message if message.startswith(f"{name}:") or message.startswith(f"{name} ") else f"{name}: {message}"
 
 
+# -- tasks, serial or on an executor ---------------------------------------------------------
+
+# Models read in this process, by file identity: a worker reads a file once, and
+# workers forked from the caller find the caller's model here already.
+_MODELS: dict[tuple[str, int, int], Any] = {}
+
+
+def _read_model(path: str) -> Any:
+    from .occ.read import read_cad
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return read_cad(path)  # which says what is wrong with the path
+    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
+    model = _MODELS.get(key)
+    if model is None:
+        model = read_cad(path)
+        if len(_MODELS) >= 8:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = model
+    return model
+
+
+class _LazySurface:
+    """A face's exact surface, made on first use (for grids made in other processes,
+    whose own surface object stayed there)."""
+
+    def __init__(self, face: Any) -> None:
+        self._face = face
+        self._surface = None
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if self.__dict__["_surface"] is None:
+            from .occ.surface import FaceSurface
+
+            self.__dict__["_surface"] = FaceSurface(self.__dict__["_face"])
+        return getattr(self.__dict__["_surface"], name)
+
+    def __repr__(self) -> str:
+        return "FaceSurface(made on first use)"
+
+
+@dataclass(frozen=True)
+class _Task:
+    """Faces for one call of :func:`_run_task`: from a file (``path``, read by the
+    worker) or given (``faces``: cadquery Faces, which pickle as binary BRep).
+
+    ``items``: (key, face index, name, layout index or -1, BlockSides or None).
+    """
+
+    path: str | None
+    faces: tuple[Any, ...] | None
+    items: tuple[tuple[int, int, str, int, BlockSides | None], ...]
+    shape: tuple[int, int] | None
+    background: tuple[int, int] | None
+    options: GridOptions
+
+
+def _run_task(
+    task: _Task, local: bool = False, plans: Mapping[int, Any] | None = None
+) -> list[tuple[int, FaceGrid | FaceError]]:
+    """Grid a task's faces; in another process (``local`` False) the grids leave their
+    surface behind (the caller gives them one made on first use). ``plans``: the
+    caller's (loop, layout) of shell blocks, by key; elsewhere they are rebuilt from
+    the face, the same."""
+    from .occ.shell import block_layouts, block_loop
+
+    faces = _read_model(task.path) if task.path is not None else task.faces
+    out = []
+    for key, k, name, layout, sides in task.items:
+        face = faces[k]
+
+        def work(key=key, face=face, name=name, layout=layout, sides=sides) -> FaceGrid:
+            if sides is None:
+                return grid_face(face, name, task.options, shape=task.shape, background=task.background)
+            if plans is not None and key in plans:
+                loop, chosen = plans[key]
+            else:
+                loop, _ = block_loop(face, name)
+                chosen = block_layouts(loop)[layout]
+            return grid_face(None, name, task.options, background=task.background, loop=loop,
+                             layout=chosen, sides=sides)  # fmt: skip
+
+        result = attempt(key, name, work)
+        if not local and isinstance(result, FaceGrid):
+            result = replace(result, grid=replace(result.grid, surface=None))
+        out.append((key, result))
+    return out
+
+
+def _run(
+    tasks: list[_Task],
+    faces: Sequence[Any],
+    executor: Executor | None,
+    jobs: int | None,
+    progress: Progress | None,
+    plans: Mapping[int, Any] | None = None,
+) -> dict[int, FaceGrid | FaceError]:
+    """Run tasks serially, on ``executor``, or on ``jobs`` forked worker processes;
+    ``faces[key]`` is the face of each item (for the surface of grids made elsewhere)."""
+    total = sum(len(t.items) for t in tasks)
+    done = 0
+    results: dict[int, FaceGrid | FaceError] = {}
+
+    def collect(out) -> None:
+        nonlocal done
+        results.update(out)
+        done += len(out)
+        if progress is not None:
+            progress(done, total)
+
+    owned = None
+    if executor is None and jobs is not None and jobs > 1 and len(tasks) > 1:
+        # the first task here: the kernels are compiled (or loaded) once, before the fork
+        collect(_run_task(tasks[0], local=True, plans=plans))
+        tasks = tasks[1:]
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        owned = executor = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork"))
+    try:
+        if executor is None:
+            for task in tasks:
+                collect(_run_task(task, local=True, plans=plans))
+        else:
+            from concurrent.futures import as_completed
+
+            futures = [executor.submit(_run_task, task) for task in tasks]
+            for future in as_completed(futures):
+                collect(future.result())
+    finally:
+        if owned is not None:
+            owned.shutdown(cancel_futures=True)
+    for key, result in results.items():
+        if isinstance(result, FaceGrid) and result.grid.surface is None and result.grid.native_uv is not None:
+            results[key] = replace(result, grid=replace(result.grid, surface=_LazySurface(faces[key])))
+    return results
+
+
+def _chunks(items: list, executor: Executor | None, jobs: int | None) -> list[list]:
+    """Items in chunks: a few per worker, so that the work stays balanced."""
+    if executor is None and (jobs is None or jobs <= 1):
+        return [items] if items else []
+    workers = jobs or getattr(executor, "_max_workers", None) or 2
+    size = max(1, math.ceil(len(items) / (4 * workers)))
+    return [items[k:k + size] for k in range(0, len(items), size)]
+
+
+def _check_parallel(executor: Any, jobs: Any) -> int | None:
+    if executor is not None and not isinstance(executor, Executor):
+        raise InputError(f"executor must be a concurrent.futures.Executor; got {type(executor).__name__}")
+    if jobs is None:
+        return None
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"jobs must be a whole number of at least 1; got {jobs!r}")
+    if executor is not None and jobs > 1:
+        raise InputError("give executor= or jobs=, not both")
+    return jobs
+
+
+def _transportable(faces: Sequence[Any]) -> tuple[Any, ...]:
+    """Faces as cadquery Faces, which pickle as OpenCASCADE's binary BRep (exact)."""
+    import cadquery as cq
+
+    return tuple(f if isinstance(f, cq.Face) else cq.Face(f) for f in faces)
+
+
 # -- faces by shape ---------------------------------------------------------------------
 
 
@@ -247,6 +428,10 @@ def grid_faces(
     *,
     background: tuple[int, int] = BACKGROUND,
     progress: Progress | None = None,
+    executor: Executor | None = None,
+    jobs: int | None = None,
+    path: str | os.PathLike | None = None,
+    indices: Sequence[int] | None = None,
 ) -> tuple[list[SurfaceGrid], list[FaceError], list[int]]:
     """Grid each face by shape; faces that cannot be gridded are skipped with the reason.
 
@@ -259,7 +444,14 @@ def grid_faces(
     options : GridOptions
     background : (ni, nj) int
     progress : callable, optional
-        ``progress(done, total)`` after each face.
+        ``progress(done, total)`` after each face (or chunk of faces).
+    executor : concurrent.futures.Executor, optional
+        Grid the faces there (processes, or a Dask client's executor).
+    jobs : int, optional
+        Without ``executor``: grid on this many forked worker processes.
+    path, indices : optional
+        The file the faces were read from and their indices in it: workers then read
+        the file themselves instead of receiving the faces.
 
     Returns
     -------
@@ -271,20 +463,30 @@ def grid_faces(
     """
     shape = _validate.grid_shape("shape", shape)
     background = _validate.grid_shape("background", background)
+    jobs = _check_parallel(executor, jobs)
     per_face = shape[0] * shape[1]
     check_size(per_face * len(faces), background[0] * background[1] * len(faces), options.max_points,
                what=f"{len(faces)} faces of {shape[0]}x{shape[1]}")  # fmt: skip
-    grids, skipped, indices = [], [], []
-    for n, (face, name) in enumerate(zip(faces, names, strict=True)):
-        out = attempt(n, name, lambda: grid_face(face, name, options, shape=shape, background=background))
+    if path is not None:
+        where = list(indices) if indices is not None else list(range(len(faces)))
+        source = dict(path=os.fspath(path), faces=None)
+    else:
+        where = list(range(len(faces)))
+        parallel = executor is not None or (jobs or 1) > 1
+        source = dict(path=None, faces=_transportable(faces) if parallel else tuple(faces))
+    items = [(n, where[n], name, -1, None) for n, name in enumerate(names)]
+    tasks = [_Task(items=tuple(c), shape=shape, background=background, options=options, **source)
+             for c in _chunks(items, executor, jobs)]  # fmt: skip
+    results = _run(tasks, faces, executor, jobs, progress)
+    grids, skipped, kept = [], [], []
+    for n in range(len(faces)):
+        out = results[n]
         if isinstance(out, FaceError):
             skipped.append(out)
         else:
             grids.append(out.grid)
-            indices.append(n)
-        if progress is not None:
-            progress(n + 1, len(faces))
-    return grids, skipped, indices
+            kept.append(n)
+    return grids, skipped, kept
 
 
 # -- conformal shells -------------------------------------------------------------------
@@ -300,6 +502,10 @@ def grid_shell(
     skip: bool = False,
     options: GridOptions | None = None,
     progress: Progress | None = None,
+    executor: Executor | None = None,
+    jobs: int | None = None,
+    path: str | os.PathLike | None = None,
+    indices: Sequence[int] | None = None,
     **generate_options: Any,
 ) -> ShellGrid:
     """Grid faces conformally: one block per face, identical points on shared edges.
@@ -335,7 +541,15 @@ def grid_shell(
         instead of raising; the other blocks stay conformal with each other.
     options : GridOptions, optional
     progress : callable, optional
-        ``progress(done, total)`` after each block.
+        ``progress(done, total)`` after each block (or chunk of blocks).
+    executor : concurrent.futures.Executor, optional
+        Grid the blocks there once the edges and counts are made (processes, or a
+        Dask client's executor); the result is the same, bitwise.
+    jobs : int, optional
+        Without ``executor``: grid the blocks on this many forked worker processes.
+    path, indices : optional
+        The file the faces were read from and their indices in it: workers then read
+        the file themselves instead of receiving the faces.
     **generate_options
         Options of :func:`nurbsgrid.generate` (``space``, ``interpolation``,
         ``exact``, ...); ``distribution`` is set here.
@@ -361,8 +575,10 @@ def grid_shell(
         raise InputError("grid_shell sets the distributions itself; do not pass distribution=")
     if background is not None:
         background = _validate.grid_shape("background", background)
+    jobs = _check_parallel(executor, jobs)
     faces = faces_of(faces)
     names = list(names) if names is not None else [f"face{k}" for k in range(len(faces))]
+    source_index = list(indices) if path is not None and indices is not None else list(range(len(faces)))
     topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
     skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
     plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
@@ -372,28 +588,38 @@ def grid_shell(
     points, arcs = edge_points(topo, plan.counts, welded, cluster)
 
     dropped = {b for b, _ in plan.dropped}
+    todo = [b for b in range(len(topo.blocks)) if b not in dropped]
+    items, plans = [], {}
+    for b in todo:
+        block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
+        sides = attempt(n, block.name, lambda: _block_sides(block.layouts[k], plan.counts, points, arcs,
+                                                            block.name, spacing))  # fmt: skip
+        if isinstance(sides, FaceError):
+            skipped.append(sides)
+            continue
+        items.append((n, source_index[n], block.name, k, sides))
+        plans[n] = (topo.loops[b], topo.layouts[b][k])
+    if path is not None:
+        source = dict(path=os.fspath(path), faces=None)
+    else:
+        parallel = executor is not None or (jobs or 1) > 1
+        source = dict(path=None, faces=_transportable(faces) if parallel else tuple(faces))
+    tasks = [_Task(items=tuple(c), shape=None, background=background, options=opts, **source)
+             for c in _chunks(items, executor, jobs)]  # fmt: skip
+    results = _run(tasks, faces, executor, jobs, progress, plans)
+
     grids, all_sides, indices = [], [], []
     shift = 0.0
     edge_faces: list[list[int]] = [[] for _ in topo.edges]
-    todo = [b for b in range(len(topo.blocks)) if b not in dropped]
-    for done, b in enumerate(todo):
-        block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
-        layout = block.layouts[k]
-
-        def work(b=b, k=k, block=block, layout=layout) -> FaceGrid:
-            sides = _block_sides(layout, plan.counts, points, arcs, block.name, spacing)
-            return grid_face(None, block.name, opts, background=background, loop=topo.loops[b],
-                             layout=topo.layouts[b][k], sides=sides)  # fmt: skip
-
-        out = attempt(n, block.name, work)
-        if progress is not None:
-            progress(done + 1, len(todo))
+    for b in todo:
+        n = topo.faces[b]
+        if n not in results:
+            continue  # its sides could not be made: skipped above
+        out = results[n]
         if isinstance(out, FaceError):
-            if not skip:
-                raise out
             skipped.append(out)
             continue
-        for side in layout.sides:
+        for side in topo.blocks[b].layouts[plan.choice[b]].sides:
             # once per loop edge: a seam's face twice, a cap's split edge four times
             previous = None
             for r in side:
@@ -447,6 +673,8 @@ def mesh_cad(
     cluster: Mapping[int, float] | None = None,
     options: GridOptions | None = None,
     progress: Progress | None = None,
+    executor: Executor | None = None,
+    jobs: int | None = None,
     **generate_options: Any,
 ) -> MeshResult:
     """Grid the faces of a STEP, IGES or BREP file.
@@ -473,7 +701,14 @@ def mesh_cad(
     options : GridOptions, optional
         The grid options as one value; keyword options override its fields.
     progress : callable, optional
-        ``progress(done, total)``, called after each face.
+        ``progress(done, total)``, called as faces are done.
+    executor : concurrent.futures.Executor, optional
+        Spread the faces over it (e.g. a ``ProcessPoolExecutor``, or a Dask
+        ``Client.get_executor()``); its workers read the file themselves. The result
+        is the same, bitwise, as a serial run.
+    jobs : int, optional
+        Without ``executor``: spread the faces over this many worker processes,
+        forked from this one (which reads the file once).
     **generate_options
         Keyword options of :func:`nurbsgrid.generate` (``space``, ``edge_measure``,
         ``distribution``, ``interpolation``, ``derivatives``, ``derivative_scale``,
@@ -496,11 +731,10 @@ def mesh_cad(
     A face that cannot be gridded (holes, too few sides, a parameter space that
     folds, a grid point off the surface, a grid that folds, an OpenCASCADE failure
     on that face) does not stop the others: it is listed in ``skipped`` with the
-    reason, in both modes.
+    reason, in both modes and in worker processes alike.
     """
-    from .occ.read import read_cad
-
     opts = grid_options(options, generate_options)
+    jobs = _check_parallel(executor, jobs)
     if spacing is not None:
         if not isinstance(spacing, (int, float)) or isinstance(spacing, bool) or not spacing > 0:
             raise InputError(f"spacing must be a positive length; got {spacing!r}")
@@ -508,12 +742,13 @@ def mesh_cad(
             raise InputError("spacing= sets the distributions; do not pass distribution= with it")
         if background is not None:
             background = _validate.grid_shape("background", background)
-        model = read_cad(path)
+        model = _read_model(os.fspath(path))
         selected = _select(faces, len(model), path)
         shell = grid_shell(
             [model[k] for k in selected], [model.names[k] for k in selected],
             spacing=float(spacing), cluster=cluster, background=background, skip=True,
-            options=opts, progress=progress,
+            options=opts, progress=progress, executor=executor, jobs=jobs,
+            path=path, indices=selected,
         )  # fmt: skip
         return MeshResult(
             grids=shell.grids,
@@ -528,11 +763,12 @@ def mesh_cad(
     background = _validate.grid_shape("background", background or BACKGROUND)
     check_size(shape[0] * shape[1], background[0] * background[1], opts.max_points,
                what=f"a {shape[0]}x{shape[1]} grid on a {background[0]}x{background[1]} background")  # fmt: skip
-    model = read_cad(path)
+    model = _read_model(os.fspath(path))
     selected = _select(faces, len(model), path)
     grids, skipped, indices = grid_faces(
         [model[k] for k in selected], [model.names[k] for k in selected], shape, opts,
-        background=background, progress=progress,
+        background=background, progress=progress, executor=executor, jobs=jobs,
+        path=path, indices=selected,
     )  # fmt: skip
     return MeshResult(
         grids=grids,
@@ -540,6 +776,76 @@ def mesh_cad(
         unit=model.unit,
         indices=[selected[n] for n in indices],
     )
+
+
+def mesh_many(
+    paths: Sequence[str | os.PathLike],
+    shape: tuple[int, int] = (41, 41),
+    *,
+    background: tuple[int, int] | None = None,
+    options: GridOptions | None = None,
+    progress: Progress | None = None,
+    executor: Executor | None = None,
+    jobs: int | None = None,
+    **generate_options: Any,
+) -> list[MeshResult]:
+    """Grid every face of several CAD files as one job, spread over one executor.
+
+    The faces of all files form one list of tasks (so that two workers stay busy
+    across files of very different sizes) and one progress count.
+
+    Parameters
+    ----------
+    paths : sequence of str or path-like
+    shape, background, options, progress, executor, jobs, **generate_options
+        As for :func:`mesh_cad` (``progress`` counts the faces of all files).
+
+    Returns
+    -------
+    list of MeshResult
+        One per file, in the order of ``paths``; each the same as
+        ``mesh_cad(path, shape, ...)`` gives.
+
+    Raises
+    ------
+    CADError
+        A file cannot be read (checked before any face is gridded).
+    """
+    opts = grid_options(options, generate_options)
+    jobs = _check_parallel(executor, jobs)
+    shape = _validate.grid_shape("shape", shape)
+    background = _validate.grid_shape("background", background or BACKGROUND)
+    models = [_read_model(os.fspath(p)) for p in paths]
+    total = sum(len(m) for m in models)
+    check_size(shape[0] * shape[1] * total, background[0] * background[1] * total, opts.max_points,
+               what=f"{total} faces of {shape[0]}x{shape[1]}")  # fmt: skip
+    items, faces, offsets = [], [], []
+    for p, model in zip(paths, models):
+        offsets.append(len(faces))
+        for k in range(len(model)):
+            items.append((os.fspath(p), (len(faces), k, model.names[k], -1, None)))
+            faces.append(model[k])
+    tasks = []
+    for chunk in _chunks(items, executor, jobs):
+        # one file per task: a worker reads it once
+        by_file: dict[str, list] = {}
+        for p, item in chunk:
+            by_file.setdefault(p, []).append(item)
+        for p, its in by_file.items():
+            tasks.append(_Task(p, None, tuple(its), shape, background, opts))
+    results = _run(tasks, faces, executor, jobs, progress)
+    out = []
+    for model, start in zip(models, offsets):
+        grids, skipped, indices = [], [], []
+        for k in range(len(model)):
+            r = results[start + k]
+            if isinstance(r, FaceError):
+                skipped.append((k, str(r)))
+            else:
+                grids.append(r.grid)
+                indices.append(k)
+        out.append(MeshResult(grids=grids, skipped=skipped, unit=model.unit, indices=indices))
+    return out
 
 
 def _select(faces: int | Iterable[int] | None, count: int, path: Any) -> list[int]:

@@ -43,7 +43,7 @@ from .sample import sample_layout
 from .surface import as_topods_face
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
-__all__ = ["ShellTopology", "shell_topology", "edge_points", "grid_sides"]
+__all__ = ["ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "grid_sides", "faces_of"]
 
 # Dense parameters per edge for its 3-D arc-length table.
 _TABLE = 1025
@@ -149,19 +149,16 @@ def shell_topology(
     split: dict[int, int] = {}
     for n, (f, name) in enumerate(zip(topo, names, strict=True)):
         try:
-            loop = face_loop(f, name=name)
+            loop, cap = block_loop(f, name)
         except GridError as exc:
             if not skip:
                 raise
             skipped.append((n, str(exc)))
             continue
-        usable = [k for k, e in enumerate(loop.edges) if not e.degenerate]
         mine: set[int] = set()
-        if len(usable) == 1 and not loop.edges[usable[0]].seam and loop.edges[usable[0]].edge is not None:
-            k = usable[0]
-            g = emap.FindIndex(loop.edges[k].edge) - 1
+        if cap is not None:
+            g = emap.FindIndex(cap) - 1
             split[g] = 4
-            loop = split_loop(loop, {k: 4})
             mine = {g}
         kept.append(n)
         loops.append(loop)
@@ -172,7 +169,7 @@ def shell_topology(
     blocks, faces_kept, loops_kept, layouts = [], [], [], []
     for n, loop, mine in zip(kept, loops, own):
         try:
-            grid_layouts = [grid_layout(loop), *alternative_layouts(loop)]
+            grid_layouts = block_layouts(loop)
             runs = _face_runs(loop, emap, edges, mine)
             records = tuple(_layout_record(loop, gl, runs, edges, spacing) for gl in grid_layouts)
         except GridError as exc:
@@ -185,6 +182,26 @@ def shell_topology(
         loops_kept.append(loop)
         layouts.append(grid_layouts)
     return ShellTopology(edges, blocks, faces_kept, loops_kept, layouts, vertices, sorted(skipped), curves)
+
+
+def block_loop(face: Any, name: str) -> tuple[FaceLoop, Any]:
+    """A face's loop as a shell block sees it, and the cap edge split in four (or None).
+
+    A cap bounded by one closed edge (a cylinder's end, a wing tip) has that edge
+    split into four pieces of equal arc length, its four sides. The same face gives
+    the same loop wherever this runs (a worker process rebuilds a block with it).
+    """
+    loop = face_loop(face, name=name)
+    usable = [k for k, e in enumerate(loop.edges) if not e.degenerate]
+    if len(usable) == 1 and not loop.edges[usable[0]].seam and loop.edges[usable[0]].edge is not None:
+        k = usable[0]
+        return split_loop(loop, {k: 4}), loop.edges[k].edge
+    return loop, None
+
+
+def block_layouts(loop: FaceLoop) -> list[GridLayout]:
+    """The layouts a block's loop can take: the best first, then near-best others."""
+    return [grid_layout(loop), *alternative_layouts(loop)]
 
 
 def _replace(e: Edge, **changes: Any) -> Edge:
