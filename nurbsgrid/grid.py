@@ -100,13 +100,13 @@ def _check_spread(points: np.ndarray, name: str) -> None:
     is refused, as are coordinates whose squares overflow.
     """
     flat = points.reshape(-1, 3)
-    big = float(np.max(np.abs(flat)))
+    big = float(max(-points.min(), points.max()))
     if big > MAX_COORDINATE:
         raise _validate.InputError(
             f"background {name!r} has a coordinate of magnitude {big:.3g}, above "
             f"{MAX_COORDINATE:.0e}: its squares overflow float64 (scale the model)"
         )
-    spread = float(np.max(np.ptp(flat, axis=0)))
+    spread = max(float(np.ptp(points[..., k])) for k in range(3))  # (n, 3).min(axis=0) is slow
     if spread <= 8.0 * np.finfo(np.float64).eps * big or spread == 0.0:
         raise _validate.InputError(
             f"background {name!r}: all {flat.shape[0]} points coincide at "
@@ -117,16 +117,28 @@ def _check_spread(points: np.ndarray, name: str) -> None:
             f"background {name!r} spans only {spread:.3g}, below {1.0 / MAX_COORDINATE:.0e}: "
             f"its squares underflow float64 (scale the model)"
         )
-    p = (points - flat[0]) / spread  # exact enough for a yes/no on the area
-    d1 = p[1:, 1:] - p[:-1, :-1]
-    d2 = p[:-1, 1:] - p[1:, :-1]
-    area = float(np.sum(np.linalg.norm(np.cross(d1, d2), axis=-1)))
-    sizes = float(np.sum(np.linalg.norm(d1, axis=-1) * np.linalg.norm(d2, axis=-1)))
-    if area <= FLAT_SINE * sizes:
+    # a grid with area shows it on a coarse subgrid already; only a flat-looking one is
+    # looked at whole (its area may be between the subgrid's lines)
+    ni, nj = points.shape[:2]
+    coarse = points[:: max(1, (ni - 1) // 32), :: max(1, (nj - 1) // 32)]
+    if not (_has_area(coarse, flat[0], spread) or _has_area(points, flat[0], spread)):
         raise _validate.InputError(
             f"background {name!r} has no area: its {flat.shape[0]} points lie on a line "
             f"(or a curve), spanning {spread:.6g}"
         )
+
+
+def _has_area(points: np.ndarray, origin: np.ndarray, spread: float) -> bool:
+    """Whether the cells' diagonals make angles with sines above FLAT_SINE on average."""
+    p = np.moveaxis((points - origin) / spread, -1, 0)  # (3, ni, nj), near 1 in size
+    d1 = p[:, 1:, 1:] - p[:, :-1, :-1]
+    d2 = p[:, :-1, 1:] - p[:, 1:, :-1]
+    cross = (d1[1] * d2[2] - d1[2] * d2[1]) ** 2
+    cross += (d1[2] * d2[0] - d1[0] * d2[2]) ** 2
+    cross += (d1[0] * d2[1] - d1[1] * d2[0]) ** 2
+    area = float(np.sqrt(cross).sum())
+    sizes = float(np.sqrt(np.einsum("k...,k...->...", d1, d1) * np.einsum("k...,k...->...", d2, d2)).sum())
+    return area > FLAT_SINE * sizes
 
 
 @dataclass(frozen=True)

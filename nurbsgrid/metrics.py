@@ -134,7 +134,12 @@ def _edges(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     di = np.diff(p, axis=0)  # (nl-1, nm, 3): edges along i
     dj = np.diff(p, axis=1)  # (nl, nm-1, 3): edges along j
     scale = max(float(np.ptp(p.reshape(-1, 3), axis=0).max()), np.finfo(float).tiny)
-    return di, dj, np.linalg.norm(di, axis=-1), np.linalg.norm(dj, axis=-1), 1e-12 * scale
+    return di, dj, _norm(di), _norm(dj), 1e-12 * scale
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    """Lengths along the last axis (``np.linalg.norm(v, axis=-1)``, twice as fast)."""
+    return np.sqrt(np.einsum("...k,...k->...", v, v))
 
 
 # A cell whose diagonals make an angle whose sine is below this has no area: it is
@@ -144,17 +149,24 @@ FLAT_SINE = 1e-8
 
 
 def _fold_mask(p: np.ndarray, li: np.ndarray, lj: np.ndarray, tiny: float) -> np.ndarray:
-    d1 = p[1:, 1:] - p[:-1, :-1]
-    d2 = p[:-1, 1:] - p[1:, :-1]
-    normal = np.cross(d1, d2)
-    size = np.linalg.norm(normal, axis=-1)
-    solid = size > FLAT_SINE * np.linalg.norm(d1, axis=-1) * np.linalg.norm(d2, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(solid[..., None], normal / np.where(solid, size, 1.0)[..., None], 0.0)
+    # coordinates first, (3, nl, nm): every array below is contiguous
+    c = np.ascontiguousarray(np.moveaxis(p, -1, 0))
+    d1 = c[:, 1:, 1:] - c[:, :-1, :-1]
+    d2 = c[:, :-1, 1:] - c[:, 1:, :-1]
+    normal = np.stack([
+        d1[1] * d2[2] - d1[2] * d2[1],
+        d1[2] * d2[0] - d1[0] * d2[2],
+        d1[0] * d2[1] - d1[1] * d2[0],
+    ])  # fmt: skip
+    size = np.sqrt(np.einsum("k...,k...->...", normal, normal))
+    reach = np.einsum("k...,k...->...", d1, d1) * np.einsum("k...,k...->...", d2, d2)
+    solid = size > FLAT_SINE * np.sqrt(reach)
+    unit = normal / np.where(solid, size, 1.0)
+    unit[:, ~solid] = 0.0
     # along j: cells (l, m-1) and (l, m) share the i-edge at j = m
     mask = _reversed_across(unit, solid, li[:, 1:-1] > tiny)
     # along i: cells (l-1, m) and (l, m) share the j-edge at i = l
-    mask |= _reversed_across(unit.transpose(1, 0, 2), solid.T, (lj[1:-1, :] > tiny).T).T
+    mask |= _reversed_across(unit.transpose(0, 2, 1), solid.T, (lj[1:-1, :] > tiny).T).T
     return mask
 
 
@@ -162,10 +174,18 @@ def _reversed_across(unit: np.ndarray, solid: np.ndarray, open_side: np.ndarray)
     """Cells whose normal is reversed from that of the previous solid cell along axis 1,
     where every side crossed between the two has a length (both cells are marked).
 
-    unit : (a, b, 3) unit normals; solid : (a, b) cells with an area;
+    unit : (3, a, b) unit normals; solid : (a, b) cells with an area;
     open_side : (a, b - 1) whether the side between cells k and k + 1 has a length.
     """
     a, b = solid.shape
+    if b < 2:
+        return np.zeros((a, b), bool)
+    if solid.all() and open_side.all():  # the common case: each cell against the next
+        rev = np.einsum("k...,k...->...", unit[:, :, 1:], unit[:, :, :-1]) < FOLD_COSINE
+        mask = np.zeros((a, b), bool)
+        mask[:, 1:] |= rev
+        mask[:, :-1] |= rev
+        return mask
     k = np.broadcast_to(np.arange(b), (a, b))
     last = np.maximum.accumulate(np.where(solid, k, -1), axis=1)
     prev = np.full((a, b), -1)
@@ -174,8 +194,8 @@ def _reversed_across(unit: np.ndarray, solid: np.ndarray, open_side: np.ndarray)
     closed[:, 1:] = np.cumsum(~open_side, axis=1)
     before = np.maximum(prev, 0)
     pair = solid & (prev >= 0) & (closed == np.take_along_axis(closed, before, axis=1))
-    other = np.take_along_axis(unit, before[..., None], axis=1)
-    rev = pair & (np.einsum("...k,...k->...", unit, other) < FOLD_COSINE)
+    other = np.take_along_axis(unit, np.broadcast_to(before, unit.shape), axis=2)
+    rev = pair & (np.einsum("k...,k...->...", unit, other) < FOLD_COSINE)
     mask = rev.copy()
     rows, cols = np.nonzero(rev)
     mask[rows, prev[rows, cols]] = True
