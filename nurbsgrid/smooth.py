@@ -83,6 +83,7 @@ _COARSEN_ABOVE = 40  # grids with more lines than this both ways are first solve
 _DECAY = 0.5  # decay of boundary-control sources per grid line into the interior
 _SOURCE_LIMIT = 1.8  # |Phi|, |Psi| below 2 keep the stencil's weights positive
 _FINE_OMEGA = 0.8  # SOR factor of the finer grids, as a fraction of the Laplacian's optimal one above 1
+_COARSE_SWEEPS = 300  # the most sweeps of a coarser grid
 _REFRESH_MOVE = 0.25  # evaluate the surface again once points may have moved this many cells
 
 
@@ -230,13 +231,20 @@ def smooth(w0: np.ndarray, surface_map: SurfaceMap, smoothing: Smoothing | None 
         algebraic = w0[np.ix_(il, im)]
         if w is not None and folded_cells_uv(start, orient) > folded_cells_uv(algebraic, orient):
             start = algebraic.copy()
+        # a coarser grid only gives the next one its start: its own discretization error
+        # (4x per halving) is far above the tolerance, so it stops sooner
+        coarseness = len(chain) - 1 - depth
+        bound = opts.max_iterations if finest else min(opts.max_iterations, _COARSE_SWEEPS)
+        budget = (opts.tolerance * 4.0**coarseness, bound)
         try:
-            out = _solve_level(start, evaluate, opts, orient, extent, (il, im), x0_level, stretch, controls)
+            out = _solve_level(start, evaluate, opts, orient, extent, (il, im), x0_level, stretch, controls, budget)
         except GridError:
             if w is None:
                 raise
             # the interpolated start left the surface: start again from the algebraic grid
-            out = _solve_level(algebraic.copy(), evaluate, opts, orient, extent, (il, im), x0_level, stretch, controls)
+            out = _solve_level(
+                algebraic.copy(), evaluate, opts, orient, extent, (il, im), x0_level, stretch, controls, budget
+            )
         w, history, status, omega, good, controls = out
         levels.append((len(il), len(im), len(history)))
         prev_idx = (il, im)
@@ -275,7 +283,7 @@ def smooth(w0: np.ndarray, surface_map: SurfaceMap, smoothing: Smoothing | None 
     )
 
 
-def _solve_level(w, evaluate, opts, orient, extent, index, x0, stretch, coarse_controls):
+def _solve_level(w, evaluate, opts, orient, extent, index, x0, stretch, coarse_controls, budget):
     """Smooth one grid of the sequence; returns (w, history, status, omega, last unfolded)."""
     nl, nm = w.shape[:2]
     w = np.ascontiguousarray(w)
@@ -297,9 +305,10 @@ def _solve_level(w, evaluate, opts, orient, extent, index, x0, stretch, coarse_c
     cell = 1.0 / (max(nl, nm) - 1)
     recheck = False
     status = "max_iterations"
-    window = max(200, opts.max_iterations // 4)
+    tolerance, bound = budget
+    window = max(200, bound // 4)
     it = 0
-    while it < opts.max_iterations:
+    while it < bound:
         if recheck or moved > _REFRESH_MOVE:
             try:
                 x_new, T, M = _frame(w, evaluate)
@@ -328,7 +337,7 @@ def _solve_level(w, evaluate, opts, orient, extent, index, x0, stretch, coarse_c
         if not math.isfinite(change):
             status = "diverged"
             break
-        if change < opts.tolerance:
+        if change < tolerance:
             if since == 1:
                 status = "converged"
                 break
