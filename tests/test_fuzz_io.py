@@ -364,7 +364,7 @@ def run_kills(directory: Path, cases: list[dict]) -> list[dict]:
     directory.mkdir(parents=True, exist_ok=True)
     spec = json.dumps({"dir": str(directory), "cases": cases})
     done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--kill-driver", spec],
-                          capture_output=True, text=True, timeout=600, cwd=HERE)
+                          capture_output=True, text=True, timeout=600, cwd=HERE, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     return json.loads(done.stdout)
 
@@ -403,8 +403,8 @@ def table(directory: Path, full: bool) -> str:
     sweep_counts = plot3d_sweep(directory / "plot3d", full)
     odd = sweep_counts.pop("odd")
     rows = ["read_plot3d: truncations and header byte mutations",
-            f"{'variant':34s} {'cases':>6s} {'clean error':>12s} {'identical':>10s} "
-            f"{'different':>10s} {'other':>6s}"]
+            (f"{'variant':34s} {'cases':>6s} {'clean error':>12s} {'identical':>10s} "
+             f"{'different':>10s} {'other':>6s}")]
     total: collections.Counter = collections.Counter()
     for name, c in sweep_counts.items():
         total += c
@@ -417,9 +417,9 @@ def table(directory: Path, full: bool) -> str:
     results = run_kills(directory / "kills", kill_cases(full))
     counts = collections.Counter(kill_outcome(r) for r in results)
     rows += ["", "writers killed at random moments (SIGKILL, SIGTERM, SIGHUP)",
-             f"cases {len(results)}: old file kept {counts['old kept']}, new file whole "
-             f"{counts['new whole']}, partial {counts['partial file']}, stale "
-             f"{counts['stale file']}, writer ended wrongly {counts['writer ended wrongly']}"]
+             (f"cases {len(results)}: old file kept {counts['old kept']}, new file whole "
+              f"{counts['new whole']}, partial {counts['partial file']}, stale "
+              f"{counts['stale file']}, writer ended wrongly {counts['writer ended wrongly']}")]
     by_format = collections.defaultdict(collections.Counter)
     for r in results:
         by_format[r["ext"]][kill_outcome(r)] += 1

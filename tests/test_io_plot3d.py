@@ -621,7 +621,7 @@ def test_fifo_is_refused_without_blocking(tmp_path):
         "except ng.FormatError as exc:\n    print(exc)\n"
     )
     done = subprocess.run([sys.executable, "-c", code, str(fifo)], capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=120, check=False)
     assert "a FIFO (named pipe), not a regular file" in done.stdout, done.stderr
     assert str(fifo) in done.stdout
 

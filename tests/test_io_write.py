@@ -312,7 +312,7 @@ def test_file_size_limit_is_a_format_error_and_keeps_every_old_file(tmp_path):
     script = _FSIZE_SCRIPT.format(tests=str(Path(__file__).parent), directory=str(tmp_path),
                                   exts=sorted(EXTENSIONS))
     done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=300, check=False,
         preexec_fn=lambda: signal.signal(signal.SIGXFSZ, signal.SIG_IGN),
     )
     assert done.returncode == 0, done.stderr[-2000:]
@@ -343,7 +343,8 @@ def test_failing_fsync_is_a_format_error_and_keeps_the_old_file(tmp_path, blocks
         raise OSError(5, "Input/output error")
 
     monkeypatch.setattr(_base.os, "fsync", failing)
-    with pytest.raises(ng.FormatError, match=r"cannot write .*grid\.dat.*Input/output error \(EIO\)"):
+    expect = r"cannot write .*grid\.dat.*Input/output error \(EIO\)"
+    with pytest.raises(ng.FormatError, match=expect):
         ng.write(path, curved_grid(9, 9))
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["grid.dat"]

@@ -461,7 +461,8 @@ def deferred_signals() -> Iterator[None]:
     """Hold SIGINT, SIGTERM and SIGHUP back for a few steps that must not be split
     (renames that commit a write and the clean-up after them); they are delivered
     when the block ends. Only in the main thread, where Python handles signals."""
-    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+    main = threading.current_thread() is threading.main_thread()
+    if not hasattr(signal, "pthread_sigmask") or not main:
         yield
         return
     old = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED)

@@ -728,7 +728,7 @@ def _parse_ascii(path: Path, f: BinaryIO, count: int) -> np.ndarray:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             try:
-                values = np.fromstring(data, dtype=np.float64, sep=" ")  # type: ignore[call-overload]
+                values = np.fromstring(data, dtype=np.float64, sep=" ")
             except (ValueError, DeprecationWarning):
                 word = next((w for w in data.split() if not _is_number(w)), b"?")
                 raise _fail(path, f"{word[:40].decode('ascii')!r} is not a number") from None
@@ -747,7 +747,7 @@ def _is_number(word: bytes) -> bool:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            return np.fromstring(word, dtype=np.float64, sep=" ").size == 1  # type: ignore[call-overload]
+            return np.fromstring(word, dtype=np.float64, sep=" ").size == 1
     except (ValueError, DeprecationWarning):
         return False
 

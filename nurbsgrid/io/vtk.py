@@ -258,8 +258,10 @@ def write_vtm(
 def _multiblock(folder_name: str, pieces: list[tuple[str, str]]) -> str:
     lines = [
         '<?xml version="1.0"?>\n',
-        '<VTKFile type="vtkMultiBlockDataSet" version="1.0" byte_order="LittleEndian" '
-        'header_type="UInt64">\n',
+        (
+            '<VTKFile type="vtkMultiBlockDataSet" version="1.0" byte_order="LittleEndian" '
+            'header_type="UInt64">\n'
+        ),
         "<vtkMultiBlockDataSet>\n",
     ]
     for k, (piece, name) in enumerate(pieces):
