@@ -118,7 +118,9 @@ class Smoothing:
         First-cell spacing, in model units, at the ``orthogonal`` sides; None keeps
         the spacing of the algebraic grid there.
     tolerance : float
-        Stop when the largest change of (U, V) in an iteration falls below this.
+        Stop when the largest change of (U, V) in an iteration (relative to the extent
+        of the parameter space, which is 1 in :func:`nurbsgrid.generate`) falls below
+        this, on the surface itself.
     max_iterations : int
         The most iterations; reaching it without convergence is reported in the
         result's residual history (and warned about).
