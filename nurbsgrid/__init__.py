@@ -58,6 +58,7 @@ __all__ = [
     "Tanh",
     "Uniform",
     "describe_face",
+    "fold_mask",
     "generate",
     "grid_shell",
     "mesh_cad",
@@ -84,7 +85,7 @@ if TYPE_CHECKING:
     from .occ.read import read_cad
     from .occ.sample import describe_face, sample_face
     from .parameter_space import parameterize
-    from .metrics import Quality, quality
+    from .metrics import Quality, fold_mask, quality
 
 _LAZY = {
     "BackgroundGrid": ("nurbsgrid.grid", "BackgroundGrid"),
@@ -100,6 +101,7 @@ _LAZY = {
     "parameterize": ("nurbsgrid.parameter_space", "parameterize"),
     "Quality": ("nurbsgrid.metrics", "Quality"),
     "quality": ("nurbsgrid.metrics", "quality"),
+    "fold_mask": ("nurbsgrid.metrics", "fold_mask"),
     "read_plot3d": ("nurbsgrid.io", "read_plot3d"),
     "write": ("nurbsgrid.io", "write"),
     "read_cad": ("nurbsgrid.occ.read", "read_cad"),

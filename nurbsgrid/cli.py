@@ -378,7 +378,8 @@ def _plot(args: argparse.Namespace) -> int:
     from nurbsgrid.pipeline import make_grid
 
     grid = make_grid(bg, args.shape, options)
-    figure_face(bg, args.space, grid, out, title=f"{Path(args.input).name}, face {args.face} ({name})")
+    figure_face(bg, args.space, grid, out, title=f"{Path(args.input).name}, face {args.face} ({name})",
+                unit=faces.unit)  # fmt: skip
     print(f"{out}: face {args.face} ({name}), background {bg.shape[0]}x{bg.shape[1]}, "
           f"grid {grid.shape[0]}x{grid.shape[1]} in the {args.space} space")  # fmt: skip
     return EXIT_OK
