@@ -476,20 +476,31 @@ def _control_update(x, axis, b, f, normal, d, src, relax):
 
 
 @numba.njit(cache=True, inline="always")
-def _ring(w, l, m, u, v, orient):
-    """Bit k set if (u, v) and neighbours k, k + 1 of (l, m) (counter-clockwise from
-    (l + 1, m)) make a triangle of the grid's orientation."""
+def _ring_limit(w, l, m, u, v, du, dv, orient):
+    """The fraction of the step (du, dv) from (u, v) to take so that no triangle of the
+    point and two consecutive of its eight neighbours (counter-clockwise from
+    (l + 1, m)) that turns the grid's way turns the other way: 1, or half the way to
+    the first that would.
+
+    The triangle (p, a, b) after the step s d has orientation
+    cross(a - p, b - p) - s cross(d, b - a).
+    """
     ring_l = (1, 1, 0, -1, -1, -1, 0, 1, 1)
     ring_m = (0, 1, 1, 1, 0, -1, -1, -1, 0)
-    bits = 0
+    limit = 1.0
+    au = w[l + 1, m, 0] - u
+    av = w[l + 1, m, 1] - v
     for k in range(8):
-        au = w[l + ring_l[k], m + ring_m[k], 0] - u
-        av = w[l + ring_l[k], m + ring_m[k], 1] - v
         bu = w[l + ring_l[k + 1], m + ring_m[k + 1], 0] - u
         bv = w[l + ring_l[k + 1], m + ring_m[k + 1], 1] - v
-        if orient * (au * bv - av * bu) > 0.0:
-            bits |= 1 << k
-    return bits
+        before = orient * (au * bv - av * bu)
+        if before > 0.0:
+            c = orient * (du * (bv - av) - dv * (bu - au))
+            if c >= before:
+                limit = min(limit, 0.5 * before / c)
+        au = bu
+        av = bv
+    return limit
 
 
 @numba.njit(cache=True)
@@ -543,15 +554,9 @@ def _sweep(w, x, T, M, Phi, Psi, omega, orient):
             # no triangle of the point and two consecutive of its eight neighbours that
             # turns the right way may turn the wrong way after the step: cells do not
             # fold and no point crosses the (fixed) boundary, while folded cells unfold
-            before = _ring(w, l, m, u0, v0, orient)
-            tries = 0
-            while tries < 5 and (_ring(w, l, m, u0 + du, v0 + dv, orient) & before) != before:
-                du *= 0.5
-                dv *= 0.5
-                tries += 1
-            if tries == 5:
-                du = 0.0
-                dv = 0.0
+            f = _ring_limit(w, l, m, u0, v0, du, dv, orient)
+            du *= f
+            dv *= f
             w[l, m, 0] = u0 + du
             w[l, m, 1] = v0 + dv
             for c in range(3):
