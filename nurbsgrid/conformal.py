@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -610,6 +611,9 @@ class ShellGrid:
         The face (position in the input) of each block.
     skipped : list of (int, str)
         Faces left out with the reason (only with ``skip=True``).
+    sewing : SewReport or None
+        What sewing the faces joined and left free (see
+        :func:`nurbsgrid.occ.sew.sew_faces`); None when they were not sewn.
     """
 
     grids: list
@@ -619,6 +623,13 @@ class ShellGrid:
     boundary_shift: float
     indices: list[int]
     skipped: list[tuple[int, str]]
+    sewing: Any = None
+
+    @property
+    def open_edges(self) -> list[int]:
+        """Edges along which the blocks leave the shell open: edges bounding one block
+        side only (a free edge of the CAD, or one beside a skipped face)."""
+        return [g for g, f in enumerate(self.edge_faces) if len(f) == 1]
 
     @property
     def points(self) -> int:

@@ -506,6 +506,7 @@ def grid_shell(
     jobs: int | None = None,
     path: str | os.PathLike | None = None,
     indices: Sequence[int] | None = None,
+    sew: bool | float = True,
     **generate_options: Any,
 ) -> ShellGrid:
     """Grid faces conformally: one block per face, identical points on shared edges.
@@ -550,6 +551,11 @@ def grid_shell(
     path, indices : optional
         The file the faces were read from and their indices in it: workers then read
         the file themselves instead of receiving the faces.
+    sew : bool or float
+        Sew the faces first (:func:`nurbsgrid.occ.sew.sew_faces`), so that edges
+        coinciding within the tolerance (a float, in model units; True: from the
+        model's size and edge tolerances) become one edge with one set of points;
+        False takes the faces' edges as they are.
     **generate_options
         Options of :func:`nurbsgrid.generate` (``space``, ``interpolation``,
         ``exact``, ...); ``distribution`` is set here.
@@ -579,6 +585,14 @@ def grid_shell(
     faces = faces_of(faces)
     names = list(names) if names is not None else [f"face{k}" for k in range(len(faces))]
     source_index = list(indices) if path is not None and indices is not None else list(range(len(faces)))
+    sewing = None
+    if sew is not False:
+        from .occ.sew import sew_faces
+        from .occ.surface import as_topods_face
+
+        faces, sewing = sew_faces([as_topods_face(f) for f in faces], None if sew is True else sew)
+        # workers get the sewn faces themselves: the file holds them unsewn
+        path = None
     topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
     skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
     plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
@@ -634,7 +648,7 @@ def grid_shell(
     if reasons and not skip:
         n, reason = reasons[0]
         raise FaceError(reason, face=n, name=names[n])
-    return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons)
+    return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
 
 
 def _block_sides(layout, counts, points, arcs, name: str, spacing: float) -> BlockSides:

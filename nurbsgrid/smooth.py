@@ -83,6 +83,7 @@ _COARSEN_ABOVE = 40  # grids with more lines than this both ways are first solve
 _DECAY = 0.5  # decay of boundary-control sources per grid line into the interior
 _SOURCE_LIMIT = 1.8  # |Phi|, |Psi| below 2 keep the stencil's weights positive
 _FINE_OMEGA = 0.8  # SOR factor of the finer grids, as a fraction of the Laplacian's optimal one above 1
+_CORNER_BLEND = 3.0  # cells (of the finest grid) over which the target turns toward a corner's other side
 _COARSE_SWEEPS = 300  # the most sweeps of a coarser grid
 _REFRESH_MOVE = 0.25  # evaluate the surface again once points may have moved this many cells
 
@@ -309,7 +310,7 @@ def _solve_level(w, evaluate, opts, orient, extent, index, x0, stretch, coarse_c
     window = max(200, bound // 4)
     it = 0
     while it < bound:
-        if recheck or moved > _REFRESH_MOVE:
+        if recheck or (moved > _REFRESH_MOVE and since >= 2):
             try:
                 x_new, T, M = _frame(w, evaluate)
             except GridError:
@@ -378,6 +379,20 @@ class _SideControl:
                            for ax, ix in enumerate(index))  # fmt: skip
         xb = self._line(x, self.b)
         self.normal = self._normals(xb, self._line(T, self.b), orient)
+        # near a corner the target turns toward the side that meets this one there (a
+        # corner of other than 90 degrees cannot be met at right angles by both)
+        xf = self._line(x, self.f)
+        dist = np.abs(self.along - self.along[0]).astype(np.float64)
+        for end, weight in ((0, np.exp(-dist / _CORNER_BLEND)), (-1, np.exp(-dist[::-1] / _CORNER_BLEND))):
+            adjacent = xf[end] - xb[end]
+            length = np.linalg.norm(adjacent)
+            if length > 0 and np.any(self.normal[end]):
+                # by how much the side that meets this one misses the right angle there
+                self.normal = self.normal + weight[:, None] * (adjacent / length - self.normal[end])
+        length = np.linalg.norm(self.normal, axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.normal = np.ascontiguousarray(np.where(length > 0, self.normal / length, 0.0))
+        self.normal[0] = self.normal[-1] = 0.0
         if opts.spacing is None:  # the algebraic grid's first cells
             self.d = np.linalg.norm(self._line(x0, self.f) - self._line(x0, self.b), axis=-1)
         else:  # on a coarser grid, the first cell spans several of the finest one
@@ -400,8 +415,13 @@ class _SideControl:
 
     def _normals(self, xb, Tb, orient):
         """Unit normals to the side in the surface, pointing into the grid."""
-        tangent = np.zeros_like(xb)
+        tangent = np.empty_like(xb)
         tangent[1:-1] = xb[2:] - xb[:-2]
+        if len(xb) > 2:  # second-order one-sided at the corners
+            tangent[0] = -3.0 * xb[0] + 4.0 * xb[1] - xb[2]
+            tangent[-1] = 3.0 * xb[-1] - 4.0 * xb[-2] + xb[-3]
+        else:
+            tangent[0] = tangent[-1] = xb[-1] - xb[0]
         N = np.cross(Tb[..., 0, :], Tb[..., 1, :])
         if self.axis == 1:  # jmin / jmax: x_eta along N x x_xi
             n = np.cross(N, tangent)
@@ -411,7 +431,6 @@ class _SideControl:
         length = np.linalg.norm(n, axis=-1, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             n = np.where(length > 1e-14 * (1.0 + np.abs(xb).max()), n / length, 0.0)
-        n[0] = n[-1] = 0.0
         return np.ascontiguousarray(n)
 
     def update(self, x, T, relaxation):
