@@ -627,9 +627,13 @@ class ShellGrid:
 
     @property
     def open_edges(self) -> list[int]:
-        """Edges along which the blocks leave the shell open: edges bounding one block
-        side only (a free edge of the CAD, or one beside a skipped face)."""
-        return [g for g, f in enumerate(self.edge_faces) if len(f) == 1]
+        """Edges along which the blocks leave the shell open: edges of some length that
+        bound one block side only (a free edge of the CAD, or one beside a skipped
+        face); a collapsed edge (a pole) leaves nothing open."""
+        return [
+            g for g, (f, p) in enumerate(zip(self.edge_faces, self.edge_points))
+            if len(f) == 1 and np.ptp(p, axis=0).max() > 0
+        ]  # fmt: skip
 
     @property
     def points(self) -> int:
@@ -639,7 +643,7 @@ class ShellGrid:
     def __repr__(self) -> str:
         return (
             f"ShellGrid({len(self.grids)} blocks, {self.points} points, {len(self.edge_points)} edges, "
-            f"{len(self.skipped)} skipped, boundary shift {self.boundary_shift:.3g})"
+            f"{len(self.open_edges)} open, {len(self.skipped)} skipped, boundary shift {self.boundary_shift:.3g})"
         )
 
 

@@ -689,6 +689,7 @@ def mesh_cad(
     progress: Progress | None = None,
     executor: Executor | None = None,
     jobs: int | None = None,
+    sew: bool | float = True,
     **generate_options: Any,
 ) -> MeshResult:
     """Grid the faces of a STEP, IGES or BREP file.
@@ -723,6 +724,8 @@ def mesh_cad(
     jobs : int, optional
         Without ``executor``: spread the faces over this many worker processes,
         forked from this one (which reads the file once).
+    sew : bool or float
+        With ``spacing``: sew the faces first (see :func:`grid_shell`).
     **generate_options
         Keyword options of :func:`nurbsgrid.generate` (``space``, ``edge_measure``,
         ``distribution``, ``interpolation``, ``derivatives``, ``derivative_scale``,
@@ -762,7 +765,7 @@ def mesh_cad(
             [model[k] for k in selected], [model.names[k] for k in selected],
             spacing=float(spacing), cluster=cluster, background=background, skip=True,
             options=opts, progress=progress, executor=executor, jobs=jobs,
-            path=path, indices=selected,
+            path=path, indices=selected, sew=sew,
         )  # fmt: skip
         return MeshResult(
             grids=shell.grids,

@@ -378,7 +378,7 @@ class _SideControl:
         self.steps = tuple(float(ix[1] - ix[0]) if low or ax != self.axis else float(ix[-1] - ix[-2])
                            for ax, ix in enumerate(index))  # fmt: skip
         xb = self._line(x, self.b)
-        self.normal = self._normals(xb, self._line(T, self.b), orient)
+        self.normal = self._normals(xb, self._line(T, self.b), self._line(x, self.f) - xb)
         # near a corner the target turns toward the side that meets this one there (a
         # corner of other than 90 degrees cannot be met at right angles by both)
         xf = self._line(x, self.f)
@@ -413,7 +413,7 @@ class _SideControl:
     def _line(self, a, k):
         return a[:, k] if self.axis == 1 else a[k, :]
 
-    def _normals(self, xb, Tb, orient):
+    def _normals(self, xb, Tb, inward):
         """Unit normals to the side in the surface, pointing into the grid."""
         tangent = np.empty_like(xb)
         tangent[1:-1] = xb[2:] - xb[:-2]
@@ -422,12 +422,11 @@ class _SideControl:
             tangent[-1] = 3.0 * xb[-1] - 4.0 * xb[-2] + xb[-3]
         else:
             tangent[0] = tangent[-1] = xb[-1] - xb[0]
-        N = np.cross(Tb[..., 0, :], Tb[..., 1, :])
-        if self.axis == 1:  # jmin / jmax: x_eta along N x x_xi
-            n = np.cross(N, tangent)
-        else:  # imin / imax: x_xi along x_eta x N
-            n = np.cross(tangent, N)
-        n *= orient * self.inward
+        # in the tangent plane (spanned by R_U, R_V), across the side, on the side of the
+        # start's first cells (the sign of R_U x R_V is not trusted: bicubic patches of
+        # strongly clustered backgrounds can turn over at a side)
+        n = np.cross(np.cross(Tb[..., 0, :], Tb[..., 1, :]), tangent)
+        n *= np.where(np.einsum("ij,ij->i", n, inward) < 0, -1.0, 1.0)[:, None]
         length = np.linalg.norm(n, axis=-1, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             n = np.where(length > 1e-14 * (1.0 + np.abs(xb).max()), n / length, 0.0)
@@ -556,8 +555,10 @@ def _sweep(w, x, T, M, Phi, Psi, omega, orient):
                     - 2.0 * beta * cross
                     + gamma * (xn - 2.0 * xc + xs + 0.5 * psi * (xn - xs))
                 )
-            du = omega * (M[l, m, 0, 0] * r[0] + M[l, m, 0, 1] * r[1] + M[l, m, 0, 2] * r[2]) / diag
-            dv = omega * (M[l, m, 1, 0] * r[0] + M[l, m, 1, 1] * r[1] + M[l, m, 1, 2] * r[2]) / diag
+            # strong sources make the stencil lopsided (like convection): over-relax less
+            om = 1.0 + (omega - 1.0) * max(0.0, 1.0 - 0.5 * max(abs(phi), abs(psi)))
+            du = om * (M[l, m, 0, 0] * r[0] + M[l, m, 0, 1] * r[1] + M[l, m, 0, 2] * r[2]) / diag
+            dv = om * (M[l, m, 1, 0] * r[0] + M[l, m, 1, 1] * r[1] + M[l, m, 1, 2] * r[2]) / diag
             # never step further than half the way to the nearest neighbour
             u0 = w[l, m, 0]
             v0 = w[l, m, 1]

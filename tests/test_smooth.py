@@ -230,3 +230,13 @@ def test_smoothed_points_lie_on_the_exact_surface(distorted_patch):
     _, points, result, _ = smoothed(distorted_patch, (41, 41), Smoothing(orthogonal=("jmin",)), exact=True)
     assert result.converged
     assert surface.distance(points).max() < 1e-9 * surface.size
+
+
+def test_generate_smooths_through_its_hook_and_records_the_result():
+    bg = distorted_face()
+    _, points, result, _ = smoothed(bg, (33, 29), Smoothing(orthogonal=("jmin",)))
+    grid = ng.generate(bg, (33, 29), smoothing=Smoothing(orthogonal=("jmin",)))
+    np.testing.assert_allclose(grid.points, points, atol=1e-12)
+    assert grid.smoothing.converged and grid.smoothing.iterations == result.iterations
+    plain = ng.generate(bg, (33, 29), smoothing=True)
+    assert plain.smoothing.converged
