@@ -239,6 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "its count from it, shared edges carry the same points in both "
                         "blocks, and triangle/quad outputs are merged into one watertight "
                         "mesh, CGNS files get their 1-to-1 interfaces (instead of --shape)")  # fmt: skip
+    c.add_argument("--sew", type=_length, metavar="TOL", default=None,
+                   help="with --spacing: sewing tolerance in model units for faces whose edges "
+                        "touch without being shared (default: from the model's size and edge "
+                        "tolerances)")  # fmt: skip
+    c.add_argument("--no-sew", action="store_true",
+                   help="with --spacing: take the faces' edges as they are")  # fmt: skip
     c.add_argument("--cluster", type=_cluster, action="append", metavar="EDGE:H",
                    help="with --spacing: cluster the edges meeting edge EDGE toward it, "
                         "first spacing H (repeatable)")  # fmt: skip
@@ -294,9 +300,12 @@ def _mesh(args: argparse.Namespace) -> int:
     fmt = find_format(out, args.format)
     if args.cluster and args.spacing is None:
         raise ng.InputError("--cluster needs --spacing")
+    if (args.sew is not None or args.no_sew) and args.spacing is None:
+        raise ng.InputError("--sew and --no-sew need --spacing")
     conformal: dict[str, Any] = {}
     if args.spacing is not None:
-        conformal = {"spacing": args.spacing, "cluster": dict(args.cluster) if args.cluster else None}
+        sew = False if args.no_sew else (args.sew if args.sew is not None else True)
+        conformal = {"spacing": args.spacing, "cluster": dict(args.cluster) if args.cluster else None, "sew": sew}
         if "merge" in fmt.options:
             write_options["merge"] = True
         if "connectivity" in fmt.options:
@@ -314,6 +323,13 @@ def _mesh(args: argparse.Namespace) -> int:
     unit = f", unit {result.unit}" if getattr(result, "unit", None) else ""
     print(f"{out}: {len(result.grids)} block{'s' if len(result.grids) != 1 else ''}, "
           f"{points} points{unit}")  # fmt: skip
+    shell = getattr(result, "shell", None)
+    if shell is not None:
+        if shell.sewing is not None:
+            print(f"{out}: {shell.sewing}")
+        opened = shell.open_edges
+        where = f": edges {', '.join(map(str, opened[:12]))}{', ...' if len(opened) > 12 else ''}" if opened else ""
+        print(f"{out}: the merged grid is open along {len(opened)} edge{'s' if len(opened) != 1 else ''}{where}")
     return EXIT_OK
 
 

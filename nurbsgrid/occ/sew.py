@@ -1,0 +1,152 @@
+"""Sewing: faces whose edges coincide within a tolerance come to share those edges.
+
+Files made of bare surfaces (OpenVSP exports, IGES) give each face its own copy of an
+edge it shares with a neighbour; a conformal shell would then give the two copies
+their own points and leave the merged mesh open along them. OpenCASCADE's
+``BRepBuilderAPI_Sewing`` replaces coincident edges by one, so that
+:func:`nurbsgrid.occ.shell.shell_topology` finds them shared.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from OCP.Bnd import Bnd_Box
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+from OCP.TopExp import TopExp
+from OCP.TopoDS import TopoDS, TopoDS_Compound
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+
+from ..errors import InputError
+
+__all__ = ["SewReport", "sew_faces", "free_edges", "default_tolerance"]
+
+
+@dataclass(frozen=True)
+class SewReport:
+    """What sewing did.
+
+    Attributes
+    ----------
+    tolerance : float
+        The sewing tolerance, in model units.
+    free_before, free_after : int
+        Edges bounding only one face, before and after sewing (the CAD's own open
+        boundary; a closed solid has none).
+    joined : int
+        Edges that sewing made one with another.
+    nonmanifold : int
+        Edges bounding more than two faces after sewing.
+    faces_changed : int
+        Faces whose edges sewing replaced.
+    """
+
+    tolerance: float
+    free_before: int
+    free_after: int
+    joined: int
+    nonmanifold: int
+    faces_changed: int
+
+    def __str__(self) -> str:
+        return (
+            f"sewing at {self.tolerance:.3g}: {self.free_before} free edges as read, {self.free_after} after "
+            f"({self.joined} joined, {self.nonmanifold} shared by more than two faces)"
+        )
+
+
+def _compound(faces: Sequence[Any]) -> TopoDS_Compound:
+    comp = TopoDS_Compound()
+    builder = BRep_Builder()
+    builder.MakeCompound(comp)
+    for f in faces:
+        builder.Add(comp, f)
+    return comp
+
+
+def free_edges(faces: Sequence[Any]) -> tuple[int, int]:
+    """Edges bounding exactly one of the faces, and edges bounding more than two.
+
+    Seam edges (twice in one face) and degenerate edges are not counted.
+    """
+    amap = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndUniqueAncestors_s(_compound(faces), TopAbs_EDGE, TopAbs_FACE, amap)
+    free = multiple = 0
+    for k in range(1, amap.Extent() + 1):
+        edge = TopoDS.Edge_s(amap.FindKey(k))
+        if BRep_Tool.Degenerated_s(edge):
+            continue
+        n = amap.FindFromIndex(k).Size()
+        if n == 1:
+            # a seam bounds its one face twice: not free
+            face = TopoDS.Face_s(amap.FindFromIndex(k).First())
+            if not BRep_Tool.IsClosed_s(edge, face):
+                free += 1
+        elif n > 2:
+            multiple += 1
+    return free, multiple
+
+
+def default_tolerance(faces: Sequence[Any]) -> float:
+    """A sewing tolerance from the model: 1e-5 of its diagonal, or twice its largest
+    edge tolerance where that is larger, at most 1e-3 of the diagonal."""
+    box = Bnd_Box()
+    comp = _compound(faces)
+    BRepBndLib.Add_s(comp, box)
+    diag = box.CornerMin().Distance(box.CornerMax()) if not box.IsVoid() else 1.0
+    emap = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndUniqueAncestors_s(comp, TopAbs_EDGE, TopAbs_FACE, emap)
+    worst = max((BRep_Tool.Tolerance_s(TopoDS.Edge_s(emap.FindKey(k))) for k in range(1, emap.Extent() + 1)),
+                default=0.0)  # fmt: skip
+    return float(min(max(1e-5 * diag, 2.0 * worst), 1e-3 * diag))
+
+
+def sew_faces(faces: Sequence[Any], tolerance: float | None = None) -> tuple[list[Any], SewReport]:
+    """Sew faces so that edges coinciding within ``tolerance`` become one.
+
+    Parameters
+    ----------
+    faces : sequence of TopoDS_Face
+    tolerance : float, optional
+        In model units (default: :func:`default_tolerance`).
+
+    Returns
+    -------
+    faces : list of TopoDS_Face
+        The sewn faces, in the input's order (a face sewing left alone is itself).
+    report : SewReport
+    """
+    faces = [TopoDS.Face_s(f) for f in faces]
+    if tolerance is None:
+        tolerance = default_tolerance(faces)
+    elif not (isinstance(tolerance, (int, float)) and tolerance > 0):
+        raise InputError(f"sewing tolerance must be a positive length; got {tolerance!r}")
+    before, _ = free_edges(faces)
+    sewing = BRepBuilderAPI_Sewing(float(tolerance))
+    for f in faces:
+        sewing.Add(f)
+    sewing.Perform()
+    out, changed = [], 0
+    for f in faces:
+        if sewing.IsModifiedSubShape(f):
+            new = sewing.ModifiedSubShape(f)
+            if not new.IsNull() and new.ShapeType() == TopAbs_FACE:
+                out.append(TopoDS.Face_s(new))
+                changed += 1
+                continue
+        out.append(f)
+    after, multiple = free_edges(out)
+    edges_before = _edge_count(faces)
+    edges_after = _edge_count(out)
+    return out, SewReport(float(tolerance), before, after, max(0, edges_before - edges_after), multiple, changed)
+
+
+def _edge_count(faces: Sequence[Any]) -> int:
+    amap = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndUniqueAncestors_s(_compound(faces), TopAbs_EDGE, TopAbs_FACE, amap)
+    return amap.Extent()

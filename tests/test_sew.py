@@ -1,0 +1,106 @@
+"""Sewing makes faces that touch without sharing their edges one conformal, watertight shell."""
+
+from __future__ import annotations
+
+import cadquery as cq
+import numpy as np
+import pytest
+import trimesh
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
+from OCP.gp import gp_Trsf, gp_Vec
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+from OCP.TopoDS import TopoDS
+
+import nurbsgrid as ng
+from nurbsgrid.io._base import as_blocks
+from nurbsgrid.io.mesh import merged_triangles
+from nurbsgrid.occ.sew import free_edges, sew_faces
+
+
+def _loose(solid: cq.Shape, gap: float = 1e-6) -> list:
+    """The solid's faces, each copied on its own and moved by up to ``gap``: neighbours
+    no longer share an edge and their copies of it coincide only within a tolerance,
+    as in a file of bare surfaces."""
+    rng = np.random.default_rng(7)
+    out = []
+    for f in solid.Faces():
+        trsf = gp_Trsf()
+        trsf.SetTranslation(gp_Vec(*rng.uniform(-gap, gap, 3)))
+        out.append(TopoDS.Face_s(BRepBuilderAPI_Transform(f.wrapped, trsf, True).Shape()))
+    return out
+
+
+def _mesh(shell):
+    points, tris = merged_triangles(as_blocks(shell.grids))
+    return trimesh.Trimesh(points, tris, process=False)
+
+
+@pytest.mark.parametrize("make, spacing", [
+    (lambda: cq.Workplane().box(2.0, 1.0, 0.5).val(), 0.1),
+    (lambda: cq.Workplane().cylinder(1.0, 0.5).val(), 0.1),
+    (lambda: cq.Workplane().box(2.0, 1.0, 0.5).edges("|Z").fillet(0.2).val(), 0.08),
+])  # fmt: skip
+def test_loose_faces_are_sewn_into_a_watertight_shell(make, spacing):
+    solid = make()
+    faces = _loose(solid)
+    free, multiple = free_edges(faces)
+    assert free > 0 and multiple == 0  # every edge is its own copy
+    loose = ng.grid_shell(faces, spacing=spacing, sew=False)
+    assert not _mesh(loose).is_watertight and loose.open_edges
+    shell = ng.grid_shell(faces, spacing=spacing)
+    assert shell.sewing.free_before == free and shell.sewing.free_after == 0
+    assert shell.sewing.joined > 0 and shell.open_edges == []
+    mesh = _mesh(shell)
+    assert mesh.is_watertight
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(solid.wrapped, props)
+    assert abs(mesh.volume) == pytest.approx(props.Mass(), rel=2e-2)
+
+
+def test_the_merged_grid_is_open_exactly_along_the_free_edges_left_after_sewing():
+    """A box without its top: sewing joins the four walls and the bottom; the grid is
+    open along the four top edges, as the CAD is."""
+    solid = cq.Workplane().box(1.0, 1.0, 1.0).val()
+    faces = [f for f in _loose(solid) if not np.isclose(cq.Face(f).Center().z, 0.5)]
+    shell = ng.grid_shell(faces, spacing=0.1)
+    assert shell.sewing.free_after == 4 and len(shell.open_edges) == 4
+    mesh = _mesh(shell)
+    edges, counts = np.unique(np.sort(mesh.edges, axis=1), axis=0, return_counts=True)
+    rim = mesh.vertices[np.unique(edges[counts == 1])]
+    assert np.allclose(rim[:, 2], 0.5)  # every open mesh edge lies on the top rim
+    assert len(rim) == 4 * 10  # its 40 points, 10 intervals an edge
+
+
+def test_a_bad_sewing_tolerance_is_refused():
+    faces = _loose(cq.Workplane().box(1.0, 1.0, 1.0).val())
+    with pytest.raises(ng.InputError, match="sewing tolerance"):
+        sew_faces(faces, -1.0)
+
+
+def _open_segments(mesh: trimesh.Trimesh) -> np.ndarray:
+    edges, counts = np.unique(np.sort(mesh.edges, axis=1), axis=0, return_counts=True)
+    edges = edges[(counts == 1) & (edges[:, 0] != edges[:, 1])]
+    return mesh.vertices[edges]  # (n, 2, 3)
+
+
+@pytest.mark.slow
+@pytest.mark.corpus
+@pytest.mark.parametrize("key", ["tmr/ucrm_final_surface.igs", "afem/777-200LR_Onshape.step", "afem/supersonic.stp"])
+def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_skipped_faces(key):
+    from occ_helpers import corpus_file
+
+    path = corpus_file(key)
+    model = ng.read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
+    shell = result.shell
+    if not result.skipped:
+        assert len(shell.open_edges) == shell.sewing.free_after
+    # every open segment of the merged mesh runs between two points of an open edge
+    segments = _open_segments(_mesh(shell))
+    rim = np.concatenate([shell.edge_points[g] for g in shell.open_edges]) if shell.open_edges else np.empty((0, 3))
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(rim).query(segments.reshape(-1, 3)) if len(rim) else (np.array([]), None)
+    assert len(segments) == 0 or d.max() == 0.0
+    assert shell.sewing.nonmanifold == 0
