@@ -3,21 +3,39 @@
 The geometry keeps the file's own length unit: a model written in feet comes back in
 feet (OpenCASCADE's readers convert to millimetres unless told otherwise), and
 :attr:`CADModel.unit` says which unit that is.
+
+Corrupt files must not take the process down with them. OpenCASCADE's STEP and IGES
+transfers crash (SIGSEGV) or loop on some: reals that overflow (``1.E999``) or come
+close (``1.E308``, ``1.E200``), and in IGES even reals of ``1.E30`` where the model
+is a few metres across. Two guards, both ending as :class:`~nurbsgrid.errors.CADError`:
+
+- a scan of the file's bytes for reals of magnitude 1e100 or more (OpenCASCADE's
+  infinity, ``Precision::Infinite()``, is 2e100: no model has such coordinates,
+  parameters or weights), naming the line and the entity; it costs a
+  translation of the bytes and plain finds (about 55 ms for 10 MB);
+- STEP and IGES files are read in a forked child process (where ``os.fork``
+  exists), which hands the shape back in OpenCASCADE's binary BREP format (exact:
+  every double is kept bit for bit) with the unit and the face names; a child that
+  dies or runs out of time is a corrupt file.
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import json
 import math
 import os
 import re
+import signal
 import sys
 import tempfile
+import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import cadquery as cq
+from OCP.BinTools import BinTools
 from OCP.BRep import BRep_Builder
 from OCP.BRepTools import BRepTools
 from OCP.IFSelect import IFSelect_RetDone
@@ -96,13 +114,21 @@ class CADModel(list):
         return f"CADModel({str(self.path)!r}, {len(self)} faces, unit={self.unit!r})"
 
 
-def read_cad(path: str | os.PathLike) -> CADModel:
+def read_cad(
+    path: str | os.PathLike, *, isolated: bool = True, timeout: float | None = None
+) -> CADModel:
     """Read the faces of a STEP (.step, .stp), IGES (.igs, .iges) or BREP file.
 
     Parameters
     ----------
     path : str or path-like
         The file; its extension (any case) chooses the reader.
+    isolated : bool
+        Read STEP and IGES files in a forked child process, so that a file that
+        crashes or hangs OpenCASCADE's reader ends as a :class:`CADError` (where
+        ``os.fork`` exists; elsewhere, and with False, in this process).
+    timeout : float, optional
+        Seconds the child may take (default 120 s plus 60 s per MB of file).
 
     Returns
     -------
@@ -115,7 +141,8 @@ def read_cad(path: str | os.PathLike) -> CADModel:
     ------
     CADError
         The file is missing, has an unknown extension, is not a file of its format,
-        is truncated or corrupt, or holds no faces. The message names the file.
+        is truncated or corrupt (a real of magnitude 1e100 or more, a reader that
+        crashes or does not finish), or holds no faces. The message names the file.
 
     Notes
     -----
@@ -134,6 +161,22 @@ def read_cad(path: str | os.PathLike) -> CADModel:
         raise CADError(f"{path}: unknown CAD file extension {path.suffix!r}; expected one of {known}")
     if path.stat().st_size == 0:
         raise CADError(f"{path}: empty file")
+    if fmt != "brep":
+        _check_reals(path, fmt)
+    if isolated and fmt != "brep" and hasattr(os, "fork"):
+        shape, unit, face_names = _read_in_child(path, fmt, timeout)
+        faces = _face_map(shape)
+        if len(faces) != len(face_names):  # pragma: no cover - the binary format is exact
+            raise CADError(f"{path}: {len(face_names)} faces read, {len(faces)} handed back by the reader process")
+    else:
+        shape, unit, faces, face_names = _read_here(path, fmt)
+    return CADModel(
+        (cq.Face(f) for f in faces), path=path, unit=unit, names=face_names, shape=cq.Shape.cast(shape)
+    )
+
+
+def _read_here(path: Path, fmt: str):
+    """Read in this process: (shape, unit, faces, names)."""
     with _quiet() as output:
         try:
             if fmt == "step":
@@ -152,10 +195,168 @@ def read_cad(path: str | os.PathLike) -> CADModel:
     faces = _face_map(shape)
     if not faces:
         raise CADError(f"{path}: the file holds no faces")
-    face_names = _unique_names([names(f) for f in faces])
-    return CADModel(
-        (cq.Face(f) for f in faces), path=path, unit=unit, names=face_names, shape=cq.Shape.cast(shape)
-    )
+    return shape, unit, faces, _unique_names([names(f) for f in faces])
+
+
+# -- the reader's process -----------------------------------------------------------
+
+# Time a reader child may take: seconds, plus seconds per MB of file.
+_TIMEOUT = (120.0, 60.0)
+
+
+def _read_in_child(path: Path, fmt: str, timeout: float | None):
+    """Read in a forked child: (shape, unit, names), the shape through binary BREP."""
+    kind = fmt.upper()
+    if timeout is None:
+        timeout = _TIMEOUT[0] + _TIMEOUT[1] * path.stat().st_size / 1e6
+    with tempfile.TemporaryDirectory(prefix="nurbsgrid-read-") as tmp:
+        brep, meta = Path(tmp) / "shape.bin", Path(tmp) / "meta.json"
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+            code = 1
+            try:
+                try:
+                    shape, unit, _, names = _read_here(path, fmt)
+                    BinTools.Write_s(shape, str(brep))
+                    meta.write_text(json.dumps({"unit": unit, "names": names}))
+                except CADError as exc:
+                    meta.write_text(json.dumps({"error": str(exc)}))
+                except Exception as exc:
+                    meta.write_text(json.dumps({"error": f"{path}: the {kind} reader failed ({type(exc).__name__}: {exc})"}))
+                code = 0
+            finally:
+                os._exit(code)
+        status = _wait(pid, timeout)
+        if status is None:
+            raise CADError(
+                f"{path}: OpenCASCADE's {kind} reader did not finish in {timeout:.0f} s: the file is "
+                "corrupt (or give read_cad a longer timeout=)"
+            )
+        if os.WIFSIGNALED(status):
+            sig = os.WTERMSIG(status)
+            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else f"signal {sig}"
+            raise CADError(f"{path}: OpenCASCADE's {kind} reader crashed on this file ({name}): it is corrupt")
+        try:
+            result = json.loads(meta.read_text())
+        except (OSError, ValueError):
+            result = None
+        if os.WEXITSTATUS(status) != 0 or not isinstance(result, dict):
+            raise CADError(f"{path}: the {kind} reader's process failed (exit status {os.WEXITSTATUS(status)})")
+        if "error" in result:
+            raise CADError(result["error"])
+        shape = TopoDS_Shape()
+        try:
+            BinTools.Read_s(shape, str(brep))
+        except Exception as exc:  # pragma: no cover - written a moment ago by the child
+            raise CADError(f"{path}: the shape handed back by the reader process is unreadable ({exc})") from None
+    return shape, result["unit"], list(result["names"])
+
+
+def _wait(pid: int, timeout: float) -> int | None:
+    """The child's wait status, or None after killing it at the timeout."""
+    deadline = time.monotonic() + timeout
+    pause = 0.002
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                return status
+            if time.monotonic() > deadline:
+                break
+            time.sleep(pause)
+            pause = min(2 * pause, 0.05)
+    except BaseException:  # Ctrl-C while waiting: take the child along
+        _kill(pid)
+        raise
+    _kill(pid)
+    return None
+
+
+def _kill(pid: int) -> None:
+    with contextlib.suppress(OSError):
+        os.kill(pid, signal.SIGKILL)
+    with contextlib.suppress(OSError):
+        os.waitpid(pid, 0)
+
+
+# -- reals too large for OpenCASCADE ---------------------------------------------------
+
+# Reals of this magnitude or more are refused (OpenCASCADE's infinity is 2e100).
+_HUGE = 1e100
+# Bytes mapped so that plain finds spot what may be a large real: every digit becomes
+# "0", every exponent letter (STEP writes E, IGES E or D) "E". A real >= 1e100 has a
+# positive exponent of two or more digits ("E00", "E+00") or 100 digits ("0" * 100).
+_SPOT = bytes.maketrans(b"0123456789eEdD", b"0000000000EEEE")
+_SPOTS = (b"E00", b"E+00")
+_NUMBER_BYTES = frozenset(b"0123456789.+-")
+_ENTITY = re.compile(rb"\s*(#\d+)\s*=")
+_NEWLINE = b"\n"
+_NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][-+]?\d+)?$")
+
+
+def _check_reals(path: Path, fmt: str) -> None:
+    """Raise CADError at the first real of magnitude >= 1e100 (or one that overflows).
+
+    Only numbers count: not digits inside names, strings, STEP's header, or IGES
+    columns that are not parameter data (sequence numbers such as ``1D0000999``).
+    Plain ``bytes.find`` over a translated copy does the scan: about 5 ms per MB.
+    """
+    with open(path, "rb") as f:
+        data = f.read()
+    start = max(data.find(b"DATA;"), 0) if fmt == "step" else 0
+    spot = data.translate(_SPOT)
+    for pattern in _SPOTS:
+        at = spot.find(pattern, start)
+        while at >= 0:
+            end = at + len(pattern)
+            while end < len(data) and spot[end] == 48:  # the exponent's other digits
+                end += 1
+            first = at
+            while first > 0 and data[first - 1] in _NUMBER_BYTES:
+                first -= 1
+            if first < at and not (first > 0 and (chr(data[first - 1]).isalnum() or data[first - 1] in b"_#$")):
+                _check_number(path, fmt, data, first, end)  # digits before it, not in a name
+            at = spot.find(pattern, end)
+    at = spot.find(b"0" * 100, start)
+    while at >= 0:
+        end = at
+        while end < len(data) and spot[end] == 48:
+            end += 1
+        if at == 0 or data[at - 1] not in b".0123456789" and not chr(data[at - 1]).isalpha():
+            _check_number(path, fmt, data, at, end)
+        at = spot.find(b"0" * 100, end)
+
+
+def _check_number(path: Path, fmt: str, data: bytes, first: int, end: int) -> None:
+    number = _NUMBER.search(data[first:end])
+    if number is None:
+        return
+    token = number.group()
+    first = end - len(token)
+    value = float(token.replace(b"D", b"E").replace(b"d", b"e"))
+    if abs(value) < _HUGE:
+        return
+    line_start = data.rfind(_NEWLINE, 0, first) + 1
+    column = first - line_start
+    if fmt == "iges":
+        record = data[line_start + 72 : line_start + 73]
+        if not (record == b"P" and column < 64 or record == b"G" and column < 72):
+            return  # a directory entry, a sequence number, a pointer
+    else:
+        if data.count(b"'", line_start, first) % 2:
+            return  # inside a string
+    where = f"line {data.count(_NEWLINE, 0, first) + 1}"
+    if fmt == "step":
+        entity = _ENTITY.match(data, data.rfind(b";", 0, first) + 1)
+        if entity:
+            where += f", entity {entity.group(1).decode()}"
+    text = token.decode("ascii", "replace")
+    text = text if len(text) <= 24 else f"{text[:12]}...{text[-8:]} ({len(text)} characters)"
+    size = "overflows a double" if math.isinf(value) else "is beyond 1e100, OpenCASCADE's infinity"
+    raise CADError(f"{path}: {where}: the real {text} {size}: the file is corrupt")
 
 
 # -- readers ------------------------------------------------------------------------
