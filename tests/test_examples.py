@@ -130,3 +130,20 @@ def test_case_backgrounds_are_valid_in_every_space(examples, builder):
         U, V = ng.parameterize(bg.points, space)
         check_unfolded(U, V)
         assert np.all(np.diff(U, axis=0) > 0) and np.all(np.diff(V, axis=1) > 0)
+
+
+@pytest.mark.slow
+def test_the_dask_example_meshes_files_on_a_local_cluster_as_mesh_cad_does(examples, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    import nurbsgrid as ng
+
+    models = Path(__file__).resolve().parents[1] / "models"
+    files = [models / "wing.step", models / "hsct_wing_body.step"]
+    results = examples("dask_cluster").main([*map(str, files), "--shape", "11x9", "--out", str(tmp_path)])
+    assert "2 files" in capsys.readouterr().out
+    for path, result in zip(files, results):
+        serial = ng.mesh_cad(path, (11, 9))
+        assert result.indices == serial.indices and result.skipped == serial.skipped
+        for a, b in zip(result.grids, serial.grids, strict=True):
+            assert np.array_equal(a.points, b.points)
+        assert len(ng.read_plot3d(tmp_path / f"{path.stem}.x")) == len(serial.grids)
