@@ -1,0 +1,153 @@
+"""Whole files: time per file and per face, Gmsh's quad mesher beside it, parallel speed-up, start-up.
+
+In one run, on every corpus file ($NURBSGRID_CORPUS, default ../shared/corpus):
+
+1. ``mesh_cad(path, shape=(21, 21))`` (101 x 101 backgrounds), median of --repeat:
+   seconds, faces per second, milliseconds per face;
+2. Gmsh (PyPI ``gmsh``) on the same STEP/IGES file: its default unstructured mesher
+   with ``Mesh.RecombineAll`` (quads), with the element size set from the surface
+   area so that its node count is near nurbsgrid's points; the ratio of the times;
+3. the speed-up of ``jobs=2`` (forked worker processes) on ``supersonic.stp`` and on
+   the whole corpus as one ``mesh_many`` job, and of a Dask ``LocalCluster`` with two
+   worker processes (its start-up reported apart, as the overhead);
+4. the command ``nurbsgrid mesh models/wing.step -o w.x --shape 21x21``, whole process,
+   and the top entries of ``python -X importtime`` for it.
+
+    python benchmarks/bench_files.py [--repeat 3] [--skip-gmsh] [--skip-dask]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+CORPUS = Path(os.environ.get("NURBSGRID_CORPUS", REPO.parent / "shared" / "corpus"))
+SHAPE = (21, 21)
+
+_GMSH = r"""
+import sys, time, gmsh
+path, nodes = sys.argv[1], int(sys.argv[2])
+gmsh.initialize(); gmsh.option.setNumber("General.Terminal", 0)
+gmsh.model.occ.importShapes(path); gmsh.model.occ.synchronize()
+area = sum(gmsh.model.occ.getMass(2, s) for _, s in gmsh.model.getEntities(2))
+h = (area / max(nodes, 1)) ** 0.5
+gmsh.option.setNumber("Mesh.MeshSizeMin", 0.5 * h)
+gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+gmsh.option.setNumber("Mesh.RecombineAll", 1)
+t = time.perf_counter(); gmsh.model.mesh.generate(2); t = time.perf_counter() - t
+print(t, len(gmsh.model.mesh.getNodes()[0]))
+gmsh.finalize()
+"""
+
+
+def median(fn, repeat):
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def gmsh(path: Path, nodes: int, timeout: float) -> tuple[float, int] | None:
+    try:
+        proc = subprocess.run([sys.executable, "-c", _GMSH, str(path), str(nodes)],
+                              capture_output=True, text=True, timeout=timeout)  # fmt: skip
+    except subprocess.TimeoutExpired:
+        return None
+    if proc.returncode != 0 or not proc.stdout.strip():
+        return None
+    t, n = proc.stdout.split()[-2:]
+    return float(t), int(n)
+
+
+def command(repeat: int) -> tuple[float, list[tuple[float, str]]]:
+    out = Path(tempfile.mkdtemp()) / "w.x"
+    argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out),
+            "--shape", "21x21"]  # fmt: skip
+    seconds, _ = median(lambda: subprocess.run(argv, check=True, capture_output=True), repeat)
+    proc = subprocess.run([sys.executable, "-X", "importtime", *argv[1:]], capture_output=True, text=True)
+    rows = []
+    for line in proc.stderr.splitlines():
+        m = re.match(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)", line)
+        if m and not m.group(3).strip() and len(m.group(3)) <= 1:
+            rows.append((int(m.group(2)) / 1e6, m.group(4)))
+    rows.sort(reverse=True)
+    return seconds, rows[:10]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--skip-gmsh", action="store_true")
+    parser.add_argument("--skip-dask", action="store_true")
+    parser.add_argument("--gmsh-timeout", type=float, default=300.0)
+    args = parser.parse_args()
+
+    import nurbsgrid as ng
+
+    files = sorted(p for p in CORPUS.rglob("*") if p.suffix.lower() in (".stp", ".step", ".igs", ".iges"))
+    if not files:
+        sys.exit(f"no corpus at {CORPUS}: set NURBSGRID_CORPUS")
+    ng.mesh_cad(REPO / "models" / "wing.step", SHAPE)  # compile / load the kernels once
+
+    print(f"## Whole files, mesh_cad(shape={SHAPE[0]}x{SHAPE[1]}), 101 x 101 backgrounds; median of {args.repeat}\n")
+    print("| file | faces | gridded | s | faces/s | ms/face | points | Gmsh quads s | Gmsh nodes | nurbsgrid / Gmsh |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    total_s = total_faces = 0
+    for path in files:
+        seconds, result = median(lambda: ng.mesh_cad(path, SHAPE), args.repeat)
+        faces = len(result.grids) + len(result.skipped)
+        points = sum(g.points.shape[0] * g.points.shape[1] for g in result.grids)
+        total_s += seconds
+        total_faces += faces
+        g = None if args.skip_gmsh else gmsh(path, points, args.gmsh_timeout)
+        gcols = f"{g[0]:.2f} | {g[1]} | {seconds / g[0]:.2f}" if g else "- | - | -"
+        print(f"| {path.name} | {faces} | {len(result.grids)} | {seconds:.2f} | {faces / seconds:.0f} | "
+              f"{1e3 * seconds / faces:.1f} | {points} | {gcols} |", flush=True)  # fmt: skip
+    print(f"\nAll files: {total_faces} faces in {total_s:.1f} s, {1e3 * total_s / total_faces:.1f} ms a face.\n")
+
+    print("## Two worker processes (jobs=2), side by side with serial\n")
+    print("| job | serial s | jobs=2 s | speed-up |")
+    print("|---|---|---|---|")
+    supersonic = CORPUS / "afem" / "supersonic.stp"
+    jobs = [("supersonic.stp", lambda j: ng.mesh_cad(supersonic, SHAPE, jobs=j)),
+            ("whole corpus, mesh_many", lambda j: ng.mesh_many(files, SHAPE, jobs=j))]  # fmt: skip
+    for name, run in jobs:
+        s1, _ = median(lambda: run(None), args.repeat)
+        s2, _ = median(lambda: run(2), args.repeat)
+        print(f"| {name} | {s1:.2f} | {s2:.2f} | {s1 / s2:.2f} |", flush=True)
+
+    if not args.skip_dask:
+        from distributed import Client, LocalCluster
+
+        t = time.perf_counter()
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+            with Client(cluster) as client:
+                started = time.perf_counter() - t
+                pool = client.get_executor()
+                ng.mesh_cad(REPO / "models" / "wing.step", SHAPE, executor=pool)  # workers import and compile
+                s1, _ = median(lambda: ng.mesh_many(files, SHAPE), args.repeat)
+                s2, _ = median(lambda: ng.mesh_many(files, SHAPE, executor=pool), args.repeat)
+        print(f"\nDask LocalCluster, 2 worker processes: start-up {started:.1f} s; whole corpus serial {s1:.2f} s, "
+              f"on the cluster {s2:.2f} s, speed-up {s1 / s2:.2f}\n")  # fmt: skip
+
+    seconds, rows = command(args.repeat)
+    print(f"## The command\n\n`nurbsgrid mesh models/wing.step -o w.x --shape 21x21`: {seconds:.2f} s "
+          f"(median of {args.repeat}, whole process)\n")  # fmt: skip
+    print("Top imports (python -X importtime, cumulative s):\n")
+    for s, name in rows:
+        print(f"- {name}: {s:.3f}")
+
+
+if __name__ == "__main__":
+    main()
