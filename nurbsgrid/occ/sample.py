@@ -50,9 +50,9 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from .. import _validate
-from ..errors import FaceError, InputError
+from ..errors import FaceError, GridError, InputError
 from ..grid import BackgroundGrid
-from .surface import as_topods_face
+from .surface import ABSURD, as_topods_face
 from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout, split_loop
 
 __all__ = ["sample_face", "describe_face", "FaceInfo"]
@@ -155,7 +155,14 @@ def _sample_oriented(
     _check_folds(uv, loop.name, layout)
     _check_inside(uv, loop, layout)
     surface = loop.surface
-    points = surface.evaluate(uv)
+    with np.errstate(all="ignore"):  # checked just below
+        points = surface.evaluate(uv)
+    if not (np.isfinite(points).all() and np.abs(points).max() <= ABSURD):
+        bad = int((~np.isfinite(points).all(axis=-1) | (np.abs(points) > ABSURD).any(axis=-1)).sum())
+        raise FaceError(
+            f"{loop.name}: {bad} of {uv.shape[0] * uv.shape[1]} background samples are non-finite or "
+            f"beyond {ABSURD:g} on its surface: corrupt geometry"
+        )
     cells = np.cross(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
     if 0.5 * np.linalg.norm(cells, axis=-1).sum() <= 1e-9 * surface.size**2:
         raise FaceError(f"{loop.name}: has zero area (its surface collapses to a curve)")
@@ -188,6 +195,8 @@ def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
     edges = [loop.edges[k] for k in side.edges]
     lengths = np.array([e.length for e in edges])
     total = lengths.sum()
+    if not np.isfinite(total):
+        raise FaceError(f"{loop.name}: a side of its grid has a length of {total}: corrupt geometry")
     if total <= 0.0:
         # A collapsed side: uniform along the degenerate edges' parameters.
         f = np.linspace(0.0, len(edges), n)
@@ -444,44 +453,47 @@ def describe_face(
     -------
     FaceInfo
         ``can_grid`` is True when :func:`sample_face` succeeds on a background of
-        ``shape``; otherwise ``reason`` holds its error message.
+        ``shape``; otherwise ``reason`` holds its error message. A FaceInfo comes
+        back whatever fails on the face (an OpenCASCADE exception, non-finite
+        geometry): ``can_grid`` False and the reason.
+
+    Raises
+    ------
+    InputError
+        If ``face`` is not a face or ``shape`` is malformed.
     """
     label = _label(name)
     topo = as_topods_face(face)
-    adaptor = BRepAdaptor_Surface(topo)
-    gtype = adaptor.GetType()
-    kind = _KINDS.get(str(gtype).split(".")[-1], "other")
-    rational = False
-    if gtype in (GeomAbs_BSplineSurface, GeomAbs_BezierSurface):
-        rational = bool(adaptor.IsURational() or adaptor.IsVRational())
-    wires = _count(topo, TopAbs_WIRE)
+    grid_shape = _validate.grid_shape("shape", shape)
+    kind, rational, wires = "other", False, 0
     reason = None
     loop = layout = None
     bounds, size = None, 0.0
     try:
+        adaptor = BRepAdaptor_Surface(topo)
+        gtype = adaptor.GetType()
+        kind = _KINDS.get(str(gtype).split(".")[-1], "other")
+        if gtype in (GeomAbs_BSplineSurface, GeomAbs_BezierSurface):
+            rational = bool(adaptor.IsURational() or adaptor.IsVRational())
+        wires = _count(topo, TopAbs_WIRE)
         surface = _surface(topo, label)
         bounds, size = tuple(float(b) for b in surface.bounds), float(surface.size)
         loop = _split_cap(face_loop(topo, surface, name=label))
         layout = grid_layout(loop, corners)
-        _sample(loop, layout, _validate.grid_shape("shape", shape), name=label)
-    except (FaceError, InputError) as exc:
+        _sample(loop, layout, grid_shape, name=label)
+    except GridError as exc:
         reason = str(exc)
+    except Exception as exc:  # noqa: BLE001 - OpenCASCADE's failures, and any other: info lists every face
+        reason = f"{label}: {_failure(exc)}"
     if loop is not None:
         edges = loop.n
         degenerate = sum(e.degenerate for e in loop.edges)
         seams = len(loop.seam_pairs())
     else:
-        edges, degenerate, seams = _count(topo, TopAbs_EDGE), 0, 0
-        ex = TopExp_Explorer(topo, TopAbs_EDGE)
-        seam_edges = []
-        while ex.More():
-            e = TopoDS.Edge_s(ex.Current())
-            if BRep_Tool.Degenerated_s(e):
-                degenerate += 1
-            elif BRep_Tool.IsClosed_s(e, topo) and not any(e.IsSame(s) for s in seam_edges):
-                seam_edges.append(e)
-            ex.Next()
-        seams = len(seam_edges)
+        try:
+            edges, degenerate, seams = _count_edges(topo)
+        except Exception:  # noqa: BLE001 - a face too broken to count its edges
+            edges, degenerate, seams = 0, 0, 0
     return FaceInfo(
         name=label,
         surface=kind,
@@ -500,6 +512,28 @@ def describe_face(
         can_grid=reason is None,
         reason=reason,
     )
+
+
+def _failure(exc: Exception) -> str:
+    """What an exception that is not a GridError says about a face."""
+    if type(exc).__module__.startswith("OCP"):
+        return f"OpenCASCADE failed: {type(exc).__name__}: {exc}"
+    return f"failed with {type(exc).__name__}: {exc}"
+
+
+def _count_edges(topo) -> tuple[int, int, int]:
+    """Edges, degenerate edges and seams of a face, counted without its loop."""
+    edges, degenerate = _count(topo, TopAbs_EDGE), 0
+    ex = TopExp_Explorer(topo, TopAbs_EDGE)
+    seam_edges: list = []
+    while ex.More():
+        e = TopoDS.Edge_s(ex.Current())
+        if BRep_Tool.Degenerated_s(e):
+            degenerate += 1
+        elif BRep_Tool.IsClosed_s(e, topo) and not any(e.IsSame(s) for s in seam_edges):
+            seam_edges.append(e)
+        ex.Next()
+    return edges, degenerate, len(seam_edges)
 
 
 def _count(shape, kind) -> int:

@@ -77,6 +77,9 @@ __all__ = ["FaceSurface", "as_topods_face"]
 
 # Bounds beyond this are OpenCASCADE's "infinite" (Precision::Infinite() is 2e100).
 _INFINITE = 1e99
+# (u, v) bounds or a size beyond this are corrupt geometry, not a model: OpenCASCADE
+# evaluates such faces' curves wrongly or crashes (a fuzzed file: a real set to 1e30).
+ABSURD = 1e15
 
 
 def as_topods_face(face: Any):
@@ -129,7 +132,8 @@ class FaceSurface:
     InputError
         If ``face`` is not a face.
     FaceError
-        If the face has unbounded (u, v) bounds, or no surface.
+        If the face has unbounded (u, v) bounds, or no surface, or absurd geometry:
+        (u, v) bounds, or a size, beyond 1e15, or non-finite points.
 
     Notes
     -----
@@ -146,7 +150,10 @@ class FaceSurface:
         self.face = topo
         self.kind = geom.DynamicType().Name()
         self.reversed = topo.Orientation() == TopAbs_REVERSED
-        self._eval = _surface_evaluator(geom)
+        try:
+            self._eval = _surface_evaluator(geom)
+        except ValueError as exc:  # scipy refuses non-finite knots or control points
+            raise FaceError(f"its surface cannot be evaluated ({exc}): corrupt geometry") from None
         self.vectorized = not isinstance(self._eval, _LoopSurface)
         self._matrix, self._shift = _affine(location)
         self.periodic_u = bool(geom.IsUPeriodic())
@@ -156,7 +163,11 @@ class FaceSurface:
             float(geom.VPeriod()) if self.periodic_v else None,
         )
         self.bounds = _face_bounds(topo, geom)
+        if max(abs(b) for b in self.bounds) > ABSURD:
+            raise FaceError(f"its (u, v) bounds {self.bounds} are beyond {ABSURD:g}: corrupt geometry")
         self.size = _size(self)
+        if not self.size <= ABSURD:
+            raise FaceError(f"its surface spans {self.size:.3g} model units over its (u, v) bounds: corrupt geometry")
 
     def __repr__(self) -> str:
         umin, umax, vmin, vmax = self.bounds
@@ -397,8 +408,10 @@ def _face_bounds(face, geom: Geom_Surface) -> tuple[float, float, float, float]:
 def _size(surface: FaceSurface) -> float:
     umin, umax, vmin, vmax = surface.bounds
     uu, vv = np.meshgrid(np.linspace(umin, umax, 33), np.linspace(vmin, vmax, 33), indexing="ij")
-    pts = surface.evaluate(np.stack([uu, vv], axis=-1).reshape(-1, 2))
-    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    with np.errstate(all="ignore"):  # non-finite sizes are refused by the caller
+        pts = surface.evaluate(np.stack([uu, vv], axis=-1).reshape(-1, 2))
+        size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    return size if np.isfinite(pts).all() else math.inf
 
 
 def _xyz(p) -> np.ndarray:

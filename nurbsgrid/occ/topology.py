@@ -33,7 +33,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from ..errors import FaceError, InputError
-from .surface import FaceSurface
+from .surface import ABSURD, FaceSurface
 
 __all__ = [
     "LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "split_loop", "grid_layout",
@@ -171,6 +171,8 @@ def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bo
     if degenerate:
         return t, uv, np.zeros(len(t))
     s = _cumulative(surface.evaluate(uv))
+    if not (np.isfinite(s[-1]) and np.isfinite(uv).all()):
+        return t, uv, s  # the caller refuses it
     if s[-1] > 0.0 and t1 != t0:
         extra = np.interp(np.linspace(0.0, s[-1], _TABLE)[1:-1], s, t)
         key = (np.concatenate([t, extra]) - t0) / (t1 - t0)
@@ -184,8 +186,9 @@ def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bo
 
 
 def _cumulative(points: np.ndarray) -> np.ndarray:
-    d = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    return np.concatenate([[0.0], np.cumsum(d)])
+    with np.errstate(all="ignore"):  # corrupt geometry overflows: callers check for it
+        d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        return np.concatenate([[0.0], np.cumsum(d)])
 
 
 def _iso_curve(uv0: np.ndarray, uv1: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -305,7 +308,7 @@ def face_loop(face: Any, surface: FaceSurface | None = None, *, name: str | None
             raise FaceError(f"{label}: its wire has no edges")
         natural = False
     else:
-        edges, dropped = _natural_loop(surface), 0
+        edges, dropped = _natural_loop(surface, label), 0
         natural = True
     orientation = _orientation(edges)
     turning, edge_turning = _turning(edges, surface, orientation)
@@ -385,9 +388,22 @@ def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopE
     for k, edge in enumerate(ordered if len(ordered) == len(every) else every):
         try:
             curve, t0, t1 = _pcurve(edge, topo)
+            if not (abs(t0) <= ABSURD and abs(t1) <= ABSURD):
+                # OpenCASCADE may crash evaluating such a curve: never call it
+                raise FaceError(
+                    f"{label}: edge {k} of its wire has parameters [{t0:.3g}, {t1:.3g}] beyond "
+                    f"{ABSURD:g}: corrupt geometry"
+                )
             t, uv, s = _arc_table(curve, t0, t1, surface, False)
+        except FaceError:
+            raise
         except Exception as exc:  # OpenCASCADE's Standard_Failure, as Python sees it
             raise FaceError(f"{label}: edge {k} of its wire has no usable pcurve ({exc})") from None
+        if not (np.isfinite(uv).all() and np.isfinite(s).all() and np.abs(uv).max() <= ABSURD):
+            raise FaceError(
+                f"{label}: edge {k} of its wire has non-finite or absurd (u, v) or length "
+                "(corrupt geometry)"
+            )
         degenerate = bool(BRep_Tool.Degenerated_s(edge))
         if degenerate and s[-1] <= max(_ZERO * surface.size, 10.0 * BRep_Tool.Tolerance_s(edge)):
             s = np.zeros_like(s)
@@ -457,7 +473,7 @@ def _join(edges: list[LoopEdge], surface: FaceSurface, label: str) -> list[LoopE
     return out
 
 
-def _natural_loop(surface: FaceSurface) -> list[LoopEdge]:
+def _natural_loop(surface: FaceSurface, label: str = "face") -> list[LoopEdge]:
     """The four lines of a face's natural (u, v) bounds, counter-clockwise."""
     u0, u1, v0, v1 = surface.bounds
     corners = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
@@ -466,6 +482,8 @@ def _natural_loop(surface: FaceSurface) -> list[LoopEdge]:
         a, b = corners[k], corners[(k + 1) % 4]
         curve = _iso_curve(a, b)
         t, uv, s = _arc_table(curve, 0.0, 1.0, surface, False)
+        if not np.isfinite(s).all():
+            raise FaceError(f"{label}: its surface has non-finite points along its natural bound {k} (corrupt geometry)")
         degenerate = s[-1] <= _ZERO * surface.size
         if degenerate:
             s = np.zeros_like(s)
