@@ -34,12 +34,13 @@ from . import _validate
 from .conformal import SideRun, ShellGrid, assign_counts, side_line, weld
 from .distribution import Explicit
 from .errors import FaceError, FoldedGridError, GridError, InputError, LimitError
-from .grid import SurfaceGrid
+from .grid import BackgroundGrid, SurfaceGrid
 from .options import GridOptions
 from .pipeline import check_folds, check_size, make_grid
 
 __all__ = [
-    "MeshResult", "mesh_cad", "mesh_many", "grid_faces", "grid_shell", "grid_face", "attempt", "grid_options",
+    "MeshResult", "mesh_cad", "mesh_many", "grid_faces", "grid_shell", "grid_face", "grid_shaped", "grid_decomposed",
+    "attempt", "grid_options",
 ]
 
 #: progress(done, total), called after each face.
@@ -135,6 +136,7 @@ def grid_face(
     loop: Any = None,
     layout: Any = None,
     sides: BlockSides | None = None,
+    background_grid: BackgroundGrid | None = None,
 ) -> FaceGrid:
     """Grid one face: from a shape, or on the shared points of its sides.
 
@@ -156,6 +158,11 @@ def grid_face(
         (:mod:`nurbsgrid.occ.topology`) and the points its sides must take; the grid
         is made with those points' arc-length positions as its distributions and
         its boundary lines are then those points exactly.
+    background_grid : BackgroundGrid, optional
+        With ``sides``, instead of ``loop`` and ``layout``: the block's background,
+        ready (a block of a decomposed face, :mod:`nurbsgrid.occ.loops`); ``sides``
+        then run around its boundary (line j = 0 with i increasing, i = ni - 1, back
+        along j = nj - 1, back along i = 0).
 
     Returns
     -------
@@ -178,12 +185,18 @@ def grid_face(
 
     lines, positions, runs = list(sides.lines), list(sides.positions), list(sides.runs)
     n_i, n_j = len(lines[0]), len(lines[1])
-    if background is None:
-        background = tuple(int(min(max(2 * n + 1, 41), 301)) for n in (n_i, n_j))
-    check_size(n_i * n_j, background[0] * background[1], options.max_points, what=f"block {name!r}")
-    bg, flipped = sample_layout(loop, layout, background, name=name)
+    if background_grid is not None:
+        # the sides run around the background: the unflipped layout's mapping
+        bg, around = background_grid, grid_sides(None, False)
+        check_size(n_i * n_j, bg.shape[0] * bg.shape[1], options.max_points, what=f"block {name!r}")
+    else:
+        if background is None:
+            background = tuple(int(min(max(2 * n + 1, 41), 301)) for n in (n_i, n_j))
+        check_size(n_i * n_j, background[0] * background[1], options.max_points, what=f"block {name!r}")
+        bg, flipped = sample_layout(loop, layout, background, name=name)
+        around = grid_sides(layout, flipped)
     dist, target, side_runs = {}, {}, {}
-    for side, (s, rev) in grid_sides(layout, flipped).items():
+    for side, (s, rev) in around.items():
         x, t, r = lines[s], positions[s], runs[s]
         if rev:
             x, t = x[::-1], 1.0 - t[::-1]
@@ -201,6 +214,95 @@ def grid_face(
     # the boundary moved by ``moved`` only (edge tolerance): the folds stand
     grid = check_folds(replace(grid, points=pts), options.folds)
     return FaceGrid(grid, side_runs, moved)
+
+
+# -- shape mode: one block, or the blocks of a decomposition ---------------------------------
+
+
+def grid_shaped(
+    face: Any, name: str, options: GridOptions, shape: tuple[int, int], background: tuple[int, int] | None = None
+) -> FaceGrid | tuple[FaceGrid, ...]:
+    """Grid a face by ``shape``: one block, or the 4-sided blocks of its decomposition.
+
+    Decided by the face's loops (:func:`nurbsgrid.occ.loops.face_records`): a face
+    with holes (inner wires) and a cap (an outer loop of at most three smooth edges,
+    no real corner) are decomposed at once; any other face is first gridded as one
+    block (:func:`grid_face`), and decomposed when that fails (its background folds
+    in (u, v) or leaves the face, its seam does not split it, its grid folds). A face
+    of more than four real corners gridded as one block is decomposed too, and the
+    blocks kept when their largest equiangle skewness is below the one block's.
+
+    Blocks are named ``f"{name}.{b}"``; their counts follow from ``shape`` (see
+    :func:`nurbsgrid.occ.loops.spacing_for_shape`), and their backgrounds from the
+    blocks' own points (``background`` is the one block's).
+
+    Returns
+    -------
+    FaceGrid, or tuple of FaceGrid (the blocks)
+
+    Raises
+    ------
+    GridError
+        The face cannot be gridded either way: the one block's reason, and the
+        decomposition's after it.
+    """
+    from .occ.loops import face_records
+
+    try:
+        records = face_records(face, name=name)
+    except LimitError:
+        raise
+    except GridError:
+        records = None  # not decomposable: the one block says what is wrong
+    if records is not None and (records.holes or _is_cap(records)):
+        return grid_decomposed(records, name, options, shape)
+    try:
+        one = grid_face(face, name, options, shape=shape, background=background)
+    except LimitError:
+        raise
+    except GridError as exc:
+        if records is None:
+            raise
+        try:
+            return grid_decomposed(records, name, options, shape)
+        except LimitError:
+            raise
+        except GridError as why:
+            if isinstance(exc, FaceError):
+                raise FaceError(f"{exc}; as blocks: {_unlabel(name, str(why))}", face=exc.face, name=name) from None
+            raise exc from None
+    if records is not None and records.real_corners() > 4:
+        try:
+            blocks = grid_decomposed(records, name, options, shape)
+        except GridError:
+            return one
+        from .metrics import quality
+
+        if max(quality(b.grid.points).skewness_max for b in blocks) < quality(one.grid.points).skewness_max:
+            return blocks
+    return one
+
+
+def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[int, int]) -> tuple[FaceGrid, ...]:
+    """The blocks of a face's decomposition for ``shape``, each by :func:`grid_face`
+    on its ready background, its sides the points shared with its neighbours."""
+    from .occ.loops import block_backgrounds, plan_decomposition
+
+    dec = plan_decomposition(records, shape)
+    out = []
+    for b in block_backgrounds(records, dec, name=name):
+        sides = BlockSides(b.lines, b.positions, ([], [], [], []))
+        out.append(grid_face(None, b.background.name, options, sides=sides, background_grid=b.background))
+    return tuple(out)
+
+
+def _is_cap(records: Any) -> bool:
+    outer = records.loops.loops[0]
+    return len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams
+
+
+def _unlabel(name: str, message: str) -> str:
+    return message[len(name) + 2:] if message.startswith(f"{name}: ") else message
 
 
 def attempt(index: int, name: str, work: Callable[[], T]) -> T | FaceError:
@@ -324,7 +426,7 @@ def _run_task(
 
         def work(key=key, face=face, name=name, layout=layout, sides=sides) -> FaceGrid:
             if sides is None:
-                return grid_face(face, name, task.options, shape=task.shape, background=task.background)
+                return grid_shaped(face, name, task.options, task.shape, task.background)
             if plans is not None and key in plans:
                 loop, chosen = plans[key]
             else:
@@ -336,6 +438,8 @@ def _run_task(
         result = attempt(key, name, work)
         if not local and isinstance(result, FaceGrid):
             result = replace(result, grid=replace(result.grid, surface=None))
+        elif not local and isinstance(result, tuple):
+            result = tuple(replace(r, grid=replace(r.grid, surface=None)) for r in result)
         out.append((key, result))
     return out
 
@@ -386,6 +490,10 @@ def _run(
     for key, result in results.items():
         if isinstance(result, FaceGrid) and result.grid.surface is None and result.grid.native_uv is not None:
             results[key] = replace(result, grid=replace(result.grid, surface=_LazySurface(faces[key])))
+        elif isinstance(result, tuple) and any(r.grid.surface is None for r in result):
+            surface = _LazySurface(faces[key])  # one per face, for all its blocks
+            results[key] = tuple(replace(r, grid=replace(r.grid, surface=surface)) if r.grid.surface is None
+                                 and r.grid.native_uv is not None else r for r in result)  # fmt: skip
     return results
 
 
@@ -484,8 +592,9 @@ def grid_faces(
         if isinstance(out, FaceError):
             skipped.append(out)
         else:
-            grids.append(out.grid)
-            kept.append(n)
+            for block in out if isinstance(out, tuple) else (out,):
+                grids.append(block.grid)
+                kept.append(n)
     return grids, skipped, kept
 
 
@@ -859,8 +968,9 @@ def mesh_many(
             if isinstance(r, FaceError):
                 skipped.append((k, str(r)))
             else:
-                grids.append(r.grid)
-                indices.append(k)
+                for block in r if isinstance(r, tuple) else (r,):
+                    grids.append(block.grid)
+                    indices.append(k)
         out.append(MeshResult(grids=grids, skipped=skipped, unit=model.unit, indices=indices))
     return out
 

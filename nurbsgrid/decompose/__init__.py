@@ -9,7 +9,9 @@ and whose neighbours share their points on every cut:
 - n-sided faces (a triangle, a regular pentagon): a centre joined to the middle of
   each side;
 - caps: a butterfly (O-H), a central block and four around it;
-- holes: each in a block of its own, with an O-grid ring around it.
+- holes: each in a block of its own, with an O-grid ring around it;
+- an annulus (a smooth outer loop around one smooth hole: a washer, a flange around a
+  bolt hole): four ring sectors.
 
 Nothing here imports OpenCASCADE: ``nurbsgrid.occ.topology`` builds the records and
 ``nurbsgrid.mesh`` grids the blocks.

@@ -12,13 +12,14 @@ from . import _geometry as geo
 from ._classify import CLASS_NAMES, closed_classes, deviation
 from ._counts import solve_counts
 from ._graph import Graph
+from ._annulus import annulus
 from ._holes import _Hole, ring_holes
 from ._polar import butterfly, polar
 from ._records import Block, Cut, Decomposition, FaceLoops, Piece
 from ._submap import submap
 
-Method = Literal["auto", "submap", "polar", "butterfly"]
-_METHODS = ("auto", "submap", "polar", "butterfly")
+Method = Literal["auto", "submap", "polar", "butterfly", "annulus"]
+_METHODS = ("auto", "submap", "polar", "butterfly", "annulus")
 _REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for polar / butterfly
 _TOPOLOGY_INTERVALS = 240
 # relative weights of the deviations from target counts: an edge's total (shared with
@@ -146,7 +147,10 @@ def decompose(
     fixed : mapping edge id -> int, optional
         Counts that must be kept exactly (edges shared with faces already counted).
     method : {"auto", "submap", "polar", "butterfly"}
-        How the outer loop is cut. ``"auto"``: submapping when its vertices close a
+        How the outer loop is cut. ``"annulus"``: a face of one hole whose loops
+        have no real corner (all vertices within 20 degrees of straight), cut into
+        four ring sectors (the first thing ``"auto"`` tries on such a face).
+        ``"auto"``: submapping when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160
         degrees) and none reflex (when submapping closes too, the one of the two whose
@@ -192,6 +196,15 @@ def decompose(
     job = dict(t=t, fixed=fixed, ids=ids, ring=ring, classes=classes, angles=angles, corners=corners,
                convex=convex, outer=outer, holes=holes, density=density, scale=scale, prov=prov)
     submappable = classes is not None and not np.any(classes == 4)
+    smooth = len(holes) == 1 and all(np.all(np.abs(a - np.pi) < np.pi - _REAL_CORNER) for a in (angles, holes[0][1]))
+    if method == "annulus" or (method == "auto" and smooth):
+        if len(holes) != 1:
+            raise FaceError(f"face {name!r}: the annulus needs exactly one hole, the face has {len(holes)}")
+        try:
+            return annulus(face, loops, t, density, name)
+        except FaceError:
+            if method == "annulus":
+                raise
     if method == "auto":
         if submappable and deviation(angles, classes).max() <= max_deviation:
             method = "submap"

@@ -1,0 +1,98 @@
+"""Write the CAD models of faces that one 4-sided block cannot grid well (``models/``).
+
+Each file holds one face (millimetres), decomposed into 4-sided blocks by
+``nurbsgrid.mesh_cad`` in shape mode:
+
+- ``plate_1_hole.step``, ``plate_2_holes.step``, ``plate_5_holes.step``: a flat
+  60 x 40 plate with bolt holes;
+- ``fuselage_wing_root.step``: a 120-degree panel of a fuselage-like cylinder
+  (radius 50) trimmed by a wing-root hole (an elliptic cylinder through it);
+- ``l_outline.step``, ``t_outline.step``, ``u_outline.step``: flat L-, T- and
+  U-shaped flanges;
+- ``fillet_pentagon.step``: a curved 5-sided patch (OpenCASCADE's N-sided filling
+  surface through five boundary curves), as a fillet ends in at a corner;
+- ``disc_cap.step``: a flat disc bounded by one closed edge (a cylinder's end cap).
+
+Deterministic: the same bytes on every run.
+
+    python examples/make_decomposition_models.py [-o models/]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import cadquery as cq
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from make_models import MODELS, write_step  # noqa: E402
+
+__all__ = ["MODELS", "models", "main"]
+
+
+def _plane_face(outline: list[tuple[float, float]], holes=()) -> cq.Face:
+    outer = cq.Wire.makePolygon([cq.Vector(x, y, 0) for x, y in outline], close=True)
+    inner = [cq.Wire.makeCircle(r, cq.Vector(x, y, 0), cq.Vector(0, 0, 1)) for x, y, r in holes]
+    return cq.Face.makeFromWires(outer, inner)
+
+
+def _plate(holes) -> cq.Face:
+    return _plane_face([(0, 0), (60, 0), (60, 40), (0, 40)], holes)
+
+
+def _fuselage() -> cq.Face:
+    # a 120-degree panel of a cylinder along z (radius 50, length 120), cut by an
+    # elliptic wing-root cylinder along x (through the panel at its middle)
+    solid = cq.Solid.makeCylinder(50.0, 120.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), 120.0)
+    panel = [f for f in solid.Faces() if f.geomType() == "CYLINDER"][0]
+    panel = panel.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), -60.0)
+    root = cq.Workplane("YZ").center(0.0, 60.0).ellipse(9.0, 28.0).extrude(80.0).val()
+    cut = panel.cut(root)
+    faces = cut.Faces()
+    return max(faces, key=lambda f: f.Area())
+
+
+def _fillet_pentagon() -> cq.Face:
+    # five boundary curves of a gently domed pentagon
+    import math
+
+    pts = [cq.Vector(30 * math.cos(a), 30 * math.sin(a), 0) for a in [math.pi / 2 + 2 * math.pi * k / 5 for k in range(5)]]
+    edges = []
+    for k in range(5):
+        a, b = pts[k], pts[(k + 1) % 5]
+        mid = (a + b) * 0.5
+        mid = cq.Vector(mid.x * 1.08, mid.y * 1.08, 6.0)
+        edges.append(cq.Edge.makeSpline([a, mid, b]))
+    return cq.Face.makeNSidedSurface(edges, [cq.Vector(0, 0, 9.0)])
+
+
+def models() -> dict[str, cq.Face]:
+    """The models by file name."""
+    return {
+        "plate_1_hole.step": _plate([(30, 20, 7)]),
+        "plate_2_holes.step": _plate([(18, 20, 7), (42, 20, 7)]),
+        "plate_5_holes.step": _plate([(12, 10, 4), (12, 30, 4), (30, 20, 4), (48, 10, 4), (48, 30, 4)]),
+        "fuselage_wing_root.step": _fuselage(),
+        "l_outline.step": _plane_face([(0, 0), (40, 0), (40, 20), (20, 20), (20, 40), (0, 40)]),
+        "t_outline.step": _plane_face([(0, 0), (20, 0), (20, 20), (40, 20), (40, 40), (-20, 40), (-20, 20), (0, 20)]),
+        "u_outline.step": _plane_face([(0, 0), (60, 0), (60, 40), (40, 40), (40, 20), (20, 20), (20, 40), (0, 40)]),
+        "fillet_pentagon.step": _fillet_pentagon(),
+        "disc_cap.step": cq.Face.makeFromWires(cq.Wire.makeCircle(20.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--out", type=Path, default=MODELS, help="folder to write (default: models/)")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name, face in models().items():
+        size = write_step(face, args.out / name)
+        print(f"{args.out / name}: {size} bytes")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,572 @@
+"""A CAD face as the records of :mod:`nurbsgrid.decompose`, and its blocks' backgrounds.
+
+:func:`face_records` reads every wire of a face (the outer one and the holes) into
+loops of edges: each edge keeps its pcurve in the face's native (u, v), shifted by
+whole periods so that each loop is continuous and the holes lie in the outer loop's
+period, with a table of 3-D arc length along it (a
+:class:`nurbsgrid.occ.topology.LoopEdge`, whose ``at(s)`` lies exactly on the
+pcurve). Each vertex gets its interior angle measured on the surface, on the face's
+side (between the 3-D tangents of the edges, about the surface normal).
+
+The plane. The decomposition works in a plane that is the native (u, v) scaled per
+face, ``p = (uv - origin) * scale`` with ``scale = (mean |S_u|, mean |S_v|)`` over the
+samples of the face's edges: an affine map (so a straight cut in the plane is a
+straight line in (u, v), and a block's Coons patch in the plane is its Coons patch in
+(u, v)) that makes lengths in the plane about 3-D lengths where the surface is not
+much distorted (a cylinder's u in radians becomes u times its radius). It does not
+undo the distortion inside a face; each block's own arc-length parameter space (the
+paper's method) does that.
+
+:func:`block_backgrounds` turns a :class:`~nurbsgrid.decompose.Decomposition` into
+one background per block and the points of its four sides: the points of every edge
+are computed once on its pcurve at the decomposition's ``edge_params`` (fractions of
+3-D arc length) and evaluated on the exact surface; the points of every cut are
+mapped from the plane to (u, v) and evaluated once; the ends of every piece are then
+made bitwise the same as the point they meet (an edge's point first, else an earlier
+cut's), and a seam's second occurrence takes the first's points. A block's background
+is the linear Coons patch of its four sides in (u, v) (sampled finer than the grid:
+each interval split in ``refine`` along pcurves and straight in (u, v) along cuts),
+evaluated on the face's exact surface.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS
+
+from .. import decompose as dc
+from ..errors import FaceError, GridError
+from ..grid import BackgroundGrid
+from .surface import FaceSurface
+from .topology import LoopEdge as OccEdge
+
+__all__ = ["FaceRecords", "BlockBackground", "face_records", "block_backgrounds", "plan_decomposition",
+           "describe_decomposition", "spacing_for_shape"]
+
+# Dense samples per edge for its arc-length table (refined once by arc length).
+_TABLE = 65
+# Relative size below which a length counts as zero.
+_ZERO = 1e-9
+# A degenerate edge spanning less than this fraction of the loop's (u, v) extent is a
+# sliver left by an exporter at a vertex: it is dropped (as occ.topology does).
+_SLIVER = 1e-4
+# Two piece ends closer than this fraction of the plane's extent are one node.
+_NODE = 1e-6
+# Interior angles are kept inside (0, 2 pi) by this margin (a cusp is nearly 0).
+_ANGLE_MARGIN = 1e-3
+# Below this interior angle (and above 2 pi minus it) a vertex is a real corner.
+_REAL_CORNER = math.radians(160.0)
+
+
+@dataclass(frozen=True, eq=False)
+class FaceRecords:
+    """A face's loops in the decomposition plane, and the edges behind them.
+
+    Attributes
+    ----------
+    name : str
+    surface : FaceSurface
+    loops : nurbsgrid.decompose.FaceLoops
+        The outer loop first, then the holes; edge ids are integers, indices into
+        ``edges``.
+    edges : tuple of nurbsgrid.occ.topology.LoopEdge
+        Each record edge's pcurve and arc-length table (in loop direction).
+    origin, scale : (2,) float
+        The plane: ``p = (uv - origin) * scale``.
+    seams : tuple of (int, int)
+        Edge ids of the two occurrences of each seam edge of the outer loop.
+    """
+
+    name: str
+    surface: FaceSurface
+    loops: dc.FaceLoops
+    edges: tuple[OccEdge, ...]
+    origin: np.ndarray
+    scale: np.ndarray
+    seams: tuple[tuple[int, int], ...]
+
+    def to_plane(self, uv: np.ndarray) -> np.ndarray:
+        return (np.asarray(uv, dtype=np.float64) - self.origin) * self.scale
+
+    def to_uv(self, p: np.ndarray) -> np.ndarray:
+        return np.asarray(p, dtype=np.float64) / self.scale + self.origin
+
+    @property
+    def holes(self) -> int:
+        return len(self.loops.loops) - 1
+
+    @property
+    def perimeter(self) -> float:
+        """3-D length of the outer loop."""
+        return float(sum(e.length for e in self.loops.loops[0].edges))
+
+    def real_corners(self) -> int:
+        """Vertices of the outer loop that are real corners (interior angle below 160
+        or above 200 degrees)."""
+        a = self.loops.loops[0].angles
+        return int(np.sum((a < _REAL_CORNER) | (a > 2 * math.pi - _REAL_CORNER)))
+
+
+def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | None = None) -> FaceRecords:
+    """The loops of a face (outer wire and holes) as decomposition records.
+
+    Parameters
+    ----------
+    face : cadquery.Face or OCP TopoDS_Face
+    name : str, optional
+        The face's name, for messages (default ``"face"``).
+    surface : FaceSurface, optional
+
+    Returns
+    -------
+    FaceRecords
+
+    Raises
+    ------
+    FaceError
+        The face has no wire, a collapsed (degenerate) edge, an edge without a
+        usable pcurve, a loop that does not close in (u, v), or a surface that
+        collapses to a point.
+    """
+    label = name or "face"
+    if surface is None:
+        try:
+            surface = FaceSurface(face)
+        except FaceError as exc:
+            raise FaceError(f"{label}: {exc}") from None
+    topo = surface.face
+    if surface.size <= 10.0 * BRep_Tool.Tolerance_s(topo):
+        raise FaceError(f"{label}: its surface collapses to a point (size {surface.size:.3g})")
+    outer = BRepTools.OuterWire_s(topo)
+    wires = [outer] if not outer.IsNull() else []
+    ex = TopExp_Explorer(topo, TopAbs_WIRE)
+    while ex.More():
+        w = TopoDS.Wire_s(ex.Current())
+        if not any(w.IsSame(x) for x in wires):
+            wires.append(w)
+        ex.Next()
+    if not wires:
+        raise FaceError(f"{label}: has no wire (its natural bounds are one block)")
+    raw = [_wire_edges(w, topo, surface, label, k) for k, w in enumerate(wires)]
+    raw[0] = _join(raw[0], surface, label, None)
+    box = np.concatenate([e.uv for e in raw[0]])
+    lo, hi = box.min(axis=0), box.max(axis=0)
+    for k in range(1, len(raw)):
+        raw[k] = _join(raw[k], surface, label, (lo, hi))
+    every = [e for loop in raw for e in loop]
+    d = surface.derivatives(np.concatenate([e.uv for e in every]), order=1)
+    scale = np.array([np.linalg.norm(d[:, 1, 0], axis=-1).mean(), np.linalg.norm(d[:, 0, 1], axis=-1).mean()])
+    if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+        raise FaceError(f"{label}: its surface has no (u, v) metric along its edges")
+    origin = lo.copy()
+    edges: list[OccEdge] = []
+    loops = []
+    for k, loop in enumerate(raw):
+        angles = _interior_angles(loop, surface, outer=k == 0)
+        recs = []
+        for e in loop:
+            ident = len(edges)
+            edges.append(e)
+            keep = _increasing(e.s / e.length)
+            par = e.s[keep] / e.length
+            par[0], par[-1] = 0.0, 1.0
+            pts = (e.uv[keep] - origin) * scale
+            if recs:
+                pts[0] = recs[-1].points[-1]  # pcurves meet within tolerance: one vertex
+            if e is loop[-1] and len(loop) > 1:
+                pts[-1] = recs[0].points[0]
+            recs.append(dc.LoopEdge(ident, e.length, pts, par))
+        try:
+            loops.append(dc.Loop(tuple(recs), angles))
+        except GridError as exc:
+            raise FaceError(f"{label}: wire {k}: {exc}") from None
+    seams = []
+    for a in range(len(raw[0])):
+        for b in range(a + 1, len(raw[0])):
+            ea, eb = edges[a], edges[b]
+            if ea.seam and eb.seam and ea.edge.IsSame(eb.edge):
+                seams.append((a, b))
+    return FaceRecords(label, surface, dc.FaceLoops(tuple(loops), label), tuple(edges), origin, scale, tuple(seams))
+
+
+def _increasing(param: np.ndarray) -> list[int]:
+    """Indices of a strictly increasing subsequence from the first to the last point."""
+    keep = [0]
+    for i in range(1, len(param)):
+        if param[i] - param[keep[-1]] > 1e-12:
+            keep.append(i)
+    if keep[-1] != len(param) - 1:
+        keep[-1] = len(param) - 1
+    return keep
+
+
+def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> list[OccEdge]:
+    """A wire's edges in order, each with its pcurve and 3-D arc-length table."""
+    ordered = []
+    wex = BRepTools_WireExplorer(wire, topo)
+    while wex.More():
+        ordered.append(wex.Current())
+        wex.Next()
+    count = 0
+    ex = TopExp_Explorer(wire, TopAbs_EDGE)
+    while ex.More():
+        count += 1
+        ex.Next()
+    if len(ordered) != count or not ordered:
+        raise FaceError(f"{label}: its wire {index} cannot be walked in order ({len(ordered)} of {count} edges)")
+    out = []
+    for k, edge in enumerate(ordered):
+        try:
+            c2d = BRepAdaptor_Curve2d(edge, topo)
+            t0, t1 = c2d.FirstParameter(), c2d.LastParameter()
+            if edge.Orientation() == TopAbs_REVERSED:
+                t0, t1 = t1, t0
+            curve = _curve(c2d)
+            t, uv, s = _arc_table(curve, t0, t1, surface)
+        except GridError:
+            raise
+        except Exception as exc:  # OpenCASCADE's Standard_Failure, as Python sees it
+            raise FaceError(f"{label}: edge {k} of wire {index} has no usable pcurve ({exc})") from None
+        degenerate = bool(BRep_Tool.Degenerated_s(edge)) or s[-1] <= _ZERO * surface.size
+        if degenerate:
+            out.append(OccEdge(edge, curve, t, uv, np.zeros_like(s), np.zeros(2), True, False))
+            continue
+        seam = bool(BRep_Tool.IsClosed_s(edge, topo))
+        out.append(OccEdge(edge, curve, t, uv, s, np.zeros(2), False, seam))
+    span = np.ptp(np.concatenate([e.uv for e in out]), axis=0).max()
+    kept = [e for e in out if not (e.degenerate and np.ptp(e.uv, axis=0).max() <= _SLIVER * span)]
+    if any(e.degenerate for e in kept):
+        raise FaceError(f"{label}: wire {index} has a collapsed (degenerate) edge; decomposition needs real edges")
+    return kept
+
+
+def _curve(c2d):
+    def curve(t: np.ndarray) -> np.ndarray:
+        out = np.empty((len(t), 2))
+        for k, x in enumerate(np.asarray(t, dtype=np.float64).tolist()):
+            p = c2d.Value(x)
+            out[k, 0] = p.X()
+            out[k, 1] = p.Y()
+        return out
+
+    return curve
+
+
+def _arc_table(curve, t0: float, t1: float, surface: FaceSurface):
+    """Parameters, (u, v) and cumulative 3-D arc length along a pcurve, refined once
+    by placing a second set of parameters equidistant in the first pass's arc length."""
+    t = np.linspace(t0, t1, _TABLE)
+    s = _cumulative(surface.evaluate(curve(t)))
+    if s[-1] > 0.0 and t1 != t0:
+        extra = np.interp(np.linspace(0.0, s[-1], _TABLE)[1:-1], s, t)
+        key = (np.concatenate([t, extra]) - t0) / (t1 - t0)
+        order = np.argsort(key, kind="stable")
+        t = np.concatenate([t, extra])[order]
+        t = t[np.concatenate([[True], np.diff(key[order]) > 0.0])]
+    uv = curve(t)
+    return t, uv, _cumulative(surface.evaluate(uv))
+
+
+def _cumulative(points: np.ndarray) -> np.ndarray:
+    d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(d)])
+
+
+def _period_gap(gap: np.ndarray, surface: FaceSurface) -> np.ndarray:
+    gap = np.array(gap, dtype=np.float64)
+    for axis, period in enumerate(surface.periods):
+        if period:
+            gap[axis] -= period * np.round(gap[axis] / period)
+    return gap
+
+
+def _join(edges: list[OccEdge], surface: FaceSurface, label: str, box) -> list[OccEdge]:
+    """Shift pcurves by whole periods so that each edge starts where the last ended;
+    a hole (``box``: the outer loop's (u, v) bounds) is moved into the outer loop's
+    period. Gaps larger than 1e-3 of the loop's extent are a broken wire."""
+    out = [edges[0]]
+    for e in edges[1:]:
+        gap = out[-1].end - e.start
+        out.append(e.shifted(gap - _period_gap(gap, surface)) if any(surface.periods) else e)
+    span = np.ptp(np.concatenate([e.uv for e in out]), axis=0).max()
+    for k in range(len(out)):
+        gap = float(np.linalg.norm(_period_gap(out[k - 1].end - out[k].start, surface)))
+        if gap > 1e-3 * span:
+            raise FaceError(f"{label}: a wire is not connected in (u, v) (a gap of {gap:.3g} before edge {k})")
+    closure = out[-1].end - out[0].start
+    if np.any(np.abs(closure - _period_gap(closure, surface)) > 1e-9 * max(span, 1.0)):
+        if box is None or len(out) > 1:
+            raise FaceError(f"{label}: a wire does not close in (u, v) (it winds around a periodic direction)")
+    if box is not None and any(surface.periods):
+        lo, hi = box
+        centre = np.concatenate([e.uv for e in out]).mean(axis=0)
+        mid = 0.5 * (lo + hi)
+        shift = (centre - mid) - _period_gap(centre - mid, surface)
+        if np.any(shift != 0.0):
+            out = [e.shifted(-shift) for e in out]
+    return out
+
+
+def _interior_angles(loop: list[OccEdge], surface: FaceSurface, *, outer: bool) -> np.ndarray:
+    """Interior angle at the start of each edge, on the face's side, on the surface.
+
+    The face lies inside the outer loop's (u, v) polygon and outside each hole's: it
+    is on the left of a loop's direction in (u, v) when the outer loop runs
+    counter-clockwise there or a hole clockwise. The turning between the 3-D tangents
+    about S_u x S_v, taken to the face's side, gives the interior angle pi - turning.
+    """
+    uv = np.concatenate([e.uv[:-1] for e in loop])
+    x, y = uv[:, 0], uv[:, 1]
+    area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    left = (area > 0) == outer
+    n = len(loop)
+    t_in, t_out = np.empty((n, 3)), np.empty((n, 3))
+    for k, e in enumerate(loop):
+        t0, t1 = e.t[0], e.t[-1]
+        h = 1e-5 * (t1 - t0)
+        p = surface.evaluate(e.curve(np.array([t0, t0 + h, t1 - h, t1])) + e.shift)
+        t_out[k] = p[1] - p[0]
+        t_in[k] = p[3] - p[2]
+    prev = np.roll(t_in, 1, axis=0)
+    d = surface.derivatives(np.array([e.start for e in loop]), order=1)
+    normal = np.cross(d[:, 1, 0], d[:, 0, 1])
+    sin = np.einsum("ij,ij->i", np.cross(prev, t_out), normal) / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)
+    cos = np.einsum("ij,ij->i", prev, t_out)
+    turning = np.arctan2(sin, cos)
+    if not left:
+        turning = -turning
+    if n == 1 and np.linalg.norm(prev[0]) > 0:
+        turning[:] = 0.0  # one closed edge: smooth where it closes (a circle)
+    return np.clip(math.pi - turning, _ANGLE_MARGIN, 2 * math.pi - _ANGLE_MARGIN)
+
+
+# -- the plan and the blocks ---------------------------------------------------------------
+
+
+def spacing_for_shape(records: FaceRecords, shape: tuple[int, int]) -> float:
+    """The spacing a ``shape`` asks of a decomposed face: the outer loop's 3-D length
+    over ``2 * ((nl - 1) + (nm - 1))``, the intervals around a one-block grid of that
+    shape, so that the face's boundary gets about the same number of points."""
+    nl, nm = shape
+    return records.perimeter / (2.0 * ((nl - 1) + (nm - 1)))
+
+
+def plan_decomposition(records: FaceRecords, shape: tuple[int, int]) -> dc.Decomposition:
+    """The face's decomposition for a grid ``shape`` (see :func:`spacing_for_shape`).
+
+    Raises
+    ------
+    FaceError
+        The loops cannot be decomposed, or a seam's two occurrences got different
+        points.
+    """
+    try:
+        dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape))
+    except FaceError as exc:
+        raise FaceError(f"{records.name}: cannot be decomposed: {exc}") from None
+    for a, b in records.seams:
+        pa, pb = dec.edge_params[a], dec.edge_params[b]
+        if len(pa) != len(pb) or np.abs(pa - (1.0 - pb[::-1])).max() > 1e-9:
+            raise FaceError(f"{records.name}: its decomposition puts different points on the two sides of its seam")
+    return dec
+
+
+@dataclass(frozen=True, eq=False)
+class BlockBackground:
+    """One block of a decomposed face: its background and its sides' shared points.
+
+    The sides run around the block as :class:`nurbsgrid.mesh.BlockSides` and a
+    background's boundary do: ``lines[0]`` along j = 0 (i increasing), ``lines[1]``
+    along i = ni - 1 (j increasing), ``lines[2]`` back along j = nj - 1, ``lines[3]``
+    back along i = 0; ``positions`` their normalized arc-length positions along the
+    background's boundary lines.
+    """
+
+    background: BackgroundGrid
+    lines: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    positions: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str | None = None,
+                      samples: int = 33) -> list[BlockBackground]:
+    """The background and shared side points of each block of ``dec``.
+
+    Parameters
+    ----------
+    records : FaceRecords
+    dec : Decomposition
+        Of ``records.loops``.
+    name : str, optional
+        Block names are ``f"{name}.{b}"`` (default the face's name).
+    samples : int
+        A block's background has at least this many samples a direction (each grid
+        interval split alike, at least in two).
+
+    Returns
+    -------
+    list of BlockBackground
+        In the order of ``dec.blocks``; a block's grid normal d/di x d/dj points along
+        the face's outward normal.
+    """
+    label = name or records.name
+    surface = records.surface
+    # every point computed once: (uv, xyz) per edge and per cut
+    uv_of: dict[tuple[str, Hashable], np.ndarray] = {}
+    for e_id, par in dec.edge_params.items():
+        e = records.edges[e_id]
+        uv_of[("edge", e_id)] = e.at(np.asarray(par) * e.length)
+    for cut in dec.cuts:
+        uv_of[("cut", cut.id)] = records.to_uv(cut.points)
+    xyz_of = {key: surface.evaluate(uv) for key, uv in uv_of.items()}
+    for a, b in records.seams:
+        xyz_of[("edge", b)] = xyz_of[("edge", a)][::-1].copy()
+    _unify_ends(records, uv_of, xyz_of)
+
+    out = []
+    outward = -1.0 if surface.reversed else 1.0
+    for k, blk in enumerate(dec.blocks):
+        ni, nj = blk.counts
+        ri = max(2, math.ceil((samples - 1) / ni))
+        rj = max(2, math.ceil((samples - 1) / nj))
+        runs_uv, runs_xyz, fine = [], [], []
+        for s, side in enumerate(blk.sides):
+            r = ri if s % 2 == 0 else rj
+            uvs, xyzs, fines = [], [], []
+            for p in side:
+                uvs.append(_piece(uv_of, p))
+                xyzs.append(_piece(xyz_of, p))
+                fines.append(_fine_piece(records, dec, p, uv_of, r))
+            runs_uv.append(_concat(uvs))
+            runs_xyz.append(_concat(xyzs))
+            fine.append(_concat(fines))
+        # the block's corners are its first side's ends (bitwise, from the unified ends)
+        bottom, right, top, left = fine[0], fine[1], fine[2][::-1], fine[3][::-1]
+        uv = dc.coons(left, right, bottom, top)
+        points = surface.evaluate(uv)
+        lines = list(runs_xyz)
+        # the background's boundary at the grid points is the shared points themselves
+        rs = (ri, rj, ri, rj)
+        views = (points[:, 0], points[-1, :], points[::-1, -1], points[0, ::-1])
+        for s in range(4):
+            views[s][:: rs[s]] = lines[s]
+        if _area_sign(uv) * outward < 0:
+            # the face's outward normal is -(S_u x S_v): reverse j
+            uv, points = uv[:, ::-1].copy(), points[:, ::-1].copy()
+            lines = [lines[2][::-1], lines[1][::-1], lines[0][::-1], lines[3][::-1]]
+            rs = (ri, rj, ri, rj)
+        bg = BackgroundGrid(points, uv, surface, name=f"{label}.{k}")
+        positions = []
+        bviews = (points[:, 0], points[-1, :], points[::-1, -1], points[0, ::-1])
+        for s in range(4):
+            arc = _cumulative(bviews[s])
+            if arc[-1] <= 0:
+                positions.append(np.linspace(0.0, 1.0, len(lines[s])))
+            else:
+                t = arc[:: rs[s]] / arc[-1]
+                t[0], t[-1] = 0.0, 1.0
+                positions.append(t)
+        out.append(BlockBackground(bg, tuple(lines), tuple(positions)))
+    return out
+
+
+def _piece(arrays, p: dc.Piece) -> np.ndarray:
+    pts = arrays[(p.kind, p.id)]
+    if p.stop >= p.start:
+        return pts[p.start : p.stop + 1]
+    return pts[p.stop : p.start + 1][::-1]
+
+
+def _fine_piece(records: FaceRecords, dec: dc.Decomposition, p: dc.Piece, uv_of, r: int) -> np.ndarray:
+    """(count * r + 1, 2): the piece's (u, v) with each interval split in r, along the
+    pcurve (equal steps of arc length) for an edge, straight in (u, v) for a cut; the
+    grid points themselves are every r-th sample, the shared (u, v) exactly."""
+    nodes = _piece(uv_of, p)
+    f = np.arange(1, r) / r
+    if p.kind == "edge":
+        e = records.edges[p.id]
+        par = dec.edge_params[p.id]
+        par = par[p.start : p.stop + 1] if p.stop >= p.start else par[p.stop : p.start + 1][::-1]
+        mid = par[:-1, None] + f[None] * np.diff(par)[:, None]
+        inner = e.at(mid.reshape(-1) * e.length).reshape(len(par) - 1, r - 1, 2)
+    else:
+        inner = nodes[:-1, None] + f[None, :, None] * np.diff(nodes, axis=0)[:, None]
+    out = np.concatenate([nodes[:-1, None], inner], axis=1).reshape(-1, 2)
+    return np.concatenate([out, nodes[-1:]])
+
+
+def _concat(runs: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate([runs[0]] + [q[1:] for q in runs[1:]])
+
+
+def _area_sign(uv: np.ndarray) -> float:
+    ring = np.concatenate([uv[:-1, 0], uv[-1, :-1], uv[:0:-1, -1], uv[0, :0:-1]])
+    x, y = ring[:, 0], ring[:, 1]
+    return float(np.sign(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+
+def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
+    """Make the ends of every edge and cut the same point as the one they meet: a
+    vertex (the earlier edge's end), a cut's end on an edge's or another cut's point,
+    a seam's vertex on both sides of the seam.
+
+    Arrays are taken in order, edges first; an end takes the 3-D point of the first
+    point within 1e-9 of the surface's size that is final already: any point of an
+    earlier array, or an inner point (never changed) of a later one; and its (u, v)
+    too where the two are the same in the plane (not across a seam).
+    """
+    keys = list(uv_of)
+    plane = [records.to_plane(uv_of[k]) for k in keys]
+    allp = np.concatenate(plane)
+    allx = np.concatenate([xyz_of[k] for k in keys])
+    tol = _NODE * max(float(np.ptp(allp, axis=0).max()), 1e-300)
+    tol3 = 1e-9 * records.surface.size + 1e-3 * float(
+        min(np.linalg.norm(np.diff(xyz_of[k], axis=0), axis=1).min() for k in keys))
+    which = np.concatenate([np.full(len(p), n) for n, p in enumerate(plane)])
+    index = np.concatenate([np.arange(len(p)) for p in plane])
+    last = np.concatenate([np.full(len(p), len(p) - 1) for p in plane])
+    is_end = (index == 0) | (index == last)
+    for n, key in enumerate(keys):
+        x = xyz_of[key]
+        if np.linalg.norm(x[-1] - x[0]) <= tol3 and np.linalg.norm(plane[n][-1] - plane[n][0]) <= tol:
+            x[-1] = x[0]  # a closed edge
+            uv_of[key][-1] = uv_of[key][0]
+        for end in (0, len(plane[n]) - 1):
+            d = np.linalg.norm(allx - x[end], axis=1)
+            ok = (d <= tol3) & (which != n) & ((which < n) | ~is_end)
+            hit = np.flatnonzero(ok)
+            if hit.size:
+                m = int(hit[0])
+                k2, i2 = keys[which[m]], int(index[m])
+                x[end] = xyz_of[k2][i2]
+                if np.linalg.norm(plane[n][end] - allp[m]) <= tol:
+                    uv_of[key][end] = uv_of[k2][i2]
+            allx[np.flatnonzero((which == n) & (index == end))] = x[end]
+
+
+def describe_decomposition(face: Any, shape: tuple[int, int] = (41, 41), *, name: str | None = None) -> str:
+    """One line on how a face would be decomposed for a grid ``shape`` (for ``info``).
+
+    E.g. ``"3 wires; submap+holes: 12 blocks (7x9, 9x9, ...), 14 cuts; classes end,
+    end, end, end"``, or ``"not decomposed: <reason>"``.
+    """
+    try:
+        records = face_records(face, name=name)
+        dec = plan_decomposition(records, shape)
+    except GridError as exc:
+        return f"not decomposed: {exc}"
+    sizes = ", ".join(f"{a}x{b}" for a, b in (blk.shape for blk in dec.blocks[:6]))
+    more = ", ..." if len(dec.blocks) > 6 else ""
+    wires = len(records.loops.loops)
+    classes = f"; classes {', '.join(dec.classes)}" if dec.classes else ""
+    return (f"{wires} wire{'s' if wires > 1 else ''}; {dec.method}: {len(dec.blocks)} blocks "
+            f"({sizes}{more}), {len(dec.cuts)} cuts{classes}")
