@@ -28,6 +28,8 @@ from .errors import (
     LimitError,
     OffSurfaceError,
     OptionError,
+    SmoothingError,
+    SmoothingWarning,
 )
 
 __version__ = "0.1.0"
@@ -53,6 +55,8 @@ __all__ = [
     "SearchStats",
     "ShellGrid",
     "Smoothing",
+    "SmoothingError",
+    "SmoothingWarning",
     "Surface",
     "SurfaceGrid",
     "Tanh",

@@ -13,6 +13,8 @@ __all__ = [
     "LimitError",
     "FoldedParameterSpaceError",
     "OffSurfaceError",
+    "SmoothingError",
+    "SmoothingWarning",
     "CADError",
     "FaceError",
     "FoldedGridError",
@@ -59,6 +61,14 @@ class FoldedGridError(GridError):
 
 class OffSurfaceError(GridError):
     """A grid point lies outside every patch of the background: it is off the surface."""
+
+
+class SmoothingError(GridError):
+    """Elliptic smoothing could not make an unfolded grid (nor keep one)."""
+
+
+class SmoothingWarning(UserWarning):
+    """Elliptic smoothing stopped before its tolerance (iteration bound, stall, divergence)."""
 
 
 class CADError(GridError):

@@ -33,7 +33,7 @@ from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolato
 from ._jit import jit
 from .options import DERIVATIVES, INTERPOLATIONS, SCALES, Derivatives, Interpolation, Scale
 
-__all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate"]
+__all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate", "evaluate_derivatives"]
 
 
 def hermite_data(

@@ -56,11 +56,11 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from scipy.interpolate import RectBivariateSpline
 
-from .errors import GridError, InputError
+from ._jit import jit
+from .errors import GridError, InputError, SmoothingError, SmoothingWarning
 from .options import Smoothing
 from .patches import evaluate_derivatives, hermite_data
 
@@ -86,14 +86,6 @@ _FINE_OMEGA = 0.8  # SOR factor of the finer grids, as a fraction of the Laplaci
 _CORNER_BLEND = 3.0  # cells (of the finest grid) over which the target turns toward a corner's other side
 _COARSE_SWEEPS = 300  # the most sweeps of a coarser grid
 _REFRESH_MOVE = 0.25  # evaluate the surface again once points may have moved this many cells
-
-
-class SmoothingError(GridError):
-    """Elliptic smoothing could not make an unfolded grid (nor keep one)."""
-
-
-class SmoothingWarning(UserWarning):
-    """Elliptic smoothing stopped before its tolerance (iteration bound, stall, divergence)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -447,7 +439,7 @@ class _SideControl:
             Psi[rows, :] += dec[rows, None] * self.src[None, :, 1]
 
 
-@numba.njit(cache=True)
+@jit
 def _control_update(x, axis, b, f, normal, d, src, relax):
     """Correct the sources of one side by the local step that would put each point of
     the first line at boundary point + d * normal."""
@@ -493,7 +485,7 @@ def _control_update(x, axis, b, f, normal, d, src, relax):
         src[k, 1] = min(max(src[k, 1] + relax * dq, -2.0), 2.0)
 
 
-@numba.njit(cache=True, inline="always")
+@jit(inline="always")
 def _ring_limit(w, l, m, u, v, du, dv, orient):
     """The fraction of the step (du, dv) from (u, v) to take so that no triangle of the
     point and two consecutive of its eight neighbours (counter-clockwise from
@@ -521,7 +513,7 @@ def _ring_limit(w, l, m, u, v, du, dv, orient):
     return limit
 
 
-@numba.njit(cache=True)
+@jit
 def _sweep(w, x, T, M, Phi, Psi, omega, orient):
     """One SOR sweep over the interior points; returns the largest change of (U, V)."""
     nl, nm = w.shape[0], w.shape[1]
@@ -596,7 +588,7 @@ def _frame(w, evaluate):
     return x, T, M
 
 
-@numba.njit(cache=True)
+@jit
 def _metric(ru, rv, T, M):
     """T = [R_U, R_V]; M = G^-1 T with G the first fundamental form (0 where singular)."""
     for l in range(ru.shape[0]):
@@ -778,7 +770,7 @@ def mapper_derivatives(mapper) -> SurfaceMap:
     return surface_map
 
 
-@numba.njit(cache=True)
+@jit
 def _chain(U, V, pi, pj, ps, pt, r_s, r_t, ru, rv):
     """dR/dU, dR/dV from dR/ds, dR/dt through the bilinear map (s, t) -> (U, V) of each patch."""
     for n in range(ps.size):
