@@ -26,14 +26,14 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 
 from . import _validate
 from .conformal import SideRun, ShellGrid, assign_counts, side_line, weld
 from .distribution import Explicit
-from .errors import FaceError, FoldedGridError, GridError, InputError, LimitError
+from .errors import FaceError, FoldedGridError, GridError, InputError, LimitError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
 from .options import GridOptions
 from .pipeline import check_folds, check_size, make_grid
@@ -68,7 +68,12 @@ class MeshResult:
         The face index of each grid, parallel to ``grids``.
     shell : ShellGrid or None
         With ``spacing=``: the conformal shell (edges, block sides on them); None
-        otherwise.
+        otherwise, and with ``solids="each"`` (see ``shells``).
+    shells : list of ShellGrid
+        With ``spacing=``: one shell per solid with ``solids="each"``, else the one.
+    solids : list of int or None
+        With ``solids="each"``: the solid of each grid (the order of the file's
+        solids; faces in no solid come last, as one more group).
     """
 
     grids: list[SurfaceGrid]
@@ -76,6 +81,15 @@ class MeshResult:
     unit: str | None
     indices: list[int] = field(default_factory=list)
     shell: ShellGrid | None = field(default=None, repr=False)
+    shells: list[ShellGrid] = field(default_factory=list, repr=False)
+    solids: list[int] | None = None
+
+    def by_solid(self) -> dict[int, list[SurfaceGrid]]:
+        """The grids of each solid (with ``solids="each"``; else all under 0)."""
+        out: dict[int, list[SurfaceGrid]] = {}
+        for g, s in zip(self.grids, self.solids or [0] * len(self.grids)):
+            out.setdefault(s, []).append(g)
+        return out
 
     def blocks_of(self, face: int) -> list[SurfaceGrid]:
         """The blocks made from face ``face`` (its index in the file)."""
@@ -702,6 +716,7 @@ def grid_shell(
         faces, sewing = sew_faces([as_topods_face(f) for f in faces], None if sew is True else sew)
         # workers get the sewn faces themselves: the file holds them unsewn
         path = None
+        source_index = list(range(len(faces)))
     topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
     skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
     plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
@@ -799,6 +814,7 @@ def mesh_cad(
     executor: Executor | None = None,
     jobs: int | None = None,
     sew: bool | float = True,
+    solids: Literal["together", "each"] = "together",
     **generate_options: Any,
 ) -> MeshResult:
     """Grid the faces of a STEP, IGES or BREP file.
@@ -835,6 +851,11 @@ def mesh_cad(
         forked from this one (which reads the file once).
     sew : bool or float
         With ``spacing``: sew the faces first (see :func:`grid_shell`).
+    solids : {"together", "each"}
+        With ``spacing``: one shell of all faces (solids that touch then share the
+        points of their common walls, which a merged mesh makes non-manifold), or
+        one shell per solid (each closed solid watertight on its own; see
+        :meth:`MeshResult.by_solid`).
     **generate_options
         Keyword options of :func:`nurbsgrid.generate` (``space``, ``edge_measure``,
         ``distribution``, ``interpolation``, ``derivatives``, ``derivative_scale``,
@@ -868,20 +889,40 @@ def mesh_cad(
             raise InputError("spacing= sets the distributions; do not pass distribution= with it")
         if background is not None:
             background = _validate.grid_shape("background", background)
+        if solids not in ("together", "each"):
+            raise OptionError(f"solids={solids!r} is not one of 'together', 'each'")
+        if solids == "each" and cluster is not None:
+            raise InputError("cluster= names edges of one shell; it cannot be used with solids='each'")
         model = _read_model(os.fspath(path))
         selected = _select(faces, len(model), path)
-        shell = grid_shell(
-            [model[k] for k in selected], [model.names[k] for k in selected],
-            spacing=float(spacing), cluster=cluster, background=background, skip=True,
-            options=opts, progress=progress, executor=executor, jobs=jobs,
-            path=path, indices=selected, sew=sew,
-        )  # fmt: skip
+        if solids == "each":
+            from .occ.shell import solid_groups
+
+            of = solid_groups(model.shape, [model[k] for k in selected])
+            groups = [[k for k, s in zip(selected, of) if s == g] for g in sorted(set(of))]
+        else:
+            groups = [selected]
+        shells, grids, skipped, indices, solid_of = [], [], [], [], []
+        for s, group in enumerate(groups):
+            shell = grid_shell(
+                [model[k] for k in group], [model.names[k] for k in group],
+                spacing=float(spacing), cluster=cluster, background=background, skip=True,
+                options=opts, progress=progress, executor=executor, jobs=jobs,
+                path=path, indices=group, sew=sew,
+            )  # fmt: skip
+            shells.append(shell)
+            grids += shell.grids
+            skipped += [(group[n], r) for n, r in shell.skipped]
+            indices += [group[n] for n in shell.indices]
+            solid_of += [s] * len(shell.grids)
         return MeshResult(
-            grids=shell.grids,
-            skipped=[(selected[n], r) for n, r in shell.skipped],
+            grids=grids,
+            skipped=sorted(skipped),
             unit=model.unit,
-            indices=[selected[n] for n in shell.indices],
-            shell=shell,
+            indices=indices,
+            shell=shells[0] if solids == "together" else None,
+            shells=shells,
+            solids=solid_of if solids == "each" else None,
         )
     if cluster is not None:
         raise InputError("cluster= needs spacing=")

@@ -96,21 +96,48 @@ def test_bad_face_lists(faces, match, box_step):
         mesh_cad(box_step, (3, 3), faces=faces, **SMALL)
 
 
-def test_faces_that_cannot_be_gridded_are_skipped_with_the_reason(holed_step):
+def test_faces_with_holes_are_gridded_as_blocks_named_after_the_face(holed_step):
+    # the plate's top and bottom have a hole each: decomposed into 4-sided blocks
     result = mesh_cad(holed_step, (5, 5), **SMALL)
-    assert len(result.grids) + len(result.skipped) == 7 and len(result.skipped) == 2
-    assert sorted(result.indices + [k for k, _ in result.skipped]) == list(range(7))
+    assert result.skipped == [] and sorted(set(result.indices)) == list(range(7))
+    names = read_cad(holed_step).names
+    holed = [k for k in range(7) if len(result.blocks_of(k)) > 1]
+    assert len(holed) == 2
+    for k in holed:
+        blocks = result.blocks_of(k)
+        assert [g.name for g in blocks] == [f"{names[k]}.{b}" for b in range(len(blocks))]
+        assert all(g.folded is None and g.quality().folded == 0 for g in blocks)
+    assert result.indices == sorted(result.indices)
+
+
+def test_faces_that_cannot_be_gridded_are_skipped_with_the_reason(tmp_path):
+    # a blind hole in a ball: its flat bottom's outline (two reflex vertices, two
+    # sharp ones) neither makes one block nor decomposes
+    path = tmp_path / "ball.step"
+    ball = cq.Solid.makeSphere(1.0).cut(cq.Solid.makeCylinder(0.3, 2, cq.Vector(0.5, 0, 0), cq.Vector(1, 0, 0)))
+    ball.exportStep(str(path))
+    result = mesh_cad(path, (5, 5), **SMALL)
+    assert len(set(result.indices)) + len(result.skipped) == 5 and len(result.skipped) == 1
+    assert sorted(set(result.indices) | {k for k, _ in result.skipped}) == list(range(5))
     for k, reason in result.skipped:
-        assert reason.startswith(f"face{k}: ") and "has 1 hole (2 wires)" in reason
+        assert reason.startswith(f"face{k}: the background folds in (u, v)")
+        assert "; as blocks: cannot be decomposed: " in reason
 
 
-def test_a_cylinder_grids_with_its_caps_split_in_four(tmp_path):
+def test_a_cylinder_grids_with_butterfly_caps(tmp_path):
+    # each cap (one closed edge) is a central block and four around it, not one
+    # block whose corners are at 180 degrees
     path = tmp_path / "cylinder.step"
     cq.Solid.makeCylinder(1, 2).exportStep(str(path))
     result = mesh_cad(path, (9, 9), **SMALL)
-    assert result.skipped == [] and len(result.grids) == 3
+    assert result.skipped == [] and sorted(set(result.indices)) == [0, 1, 2]
+    counts = sorted(len(result.blocks_of(k)) for k in range(3))
+    assert counts == [1, 5, 5]
     for grid in result.grids:
         assert grid.quality().folded == 0
+    for k in range(3):
+        if len(result.blocks_of(k)) == 5:
+            assert max(g.quality().skewness_max for g in result.blocks_of(k)) <= 0.6
 
 
 @pytest.mark.parametrize(

@@ -31,7 +31,7 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.Geom import Geom_TrimmedCurve
 from OCP.GeomConvert import GeomConvert
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_VERTEX
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
@@ -43,7 +43,10 @@ from .sample import sample_layout
 from .surface import as_topods_face
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
-__all__ = ["ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "grid_sides", "faces_of"]
+__all__ = [
+    "ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "grid_sides", "faces_of",
+    "solid_groups",
+]
 
 # Dense parameters per edge for its 3-D arc-length table.
 _TABLE = 1025
@@ -425,6 +428,27 @@ def faces_of(faces: Any) -> list:
         TopExp.MapShapes_s(shape, TopAbs_FACE, fmap)
         return [TopoDS.Face_s(fmap.FindKey(k)) for k in range(1, fmap.Extent() + 1)]
     return list(faces)
+
+
+def solid_groups(shape: Any, faces: Sequence[Any]) -> list[int]:
+    """The solid of each face: its index among the shape's solids (``TopExp`` order),
+    or one more than the last for faces in no solid."""
+    shape = getattr(shape, "wrapped", shape)
+    solids = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_SOLID, solids)
+    owner = TopTools_IndexedMapOfShape()
+    where: list[int] = []
+    for s in range(1, solids.Extent() + 1):
+        fmap = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(solids.FindKey(s), TopAbs_FACE, fmap)
+        for k in range(1, fmap.Extent() + 1):
+            if owner.Add(fmap.FindKey(k)) > len(where):
+                where.append(s - 1)
+    out = []
+    for f in faces:
+        k = owner.FindIndex(as_topods_face(f))
+        out.append(where[k - 1] if k > 0 else solids.Extent())
+    return out
 
 
 def grid_sides(layout: GridLayout, flipped: bool) -> dict[str, tuple[int, bool]]:

@@ -1,0 +1,175 @@
+"""Faces one block cannot grid well, decomposed into 4-sided blocks on CAD (shape mode).
+
+Models: ``examples/make_decomposition_models.py`` (plates with holes, a fuselage panel
+trimmed by a wing root, L, T and U flanges, a curved 5-sided patch, a disc cap) and
+the corpus' ``occt/linkrods.step``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from nurbsgrid.mesh import mesh_cad
+from nurbsgrid.metrics import quality
+from nurbsgrid.occ.read import read_cad
+from occ_helpers import REPO, corpus_file
+from sample_helpers import edge_distance, max_edge_tolerance
+
+MODELS = REPO / "models"
+SHAPE = (21, 21)
+
+# file -> (method of its decomposition, least blocks, largest equiangle skewness allowed)
+# measured: 0.336 disc, 0.545 / 0.548 / 0.588 plates, 0.0 L and T, 0.049 U, 0.203
+# pentagon, 0.955 fuselage panel (the ring's join blocks at the elongated root's tips)
+CASES = {
+    "disc_cap.step": ("butterfly", 5, 0.4),
+    "plate_1_hole.step": ("submap+holes", 5, 0.6),
+    "plate_2_holes.step": ("submap+holes", 9, 0.6),
+    "plate_5_holes.step": ("submap+holes", 25, 0.6),
+    "l_outline.step": ("submap", 2, 0.05),
+    "t_outline.step": ("submap", 3, 0.05),
+    "u_outline.step": ("submap", 3, 0.1),
+    "fillet_pentagon.step": ("polar", 5, 0.3),
+    "fuselage_wing_root.step": ("submap+holes", 5, 0.97),
+}
+
+
+def model(name: str) -> Path:
+    path = MODELS / name
+    if not path.is_file():
+        pytest.skip(f"{path} missing: run examples/make_decomposition_models.py")
+    return path
+
+
+@pytest.fixture(scope="module")
+def results():
+    out = {}
+
+    def get(name: str):
+        if name not in out:
+            out[name] = mesh_cad(model(name), SHAPE, exact=True)
+        return out[name]
+
+    return get
+
+
+def shared_boundaries(blocks) -> tuple[int, int]:
+    """(boundary points of a block that another block's boundary also holds, of those
+    not bitwise equal): the points where blocks meet on cuts, seen from both sides."""
+    rings = []
+    for g in blocks:
+        p = g.points
+        rings.append(np.concatenate([p[:, 0], p[-1, :], p[:, -1], p[0, :]]))
+    size = max(float(np.ptp(np.concatenate(rings), axis=0).max()), 1e-300)
+    shared = unequal = 0
+    for a, ra in enumerate(rings):
+        others = np.concatenate([r for b, r in enumerate(rings) if b != a])
+        d, k = cKDTree(others).query(ra)
+        near = d <= 1e-6 * size
+        shared += int(near.sum())
+        unequal += int(np.sum(near & np.any(ra != others[k], axis=1)))
+    return shared, unequal
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_a_decomposed_face_has_blocks_of_its_method_named_after_it(name, results):
+    method, least, _ = CASES[name]
+    from nurbsgrid.occ.loops import face_records, plan_decomposition
+
+    result = results(name)
+    assert result.skipped == []
+    blocks = result.blocks_of(0)
+    assert len(blocks) >= least and result.indices == [0] * len(blocks)
+    assert [g.name for g in blocks] == [f"{read_cad(model(name)).names[0]}.{b}" for b in range(len(blocks))]
+    face = read_cad(model(name))[0]
+    assert plan_decomposition(face_records(face), SHAPE).method == method
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_every_block_is_unfolded_and_within_its_skewness(name, results):
+    limit = CASES[name][2]
+    blocks = results(name).blocks_of(0)
+    for g in blocks:
+        q = quality(g.points)
+        assert g.folded is None and q.folded == 0, g.name
+        assert q.skewness_max <= limit, (g.name, q.skewness_max)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_blocks_meet_bitwise_on_their_cuts(name, results):
+    blocks = results(name).blocks_of(0)
+    shared, unequal = shared_boundaries(blocks)
+    assert shared > 0 and unequal == 0
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_block_points_lie_on_the_surface_and_their_outer_sides_on_the_edges(name, results):
+    face = read_cad(model(name))[0]
+    blocks = results(name).blocks_of(0)
+    surface = blocks[0].surface
+    size = surface.size
+    tol = max_edge_tolerance(face) + 1e-9 * size
+    on_edges = 0
+    for g in blocks:
+        inner = np.abs(surface.evaluate(g.native_uv) - g.points)[1:-1, 1:-1]
+        assert inner.size == 0 or inner.max() <= 1e-9 * size
+        assert surface.distance(g.points.reshape(-1, 3)).max() <= 1e-6 * size
+        ring = np.concatenate([g.points[:, 0], g.points[-1, :], g.points[:, -1], g.points[0, :]])
+        on_edges += int(np.sum(edge_distance(ring, face) <= tol))
+    assert on_edges > 0
+
+
+def test_a_block_normal_points_out_of_the_face(results):
+    from sample_helpers import outward_fraction
+
+    for name in ("plate_1_hole.step", "fuselage_wing_root.step", "disc_cap.step"):
+        for g in results(name).blocks_of(0):
+            uv = g.native_uv
+            mid = 0.25 * (uv[1:, 1:] + uv[:-1, :-1] + uv[1:, :-1] + uv[:-1, 1:])
+            d1, d2 = g.points[1:, 1:] - g.points[:-1, :-1], g.points[:-1, 1:] - g.points[1:, :-1]
+            n = np.cross(d1, d2)
+            out = g.surface.normal(mid)
+            assert np.all(np.einsum("ijk,ijk->ij", n, out) > 0), g.name
+            assert outward_fraction  # the helper the samplers' test uses for backgrounds
+
+
+def test_the_edges_of_a_holed_plate_get_about_the_shape_s_spacing(results):
+    """The spacing is the outer loop's length over the intervals around a one-block
+    grid of the shape: 200 mm over 80 intervals on the 60 x 40 plate."""
+    blocks = results("plate_1_hole.step").blocks_of(0)
+    steps = []
+    for g in blocks:
+        for line in (g.points[:, 0], g.points[-1, :], g.points[:, -1], g.points[0, :]):
+            steps.append(np.linalg.norm(np.diff(line, axis=0), axis=1))
+    steps = np.concatenate(steps)
+    assert 0.5 * 2.5 <= np.median(steps) <= 2.0 * 2.5
+
+
+def test_the_one_block_of_a_four_sided_face_is_kept(tmp_path):
+    import cadquery as cq
+
+    path = tmp_path / "box.step"
+    cq.Solid.makeBox(2, 3, 4).exportStep(str(path))
+    result = mesh_cad(path, (7, 5), background=(21, 21))
+    assert result.indices == list(range(6)) and all(g.shape == (7, 5) for g in result.grids)
+
+
+def test_linkrods_faces_with_holes_are_gridded_as_blocks():
+    path = corpus_file("occt/linkrods.step")  # skips without the corpus
+    model = read_cad(path)
+    result = mesh_cad(path, SHAPE, background=(41, 41), exact=True)
+    gridded = sorted(set(result.indices))
+    assert len(gridded) + len(result.skipped) == len(model) == 37
+    # before: 31 gridded; the four annuli (a bolt hole in a round boss) are 4 ring sectors
+    assert len(gridded) >= 35
+    for k in (2, 4, 7, 9):
+        blocks = result.blocks_of(k)
+        assert len(blocks) == 4, k
+        assert shared_boundaries(blocks)[1] == 0
+        assert max(quality(g.points).skewness_max for g in blocks) <= 0.1
+    for g in result.grids:
+        assert g.folded is None and quality(g.points).folded == 0, g.name
