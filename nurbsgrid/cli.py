@@ -243,6 +243,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --spacing: sewing tolerance in model units for faces whose edges "
                         "touch without being shared (default: from the model's size and edge "
                         "tolerances)")  # fmt: skip
+    c.add_argument("--solids", choices=("together", "each"), default="together",
+                   help="with --spacing: one conformal shell of all faces (solids that touch "
+                        "share their walls), or one per solid; merged outputs (.stl, .vtu, ...) "
+                        "are then written one file per solid, OUT.solidK.EXT (default: together)")  # fmt: skip
     c.add_argument("--no-sew", action="store_true",
                    help="with --spacing: take the faces' edges as they are")  # fmt: skip
     c.add_argument("--cluster", type=_cluster, action="append", metavar="EDGE:H",
@@ -300,12 +304,13 @@ def _mesh(args: argparse.Namespace) -> int:
     fmt = find_format(out, args.format)
     if args.cluster and args.spacing is None:
         raise ng.InputError("--cluster needs --spacing")
-    if (args.sew is not None or args.no_sew) and args.spacing is None:
-        raise ng.InputError("--sew and --no-sew need --spacing")
+    if (args.sew is not None or args.no_sew or args.solids != "together") and args.spacing is None:
+        raise ng.InputError("--sew, --no-sew and --solids need --spacing")
     conformal: dict[str, Any] = {}
     if args.spacing is not None:
         sew = False if args.no_sew else (args.sew if args.sew is not None else True)
-        conformal = {"spacing": args.spacing, "cluster": dict(args.cluster) if args.cluster else None, "sew": sew}
+        conformal = {"spacing": args.spacing, "cluster": dict(args.cluster) if args.cluster else None, "sew": sew,
+                     "solids": args.solids}  # fmt: skip
         if "merge" in fmt.options:
             write_options["merge"] = True
         if "connectivity" in fmt.options:
@@ -318,18 +323,27 @@ def _mesh(args: argparse.Namespace) -> int:
         _warn(f"face {index} skipped: {reason}")
     if not result.grids:
         raise ng.FaceError(f"{args.input}: no face could be gridded; nothing written")
-    ng.write(out, result.grids, format=args.format, **write_options)
+    if getattr(result, "solids", None) is not None and write_options.get("merge"):
+        written = []
+        for s, grids in result.by_solid().items():
+            path = out.with_name(f"{out.stem}.solid{s}{out.suffix}")
+            ng.write(path, grids, format=args.format, **write_options)
+            written.append(path.name)
+        print(f"{out.parent / '*'}: one merged mesh per solid: {', '.join(written)}")
+    else:
+        ng.write(out, result.grids, format=args.format, **write_options)
     points = sum(g.points.shape[0] * g.points.shape[1] for g in result.grids)
     unit = f", unit {result.unit}" if getattr(result, "unit", None) else ""
     print(f"{out}: {len(result.grids)} block{'s' if len(result.grids) != 1 else ''}, "
           f"{points} points{unit}")  # fmt: skip
-    shell = getattr(result, "shell", None)
-    if shell is not None:
+    shells = getattr(result, "shells", None) or []
+    for s, shell in enumerate(shells):
+        head = f"{out} (solid {s})" if len(shells) > 1 else f"{out}"
         if shell.sewing is not None:
-            print(f"{out}: {shell.sewing}")
+            print(f"{head}: {shell.sewing}")
         opened = shell.open_edges
         where = f": edges {', '.join(map(str, opened[:12]))}{', ...' if len(opened) > 12 else ''}" if opened else ""
-        print(f"{out}: the merged grid is open along {len(opened)} edge{'s' if len(opened) != 1 else ''}{where}")
+        print(f"{head}: the merged grid is open along {len(opened)} edge{'s' if len(opened) != 1 else ''}{where}")
     return EXIT_OK
 
 

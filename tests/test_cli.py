@@ -502,3 +502,22 @@ def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
     assert proc.returncode == 130, err
     assert err.strip() == "nurbsgrid: interrupted"
     assert not (tmp_path / "w.x").exists()
+
+
+def test_spacing_reports_sewing_and_open_edges_and_writes_one_mesh_per_solid(tmp_path, capsys):
+    import cadquery as cq
+    import trimesh
+
+    a = cq.Workplane().box(1.0, 1.0, 1.0).val()
+    b = cq.Workplane().box(1.0, 1.0, 1.0).translate((1.0, 0.0, 0.0)).val()
+    path = tmp_path / "two.step"
+    cq.Compound.makeCompound([a, b]).exportStep(str(path))
+    out = tmp_path / "two.stl"
+    code, stdout, err = run(["mesh", str(path), "-o", str(out), "--spacing", "0.25", "--solids", "each"], capsys)
+    assert code == 0, err
+    assert "(solid 1): sewing at" in stdout and "open along 0 edges" in stdout
+    for s in (0, 1):
+        assert trimesh.load(tmp_path / f"two.solid{s}.stl").is_watertight
+    assert not out.exists()
+    code, _, err = run(["mesh", str(path), "-o", str(out), "--solids", "each"], capsys)
+    assert_one_line_error(code, err, "need --spacing")

@@ -104,3 +104,28 @@ def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_
     d, _ = cKDTree(rim).query(segments.reshape(-1, 3)) if len(rim) else (np.array([]), None)
     assert len(segments) == 0 or d.max() == 0.0
     assert shell.sewing.nonmanifold == 0
+
+
+def _edge_uses(mesh: trimesh.Trimesh) -> np.ndarray:
+    return np.unique(np.sort(mesh.edges, axis=1), axis=0, return_counts=True)[1]
+
+
+def test_touching_solids_each_get_their_own_watertight_shell(tmp_path):
+    """Two boxes side by side, as one STEP file of two solids: one shell of all faces
+    makes their common wall non-manifold when merged; solids="each" gives each box its
+    own closed shell."""
+    a = cq.Workplane().box(1.0, 1.0, 1.0).val()
+    b = cq.Workplane().box(1.0, 1.0, 1.0).translate((1.0, 0.0, 0.0)).val()
+    path = tmp_path / "two.step"
+    cq.Compound.makeCompound([a, b]).exportStep(str(path))
+    together = ng.mesh_cad(path, spacing=0.25)
+    assert (_edge_uses(_mesh(together.shell)) > 2).any()
+    each = ng.mesh_cad(path, spacing=0.25, solids="each")
+    assert sorted(set(each.solids)) == [0, 1] and len(each.shells) == 2
+    for s, grids in each.by_solid().items():
+        assert len(grids) == 6
+        points, tris = merged_triangles(as_blocks(grids))
+        mesh = trimesh.Trimesh(points, tris, process=False)
+        assert mesh.is_watertight and abs(mesh.volume) == pytest.approx(1.0, rel=1e-9)
+    with pytest.raises(ng.OptionError, match="solids='both'"):
+        ng.mesh_cad(path, spacing=0.25, solids="both")
