@@ -85,24 +85,20 @@ def _size(metavar: str) -> Any:
     return parse
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number; got {text!r}") from None
-    if value < 4:
-        raise argparse.ArgumentTypeError(f"must be at least 4; got {text!r}")
-    return value
+def _whole(least: int, what: str) -> Any:
+    """A parser of a whole number of at least ``least`` (``what`` names it in messages)."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}; got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}; got {text!r}")
+        return value
 
-def _jobs(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of processes; got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1; got {text!r}")
-    return value
+    parse.__name__ = what
+    return parse
 
 
 def _sides(text: str) -> tuple[str, ...]:
@@ -173,7 +169,7 @@ def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31", *, conformal
                         "length (eq. 18) (default: average)")  # fmt: skip
     g.add_argument("--exact", action="store_true",
                    help="put the points on the true CAD surface")  # fmt: skip
-    g.add_argument("--max-points", type=_count, default=MAX_POINTS, metavar="N",
+    g.add_argument("--max-points", type=_whole(4, "a number of points"), default=MAX_POINTS, metavar="N",
                    help=f"refuse requests of more grid and background points (default: {MAX_POINTS:,})")  # fmt: skip
     s = p.add_argument_group("elliptic smoothing")
     s.add_argument("--smooth", action="store_true",
@@ -230,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     mesh.add_argument("-o", "--output", metavar="OUT", required=True, help="grid file to write")
     mesh.add_argument("--faces", type=_faces, metavar="LIST",
                       help="face indices to grid, e.g. 0,2-5 (default: all)")  # fmt: skip
-    mesh.add_argument("--jobs", "-j", type=_jobs, default=1, metavar="N",
+    mesh.add_argument("--jobs", "-j", type=_whole(1, "a number of processes"), default=1, metavar="N",
                       help="grid the faces on N worker processes (default: 1)")  # fmt: skip
     _grid_options(mesh)
     c = mesh.add_argument_group("conformal blocks")
