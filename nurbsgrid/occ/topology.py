@@ -145,6 +145,9 @@ class LoopEdge:
 def _pcurve(edge, face) -> tuple[Callable[[np.ndarray], np.ndarray], float, float]:
     """The edge's pcurve on the face as a function of arrays, and its loop-direction range."""
     c2d = BRepAdaptor_Curve2d(edge, face)
+    if c2d.Curve() is None:
+        # OpenCASCADE dereferences the null curve (SIGSEGV) on evaluation
+        raise ValueError("the edge has no pcurve on the face")
     first, last = c2d.FirstParameter(), c2d.LastParameter()
 
     def curve(t: np.ndarray) -> np.ndarray:
