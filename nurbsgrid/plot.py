@@ -594,3 +594,52 @@ def save(fig: Figure, path: str | os.PathLike, *, dpi: float = _DPI) -> None:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def plot_blocks(
+    grids: Any,
+    ax: Axes | None = None,
+    *,
+    view: View = "auto",
+    max_lines: int | None = MAX_LINES,
+    title: str | None = None,
+    unit: str | None = None,
+    path: str | os.PathLike | None = None,
+) -> Figure:
+    """Draw the blocks of a face (or any grids) together, each in its own colour.
+
+    Parameters
+    ----------
+    grids : sequence of SurfaceGrid or (nl, nm, 3) float
+        E.g. ``result.blocks_of(face)`` of a decomposed face.
+    ax, view, max_lines, title, unit, path
+        As for :func:`plot_grid`; the view is chosen once for all blocks.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib import colormaps
+
+    blocks = [_points("grid", g) for g in grids]
+    if not blocks:
+        raise InputError("plot_blocks needs at least one grid")
+    every = np.concatenate([b.reshape(-1, 1, 3) for b in blocks])
+    if view == "auto":
+        three_d = _is_3d(every, view)
+        plane = None if three_d else _flat_plane(every)
+        view = "3d" if three_d else next((k for k, v in _PLANES.items() if v == plane), "xy")
+    colours = colormaps["tab10"].colors
+    fig = None
+    for k, b in enumerate(blocks):
+        fig = _draw_lines(b, ax, view, colours[k % len(colours)], 0.8, max_lines, title, unit, None)
+        ax = fig.axes[-1] if ax is None else ax
+    if view == "3d" or isinstance(view, tuple):
+        lo, hi = every.reshape(-1, 3).min(axis=0), every.reshape(-1, 3).max(axis=0)
+        span = np.maximum(hi - lo, 1e-3 * float(np.max(hi - lo)) or 1.0)
+        mid = 0.5 * (lo + hi)
+        ax.set_xlim(mid[0] - span[0] / 2, mid[0] + span[0] / 2)
+        ax.set_ylim(mid[1] - span[1] / 2, mid[1] + span[1] / 2)
+        ax.set_zlim(mid[2] - span[2] / 2, mid[2] + span[2] / 2)
+        ax.set_box_aspect(tuple(span))
+    return _finish(fig, path)

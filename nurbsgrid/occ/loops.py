@@ -202,8 +202,9 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
 def _increasing(param: np.ndarray) -> list[int]:
     """Indices of a strictly increasing subsequence from the first to the last point."""
     keep = [0]
+    tiny = 1e-12 * max(float(param[-1]), 1e-300)
     for i in range(1, len(param)):
-        if param[i] - param[keep[-1]] > 1e-12:
+        if param[i] - param[keep[-1]] > tiny:
             keep.append(i)
     if keep[-1] != len(param) - 1:
         keep[-1] = len(param) - 1
@@ -423,8 +424,7 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     # every point computed once: (uv, xyz) per edge and per cut
     uv_of: dict[tuple[str, Hashable], np.ndarray] = {}
     for e_id, par in dec.edge_params.items():
-        e = records.edges[e_id]
-        uv_of[("edge", e_id)] = e.at(np.asarray(par) * e.length)
+        uv_of[("edge", e_id)] = _edge_uv(records.edges[e_id], par)
     for cut in dec.cuts:
         uv_of[("cut", cut.id)] = records.to_uv(cut.points)
     xyz_of = {key: surface.evaluate(uv) for key, uv in uv_of.items()}
@@ -479,6 +479,19 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     return out
 
 
+def _edge_uv(e: OccEdge, fractions: np.ndarray) -> np.ndarray:
+    """(n, 2): (u, v) on the pcurve at fractions of the edge's 3-D length.
+
+    Unlike ``LoopEdge.at``, a stretch of the pcurve where the 3-D arc length stands
+    still (a collapsed trailing edge at a section's end) is read at its first
+    parameter, and the ends at the pcurve's own ends, so that the edge's first and
+    last points are its vertices in (u, v) too.
+    """
+    keep = _increasing(e.s)
+    t = np.interp(np.asarray(fractions, dtype=np.float64) * e.length, e.s[keep], e.t[keep])
+    return e.curve(t) + e.shift
+
+
 def _piece(arrays, p: dc.Piece) -> np.ndarray:
     pts = arrays[(p.kind, p.id)]
     if p.stop >= p.start:
@@ -497,7 +510,7 @@ def _fine_piece(records: FaceRecords, dec: dc.Decomposition, p: dc.Piece, uv_of,
         par = dec.edge_params[p.id]
         par = par[p.start : p.stop + 1] if p.stop >= p.start else par[p.stop : p.start + 1][::-1]
         mid = par[:-1, None] + f[None] * np.diff(par)[:, None]
-        inner = e.at(mid.reshape(-1) * e.length).reshape(len(par) - 1, r - 1, 2)
+        inner = _edge_uv(e, mid.reshape(-1)).reshape(len(par) - 1, r - 1, 2)
     else:
         inner = nodes[:-1, None] + f[None, :, None] * np.diff(nodes, axis=0)[:, None]
     out = np.concatenate([nodes[:-1, None], inner], axis=1).reshape(-1, 2)
