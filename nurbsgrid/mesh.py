@@ -246,7 +246,9 @@ def grid_shaped(
     of more than four real corners gridded as one block is decomposed too, and the
     blocks kept when their largest equiangle skewness is below the one block's.
 
-    Blocks are named ``f"{name}.{b}"``; their counts follow from ``shape`` (see
+    Blocks are named ``f"{name}.{b}"`` (a decomposition of one block, as a face of
+    four corners whose one block folds may get, keeps ``name``); their counts follow
+    from ``shape`` (see
     :func:`nurbsgrid.occ.loops.spacing_for_shape`), and their backgrounds from the
     blocks' own points (``background`` is the one block's).
 
@@ -303,10 +305,13 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
     from .occ.loops import block_backgrounds, plan_decomposition
 
     dec = plan_decomposition(records, shape)
+    blocks = block_backgrounds(records, dec, name=name)
     out = []
-    for b in block_backgrounds(records, dec, name=name):
+    for b in blocks:
         sides = BlockSides(b.lines, b.positions, ([], [], [], []))
-        out.append(grid_face(None, b.background.name, options, sides=sides, background_grid=b.background))
+        label = b.background.name if len(blocks) > 1 else name  # one block keeps the face's name
+        bg = b.background if len(blocks) > 1 else replace(b.background, name=name)
+        out.append(grid_face(None, label, options, sides=sides, background_grid=bg))
     return tuple(out)
 
 
