@@ -58,14 +58,16 @@ class MeshResult:
     Attributes
     ----------
     grids : list of SurfaceGrid
-        One grid per gridded face, named after it (see :attr:`CADModel.names`).
+        One grid per gridded face, named after it (see :attr:`CADModel.names`), or
+        the blocks of a decomposed face, named ``f"{name}.{b}"``, one after the other.
     skipped : list of (int, str)
         Face index (0-based, the order of :func:`read_cad`) and the reason, for each
         face that could not be gridded.
     unit : str or None
         The length unit of the grids' coordinates (the file's; None for BREP).
     indices : list of int
-        The face index of each grid, parallel to ``grids``.
+        The face index of each grid, parallel to ``grids`` (repeated for the blocks
+        of a decomposed face).
     shell : ShellGrid or None
         With ``spacing=``: the conformal shell (edges, block sides on them); None
         otherwise, and with ``solids="each"`` (see ``shells``).
@@ -880,10 +882,16 @@ def mesh_cad(
 
     Notes
     -----
-    A face that cannot be gridded (holes, too few sides, a parameter space that
-    folds, a grid point off the surface, a grid that folds, an OpenCASCADE failure
-    on that face) does not stop the others: it is listed in ``skipped`` with the
-    reason, in both modes and in worker processes alike.
+    With ``shape``, a face one block cannot grid well is decomposed into 4-sided
+    blocks (see :func:`grid_shaped`): holes, caps, concave or many-cornered outlines,
+    backgrounds that fold; its blocks are named ``f"{name}.{b}"``, ``indices`` repeats
+    the face's index for each and :meth:`MeshResult.blocks_of` gives them. With
+    ``spacing``, faces are not decomposed yet (a face with holes is skipped).
+
+    A face that cannot be gridded (too few sides, a parameter space that folds, a
+    grid point off the surface, a grid that folds, an OpenCASCADE failure on that
+    face; holes with ``spacing``) does not stop the others: it is listed in
+    ``skipped`` with the reason, in both modes and in worker processes alike.
     """
     opts = grid_options(options, generate_options)
     jobs = _check_parallel(executor, jobs)

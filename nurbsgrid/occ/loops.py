@@ -567,19 +567,38 @@ def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
 
 
 def describe_decomposition(face: Any, shape: tuple[int, int] = (41, 41), *, name: str | None = None) -> str:
-    """One line on how a face would be decomposed for a grid ``shape`` (for ``info``).
+    """One line on how shape mode would cut a face into blocks for a grid ``shape``
+    (for ``nurbsgrid info``).
 
-    E.g. ``"3 wires; submap+holes: 12 blocks (7x9, 9x9, ...), 14 cuts; classes end,
-    end, end, end"``, or ``"not decomposed: <reason>"``.
+    Faces with holes and caps are decomposed at once; other faces are gridded as one
+    block first and decomposed as said when that fails (or, with more than four real
+    corners, when the blocks are less skewed). E.g. ``"decomposed (2 holes): submap+holes,
+    22 blocks (7x33, 13x14, ...), 37 cuts"``, ``"one block; else submap, 2 blocks
+    (41x21, 21x21), 1 cut"``, or ``"one block; not decomposable: <reason>"``.
     """
     try:
         records = face_records(face, name=name)
+    except GridError as exc:
+        return f"one block; not decomposable: {exc}"
+    holes = records.holes
+    outer = records.loops.loops[0]
+    if holes:
+        when = f"decomposed ({holes} hole{'s' if holes > 1 else ''})"
+    elif len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams:
+        when = "decomposed (a cap)"
+    elif records.real_corners() > 4:
+        when = "one block, or if less skewed (or it fails)"
+    else:
+        when = "one block; else"
+    try:
         dec = plan_decomposition(records, shape)
     except GridError as exc:
-        return f"not decomposed: {exc}"
+        if when.startswith("one block"):
+            return f"one block; not decomposable: {exc}"
+        return f"{when}, but not decomposable: {exc}"
     sizes = ", ".join(f"{a}x{b}" for a, b in (blk.shape for blk in dec.blocks[:6]))
     more = ", ..." if len(dec.blocks) > 6 else ""
-    wires = len(records.loops.loops)
-    classes = f"; classes {', '.join(dec.classes)}" if dec.classes else ""
-    return (f"{wires} wire{'s' if wires > 1 else ''}; {dec.method}: {len(dec.blocks)} blocks "
-            f"({sizes}{more}), {len(dec.cuts)} cuts{classes}")
+    n, c = len(dec.blocks), len(dec.cuts)
+    sep = " " if when.endswith(("else", "fails)")) else ": "
+    return (f"{when}{sep}{dec.method}, {n} block{'s' if n != 1 else ''} ({sizes}{more}), "
+            f"{c} cut{'s' if c != 1 else ''}")
