@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import faulthandler
+import os
+import re
 import shutil
+import signal
+import time
 
 import cadquery as cq
 import numpy as np
@@ -24,7 +29,7 @@ import nurbsgrid as ng
 from nurbsgrid.errors import CADError
 from nurbsgrid.occ.read import CADModel, read_cad
 from nurbsgrid.occ.surface import FaceSurface
-from occ_helpers import corpus_file
+from occ_helpers import REPO, corpus_file
 
 # faces and unit of each corpus file, as SOURCES.md lists them
 CORPUS = {
@@ -354,3 +359,109 @@ def test_reading_restores_message_levels(box_step):
     levels = [p.GetTraceLevel() for p in printers]
     read_cad(box_step)
     assert [p.GetTraceLevel() for p in printers] == levels
+
+
+# -- input that crashes OpenCASCADE ------------------------------------------------------
+
+
+def _with_point(box_step, tmp_path, point: str, name: str = "huge.step"):
+    """The box's STEP text with one more CARTESIAN_POINT entity (unused by the shape)."""
+    text = _step_text(box_step)
+    at = text.index("DATA;") + len("DATA;\n")
+    path = tmp_path / name
+    path.write_text(text[:at] + f"#999999 = CARTESIAN_POINT('',{point});\n" + text[at:])
+    return path
+
+
+@pytest.mark.parametrize(
+    ("real", "why"),
+    [("1.E999", "overflows a double"), ("-1.E999", "overflows a double"), ("1.E308", "beyond 1e100"),
+     ("1.5E+200", "beyond 1e100"), ("1.E100", "beyond 1e100"), ("9" * 120 + ".", "beyond 1e100")],
+)  # fmt: skip
+def test_step_reals_too_large_for_opencascade_are_refused(real, why, tmp_path, box_step):
+    path = _with_point(box_step, tmp_path, f"(0.,{real},0.)")
+    line = path.read_text().splitlines().index(f"#999999 = CARTESIAN_POINT('',(0.,{real},0.));") + 1
+    with pytest.raises(CADError, match=rf"huge\.step: line {line}, entity #999999: the real .*{why}.*corrupt"):
+        read_cad(path)
+
+
+def test_every_real_set_to_1e308_is_refused_not_a_crash(tmp_path, box_step):
+    # OpenCASCADE's STEP transfer segfaulted on such files
+    text = _step_text(box_step)
+    head, data = text.split("DATA;", 1)
+    path = tmp_path / "all.step"
+    path.write_text(head + "DATA;" + re.sub(r"(?<![#\w.'])-?\d+\.\d*(?:E[-+]?\d+)?", "1.E308", data))
+    with pytest.raises(CADError, match=r"all\.step: line \d+, entity #\d+: the real 1\.E308 is beyond 1e100"):
+        read_cad(path)
+
+
+@pytest.mark.parametrize("real", ["1.E99", "-9.99E+99", "1.E-999", "1.E-300"])
+def test_step_reals_below_1e100_pass_the_scan(real, tmp_path, box_step):
+    path = _with_point(box_step, tmp_path, f"(0.,{real},0.)")
+    assert len(read_cad(path)) == 6
+
+
+def test_large_numbers_in_strings_and_names_are_not_reals(tmp_path, box_step):
+    # a name holding '1.E999', digits inside an identifier-like string
+    path = _with_point(box_step, tmp_path, "(0.,0.,0.)")
+    text = path.read_text().replace("CARTESIAN_POINT('',(0.,0.,0.));", "CARTESIAN_POINT('p 1.E999 0d601',(0.,0.,0.));", 1)
+    path.write_text(text)
+    assert len(read_cad(path)) == 6
+
+
+def test_iges_reals_too_large_are_refused(tmp_path, box_iges):
+    lines = box_iges.read_bytes().split(b"\n")
+    k = next(k for k, line in enumerate(lines) if line[72:73] == b"P" and b"0.," in line[:64])
+    body = lines[k][:64].rstrip().replace(b"0.,", b"1.D999,", 1)
+    assert len(body) <= 64
+    lines[k] = body.ljust(64) + lines[k][64:]
+    path = tmp_path / "huge.igs"
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(CADError, match=rf"huge\.igs: line {k + 1}: the real 1\.D999 overflows a double"):
+        read_cad(path)
+
+
+def test_a_reader_that_crashes_is_a_cad_error(monkeypatch, tmp_path, box_step):
+    # the child process dies as OpenCASCADE's transfer did on some corrupt files
+    import nurbsgrid.occ.read as read
+
+    def crash(path, fmt):
+        faulthandler.disable()  # no dump of the child's stack on the test's stderr
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+    monkeypatch.setattr(read, "_read_here", crash)
+    with pytest.raises(CADError, match=r"box\.step: OpenCASCADE's STEP reader crashed on this file \(SIGSEGV\)"):
+        read_cad(box_step)
+
+
+def test_a_reader_that_hangs_is_a_cad_error(monkeypatch, tmp_path, box_step):
+    import nurbsgrid.occ.read as read
+
+    monkeypatch.setattr(read, "_read_here", lambda path, fmt: time.sleep(60))
+    with pytest.raises(CADError, match=r"box\.step: OpenCASCADE's STEP reader did not finish in 1 s"):
+        read_cad(box_step, timeout=1.0)
+
+
+@pytest.mark.parametrize("name", ["wing", "m6"])
+def test_isolated_read_equals_in_process_read(name):
+    path = REPO / "models" / "wing.step" if name == "wing" else corpus_file("build123d/M6-1x12-countersunk-screw.step")
+    child, here = read_cad(path), read_cad(path, isolated=False)
+    assert (child.names, child.unit, len(child)) == (here.names, here.unit, len(here))
+    for a, b in zip(child, here):
+        sa, sb = FaceSurface(a), FaceSurface(b)
+        assert sa.bounds == sb.bounds  # bit for bit: the binary BREP keeps every double
+        u0, u1, v0, v1 = sa.bounds
+        uv = np.stack(np.meshgrid(np.linspace(u0, u1, 5), np.linspace(v0, v1, 5), indexing="ij"), axis=-1)
+        assert np.array_equal(sa.evaluate(uv), sb.evaluate(uv))
+        assert a.wrapped.Orientation() == b.wrapped.Orientation()
+
+
+def test_isolated_and_in_process_errors_say_the_same(tmp_path, box_step):
+    path = tmp_path / "corrupt.step"
+    path.write_text(_step_text(box_step).replace("ADVANCED_FACE", "ADVANCED_FAXE", 1))
+    messages = []
+    for isolated in (True, False):
+        with pytest.raises(CADError) as info:
+            read_cad(path, isolated=isolated)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
