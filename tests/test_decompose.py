@@ -56,6 +56,10 @@ OUTLINES = {
 
 
 def _face(name: str) -> FaceLoops:
+    if name == "washer":
+        return FaceLoops((circle_loop((0, 0), 1.0, "c"), circle_loop((0, 0), 0.4, "h", hole=True)), name)
+    if name == "washer of two edges, hole off centre":
+        return FaceLoops((circle_loop((0, 0), 1.0, "c", pieces=2), circle_loop((0.2, 0.1), 0.35, "h", hole=True)), name)
     if name in OUTLINES:
         return FaceLoops((polygon_loop(OUTLINES[name], "e"),), name)
     plate = polygon_loop(PLATE, "e")
@@ -99,6 +103,8 @@ CASES = {
     "hole near the boundary": ("submap+holes", None, 0.6),
     "square hole": ("submap+holes", None, 0.65),
     "L with a hole": ("submap+holes", None, 0.6),
+    "washer": ("annulus", 4, 0.05),
+    "washer of two edges, hole off centre": ("annulus", 4, 0.35),
 }
 
 
@@ -281,6 +287,23 @@ def test_edge_points_are_at_their_params(case):
         assert s[0] == 0 and s[-1] == 1 and np.all(np.diff(s) > 0)
         want = np.column_stack([np.interp(s, e.param, e.points[:, k]) for k in range(2)])
         np.testing.assert_allclose(dec.edge_points[e.id], want, atol=1e-12)
+
+
+def test_an_annulus_has_the_same_count_on_its_outer_loop_and_its_hole():
+    face = face_of("washer")
+    dec = decompose(face, spacing=0.05)
+    outer = sum(dec.edge_counts[e.id] for e in face.loops[0].edges)
+    hole = sum(dec.edge_counts[e.id] for e in face.loops[1].edges)
+    assert outer == hole == 4 * round(2 * np.pi / 0.05 / 4)
+    # the ring's radial count follows the gap (0.6) at the spacing
+    assert all(c.count == round(0.6 / 0.05) for c in dec.cuts)
+
+
+def test_an_annulus_is_refused_for_a_face_of_two_holes():
+    face = face_of("washer")
+    two = FaceLoops(face.loops + (circle_loop((0.7, 0.0), 0.1, "g", hole=True),), "two holes")
+    with pytest.raises(FaceError, match="needs exactly one hole"):
+        decompose(two, spacing=0.05, method="annulus")
 
 
 def test_counts_follow_the_spacing():

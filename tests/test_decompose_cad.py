@@ -173,3 +173,45 @@ def test_linkrods_faces_with_holes_are_gridded_as_blocks():
         assert max(quality(g.points).skewness_max for g in blocks) <= 0.1
     for g in result.grids:
         assert g.folded is None and quality(g.points).folded == 0, g.name
+
+
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        ("plate_2_holes.step", r"decomposed \(2 holes\): submap\+holes, \d+ blocks \(\d+x\d+, .*\), \d+ cuts"),
+        ("disc_cap.step", r"decomposed \(a cap\): butterfly, 5 blocks \((\d+x\d+, ){4}\d+x\d+\), 8 cuts"),
+        ("l_outline.step", r"one block, or if less skewed \(or it fails\) submap, 2 blocks \(41x21, 21x21\), 1 cut$"),
+    ],
+)
+def test_the_planned_decomposition_is_described_in_one_line(name, expected):
+    import re
+
+    from nurbsgrid.occ.loops import describe_decomposition
+
+    line = describe_decomposition(read_cad(model(name))[0], (41, 41), name="face0")
+    assert re.fullmatch(expected, line), line
+
+
+def test_a_face_that_cannot_be_decomposed_says_why():
+    import cadquery as cq
+
+    from nurbsgrid.occ.loops import describe_decomposition
+
+    # a sphere has collapsed edges at its poles: one block, no records to decompose
+    line = describe_decomposition(cq.Solid.makeSphere(1.0).Faces()[0], name="ball")
+    assert line == "one block; not decomposable: ball: wire 0 has a collapsed (degenerate) edge; " \
+                   "decomposition needs real edges"
+
+
+def test_plot_blocks_draws_each_block_in_its_own_colour(results, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from nurbsgrid.plot import plot_blocks
+
+    blocks = results("plate_1_hole.step").blocks_of(0)
+    path = tmp_path / "blocks.png"
+    fig = plot_blocks(blocks, title="plate", unit="mm", path=path)
+    assert path.stat().st_size > 0
+    colours = {tuple(np.round(c.get_colors()[0], 3)) for c in fig.axes[0].collections}
+    assert len(fig.axes[0].collections) == len(blocks) and len(colours) == min(len(blocks), 10)

@@ -114,17 +114,18 @@ def test_every_corpus_face_is_sampled_or_skipped_with_a_specific_reason(file, ca
     assert elapsed < 20.0
 
 
-# Faces gridded per file (41 x 41 background, 21 x 21 grid, exact surface) when this
-# test was written: fewer is a regression.
+# Faces gridded per file (41 x 41 background, 21 x 21 grid, exact surface), as one
+# block or decomposed into several, when this test was written: fewer is a regression.
+# (Decomposition raised supersonic from 210, the screw from 23 and linkrods from 31.)
 GRIDDED = {
     "afem/777-200LR.stp": 67,
     "afem/777-200LR_Onshape.step": 51,
     "afem/777-200LR_nosplit.stp": 7,
     "afem/simple_wing.stp": 7,
-    "afem/supersonic.stp": 210,
+    "afem/supersonic.stp": 232,
     "afem/uniform_wing.stp": 7,
-    "build123d/M6-1x12-countersunk-screw.step": 23,
-    "occt/linkrods.step": 31,
+    "build123d/M6-1x12-countersunk-screw.step": 25,
+    "occt/linkrods.step": 35,
     "tmr/ucrm_final_surface.igs": 11,
 }
 GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\); ")
@@ -142,9 +143,13 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
     t = time.perf_counter()
     model = read_cad(path)
     result = mesh_cad(path, (21, 21), background=(41, 41), exact=True)
-    assert len(result.grids) + len(result.skipped) == len(model)
+    gridded = sorted(set(result.indices))
+    assert len(gridded) + len(result.skipped) == len(model)
+    for k in gridded:
+        blocks = result.blocks_of(k)
+        names = [model.names[k]] if len(blocks) == 1 else [f"{model.names[k]}.{b}" for b in range(len(blocks))]
+        assert [g.name for g in blocks] == names
     for grid, k in zip(result.grids, result.indices):
-        assert grid.name == model.names[k]
         assert grid.folded is None and quality(grid.points).folded == 0, grid.name
         assert np.isfinite(grid.points).all()
     kinds = Counter()
@@ -155,9 +160,9 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
         kind = [key_ for key_, pattern in GRID_REASONS.items() if re.match(pattern, body)]
         assert kind, f"face {k}: unexpected reason {reason!r}"
         kinds[kind[0]] += 1
-    assert len(result.grids) >= GRIDDED.get(key, 0), (key, len(result.grids))
+    assert len(gridded) >= GRIDDED.get(key, 0), (key, len(gridded))
     print(
-        f"\n{key}: {len(model)} faces, {len(result.grids)} gridded, {len(result.skipped)} skipped "
+        f"\n{key}: {len(model)} faces, {len(gridded)} gridded ({len(result.grids)} blocks), {len(result.skipped)} skipped "
         f"({', '.join(f'{n} {k}' for k, n in kinds.most_common()) or 'none'}) in {time.perf_counter() - t:.1f} s"
     )
 
@@ -175,8 +180,11 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
     """Shape mode and conformal mode (spacing 1/40 of the model's diagonal) on one file:
     no returned block folds; every skip names the face and a known reason; a face
     skipped for a reason of its own (holes, zero area, a point, a seam, a background
-    folding in (u, v)) is skipped for that reason in both modes. Only folds of the grid
-    depend on its resolution, and so may differ between the modes."""
+    folding in (u, v)) in shape mode is skipped for that reason in conformal mode too.
+    Only folds of the grid depend on its resolution, and so may differ between the
+    modes; and shape mode decomposes faces into blocks (holes, backgrounds that fold),
+    which conformal mode does not yet: those it skips for their own reason, and shape
+    mode grids them."""
     from nurbsgrid.mesh import mesh_cad
     from nurbsgrid.metrics import quality
     from nurbsgrid.occ.read import read_cad
@@ -190,8 +198,8 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
     shell = mesh_cad(path, spacing=spacing)
     kinds = []
     for result in (shape, shell):
-        assert len(result.grids) + len(result.skipped) == len(model)
-        assert sorted(result.indices + [k for k, _ in result.skipped]) == list(range(len(model)))
+        assert len(set(result.indices)) + len(result.skipped) == len(model)
+        assert sorted(set(result.indices) | {k for k, _ in result.skipped}) == list(range(len(model)))
         for grid in result.grids:
             assert grid.folded is None and quality(grid.points).folded == 0, grid.name
         own = {}
@@ -202,4 +210,7 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
             if kind != "grid_folds":
                 own[k] = kind
         kinds.append(own)
-    assert kinds[0] == kinds[1]
+    assert all(kinds[1].get(k) == kind for k, kind in kinds[0].items())
+    for k in set(kinds[1]) - set(kinds[0]):
+        assert k in shape.indices, (k, kinds[1][k])  # shape mode grids it, decomposed
+        assert len(shape.blocks_of(k)) > 1 or shape.blocks_of(k)[0].shape != (21, 21), k
