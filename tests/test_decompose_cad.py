@@ -215,3 +215,19 @@ def test_plot_blocks_draws_each_block_in_its_own_colour(results, tmp_path):
     assert path.stat().st_size > 0
     colours = {tuple(np.round(c.get_colors()[0], 3)) for c in fig.axes[0].collections}
     assert len(fig.axes[0].collections) == len(blocks) and len(colours) == min(len(blocks), 10)
+
+
+def test_decomposed_faces_in_worker_processes_are_the_serial_blocks_bitwise(tmp_path):
+    import cadquery as cq
+
+    path = tmp_path / "holed.step"
+    cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5).val().exportStep(str(path))
+    serial = mesh_cad(path, (9, 9), background=(21, 21))
+    parallel = mesh_cad(path, (9, 9), background=(21, 21), jobs=2)
+    assert sum(len(serial.blocks_of(k)) > 1 for k in set(serial.indices)) == 2
+    assert parallel.indices == serial.indices and parallel.skipped == serial.skipped == []
+    assert [g.name for g in parallel.grids] == [g.name for g in serial.grids]
+    for a, b in zip(serial.grids, parallel.grids):
+        assert np.array_equal(a.points, b.points)
+        # the surface left in the worker: one made on first use, the same
+        assert np.array_equal(b.surface.evaluate(b.native_uv), a.surface.evaluate(a.native_uv))
