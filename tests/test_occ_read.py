@@ -465,3 +465,17 @@ def test_isolated_and_in_process_errors_say_the_same(tmp_path, box_step):
             read_cad(path, isolated=isolated)
         messages.append(str(info.value))
     assert messages[0] == messages[1]
+
+
+def test_faces_opencascade_could_not_transfer_are_counted(tmp_path, box_step, box_iges):
+    assert read_cad(box_step).unread == 0
+    assert read_cad(box_iges).unread is None  # not counted for IGES
+    # an OpenVSP file of 13 bare surfaces, one with every real of its own set to 1e30:
+    # OpenCASCADE's transfer leaves that surface out, without an error
+    text = corpus_file("afem/simple_wing.stp").read_text()
+    surface = re.search(r"#\d+=B_SPLINE_SURFACE_WITH_KNOTS\(.*?\);", text, re.S).group(0)
+    path = tmp_path / "lost.stp"
+    path.write_text(text.replace(surface, re.sub(r"(?<![#\w.'])-?\d+\.\d*(?:E[-+]?\d+)?", "1.E30", surface)))
+    lost = read_cad(path)
+    assert (len(lost), lost.unread) == (12, 1)
+    assert "1 unread" in repr(lost)

@@ -44,6 +44,7 @@ from OCP.Message import Message, Message_Gravity
 from OCP.STEPConstruct import STEPConstruct_UnitContext
 from OCP.STEPControl import STEPControl_Reader
 from OCP.StepData import StepData_Factors
+from OCP.StepShape import StepShape_FaceSurface, StepShape_GeometricSet
 from OCP.TopAbs import TopAbs_FACE
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Shape
@@ -91,6 +92,11 @@ class CADModel(list):
         one, else ``f"face{k}"``; unique within the model.
     shape : cadquery.Shape
         Everything the file holds, as one shape.
+    unread : int or None
+        Faces of a STEP file (face entities, bare surfaces) that OpenCASCADE could
+        not transfer (corrupt ones): they are not in the list, and the list's
+        indices skip them. 0 when all were read (or when faces are shared between
+        instances); None for IGES and BREP files, which are not counted.
     """
 
     def __init__(
@@ -101,6 +107,7 @@ class CADModel(list):
         unit: str | None,
         names: list[str],
         shape: cq.Shape,
+        unread: int | None = None,
     ) -> None:
         super().__init__(faces)
         if len(names) != len(self):
@@ -109,9 +116,11 @@ class CADModel(list):
         self.unit = unit
         self.names = names
         self.shape = shape
+        self.unread = unread
 
     def __repr__(self) -> str:
-        return f"CADModel({str(self.path)!r}, {len(self)} faces, unit={self.unit!r})"
+        unread = f", {self.unread} unread" if self.unread else ""
+        return f"CADModel({str(self.path)!r}, {len(self)} faces{unread}, unit={self.unit!r})"
 
 
 def read_cad(
@@ -164,27 +173,28 @@ def read_cad(
     if fmt != "brep":
         _check_reals(path, fmt)
     if isolated and fmt != "brep" and hasattr(os, "fork"):
-        shape, unit, face_names = _read_in_child(path, fmt, timeout)
+        shape, unit, face_names, unread = _read_in_child(path, fmt, timeout)
         faces = _face_map(shape)
         if len(faces) != len(face_names):  # pragma: no cover - the binary format is exact
             raise CADError(f"{path}: {len(face_names)} faces read, {len(faces)} handed back by the reader process")
     else:
-        shape, unit, faces, face_names = _read_here(path, fmt)
+        shape, unit, faces, face_names, unread = _read_here(path, fmt)
     return CADModel(
-        (cq.Face(f) for f in faces), path=path, unit=unit, names=face_names, shape=cq.Shape.cast(shape)
+        (cq.Face(f) for f in faces), path=path, unit=unit, names=face_names, shape=cq.Shape.cast(shape),
+        unread=unread,
     )
 
 
 def _read_here(path: Path, fmt: str):
-    """Read in this process: (shape, unit, faces, names)."""
+    """Read in this process: (shape, unit, faces, names, unread)."""
     with _quiet() as output:
         try:
             if fmt == "step":
-                shape, unit, names = _read_step(path)
+                shape, unit, names, expected = _read_step(path)
             elif fmt == "iges":
-                shape, unit, names = _read_iges(path)
+                (shape, unit, names), expected = _read_iges(path), None
             else:
-                shape, unit, names = _read_brep(path), None, _no_names
+                shape, unit, names, expected = _read_brep(path), None, _no_names, None
         except CADError as exc:
             error = exc
         else:
@@ -195,7 +205,8 @@ def _read_here(path: Path, fmt: str):
     faces = _face_map(shape)
     if not faces:
         raise CADError(f"{path}: the file holds no faces")
-    return shape, unit, faces, _unique_names([names(f) for f in faces])
+    unread = None if expected is None else max(expected - len(faces), 0)
+    return shape, unit, faces, _unique_names([names(f) for f in faces]), unread
 
 
 # -- the reader's process -----------------------------------------------------------
@@ -219,9 +230,9 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
             code = 1
             try:
                 try:
-                    shape, unit, _, names = _read_here(path, fmt)
+                    shape, unit, _, names, unread = _read_here(path, fmt)
                     BinTools.Write_s(shape, str(brep))
-                    meta.write_text(json.dumps({"unit": unit, "names": names}))
+                    meta.write_text(json.dumps({"unit": unit, "names": names, "unread": unread}))
                 except CADError as exc:
                     meta.write_text(json.dumps({"error": str(exc)}))
                 except Exception as exc:
@@ -252,7 +263,7 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
             BinTools.Read_s(shape, str(brep))
         except Exception as exc:  # pragma: no cover - written a moment ago by the child
             raise CADError(f"{path}: the shape handed back by the reader process is unreadable ({exc})") from None
-    return shape, result["unit"], list(result["names"])
+    return shape, result["unit"], list(result["names"]), result["unread"]
 
 
 def _wait(pid: int, timeout: float) -> int | None:
@@ -388,7 +399,7 @@ def _read_step(path: Path):
         value = entity.Name()
         return None if value is None else value.ToCString()
 
-    return shape, _unit_name(1.0 if factor is None else factor), name
+    return shape, _unit_name(1.0 if factor is None else factor), name, _step_faces(model)
 
 
 def _read_iges(path: Path):
@@ -499,6 +510,19 @@ def _check_brep_text(path: Path) -> None:
 
 def _status(status) -> str:
     return str(status).rsplit(".", 1)[-1].replace("IFSelect_Ret", "status ")
+
+
+def _step_faces(model) -> int:
+    """The faces a STEP model describes: face entities, and bare surfaces of geometric sets."""
+    count = 0
+    for i in range(1, model.NbEntities() + 1):
+        entity = model.Value(i)
+        if isinstance(entity, StepShape_FaceSurface):  # ADVANCED_FACE too
+            count += 1
+        elif isinstance(entity, StepShape_GeometricSet):
+            for k in range(1, entity.NbElements() + 1):
+                count += entity.ElementsValue(k).Surface() is not None
+    return count
 
 
 # -- units --------------------------------------------------------------------------
