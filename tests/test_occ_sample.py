@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import re
 import time
+import warnings
 
 import cadquery as cq
 import numpy as np
 import pytest
-from OCP.BRep import BRep_Tool
+from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+from OCP.gp import gp_Pnt
+from OCP.TopAbs import TopAbs_EDGE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS, TopoDS_Face
 
 import nurbsgrid as ng
 from nurbsgrid.errors import FaceError, InputError
@@ -27,6 +34,7 @@ from sample_helpers import (
     polygon,
     quad_face,
     triangle_face,
+    wavy_surface,
 )
 
 ON_EDGE = 1e-9  # boundary samples on the edges, relative to the face's size
@@ -480,6 +488,55 @@ def test_describe_face_counts_edges_seams_and_degenerate_edges():
     holed = cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5).faces(">Z").val()
     plate = describe_face(holed)
     assert not plate.can_grid and "hole" in plate.reason and "cannot grid" in str(plate)
+
+
+# -- corrupt geometry: errors with a reason, never a crash or a warning --------------------------------
+
+
+def _huge_face() -> TopoDS_Face:
+    """The wavy sheet scaled to 1e20 model units (as a fuzzed file's reals of 1e30 give)."""
+    surface = wavy_surface()
+    surface.Scale(gp_Pnt(0, 0, 0), 1e20)
+    return edgeless_face(surface)
+
+
+def _face_without_pcurve() -> TopoDS_Face:
+    """A trimmed face whose first edge lost its pcurve (OpenCASCADE segfaults evaluating it)."""
+    face = TopoDS.Face_s(BRepBuilderAPI_Copy(quad_face().wrapped).Shape())
+    edge = TopoDS.Edge_s(TopExp_Explorer(face, TopAbs_EDGE).Current())
+    BRep_Builder().UpdateEdge(edge, None, face, 1e-7)
+    return face
+
+
+@pytest.mark.parametrize(
+    ("make", "reason"),
+    [(_huge_face, r"spans 3\.\d+e\+20 model units .*corrupt geometry"),
+     (_face_without_pcurve, "edge 0 of its wire has no usable pcurve .*no pcurve on the face")],
+    ids=["huge", "no-pcurve"],
+)  # fmt: skip
+def test_corrupt_faces_are_face_errors_and_described_with_the_reason(make, reason):
+    face = make()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy RuntimeWarning either
+        with pytest.raises(FaceError, match=reason):
+            sample_face(face, (21, 21), name="bad")
+        info = describe_face(face, name="bad")
+    assert isinstance(info, FaceInfo) and not info.can_grid
+    assert re.search(reason, info.reason) and info.reason.startswith("bad: ")
+    assert "cannot grid" in str(info)
+
+
+def test_describe_face_lists_a_face_whatever_fails(monkeypatch):
+    # an exception nurbsgrid does not expect, from deep inside the sampling
+    import nurbsgrid.occ.sample as sample
+
+    def broken(*args, **kwargs):
+        raise IndexError("index 7 is out of bounds")
+
+    monkeypatch.setattr(sample, "grid_layout", broken)
+    info = describe_face(quad_face(), name="q")
+    assert not info.can_grid and info.reason == "q: failed with IndexError: index 7 is out of bounds"
+    assert (info.surface, info.edges) == ("bspline", 4)
 
 
 # -- performance ---------------------------------------------------------------------------------------
