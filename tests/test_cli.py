@@ -393,15 +393,31 @@ def test_mesh_selected_faces(cad, tmp_path, capsys):
     assert len(ng.read_plot3d(out)) == 3
 
 
-def test_mesh_skips_faces_it_cannot_grid_and_says_why(cad, tmp_path, capsys):
+def test_mesh_writes_every_block_of_a_face_with_a_hole(cad, tmp_path, capsys):
     import nurbsgrid as ng
 
     out = tmp_path / "holed.x"
     code, _, err = run(["mesh", cad["holed"], "-o", out, "--shape", "5x5", "--background", "11x11"], capsys)
+    assert code == 0 and "skipped" not in err
+    result = ng.mesh_cad(cad["holed"], (5, 5), background=(11, 11))
+    assert len(ng.read_plot3d(out)) == len(result.grids) > 7  # two faces in blocks, five in one
+
+
+def test_mesh_skips_faces_it_cannot_grid_and_says_why(tmp_path, capsys):
+    import cadquery as cq
+
+    import nurbsgrid as ng
+
+    # a blind hole in a ball: its flat bottom neither makes one block nor decomposes
+    path = tmp_path / "ball.step"
+    ball = cq.Solid.makeSphere(1.0).cut(cq.Solid.makeCylinder(0.3, 2, cq.Vector(0.5, 0, 0), cq.Vector(1, 0, 0)))
+    ball.exportStep(str(path))
+    out = tmp_path / "ball.x"
+    code, _, err = run(["mesh", path, "-o", out, "--shape", "5x5", "--background", "21x21"], capsys)
     assert code == 0
-    assert len(ng.read_plot3d(out)) == 5
+    assert len(ng.read_plot3d(out)) == 4
     skipped = err.strip().splitlines()
-    assert len(skipped) == 2 and all("skipped" in s and "has 1 hole" in s for s in skipped)
+    assert len(skipped) == 1 and "skipped" in skipped[0] and "the background folds in (u, v)" in skipped[0]
 
 
 def test_mesh_face_index_out_of_range(cad, tmp_path, capsys):

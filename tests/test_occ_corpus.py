@@ -211,6 +211,11 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
                 own[k] = kind
         kinds.append(own)
     assert all(kinds[1].get(k) == kind for k, kind in kinds[0].items())
+    folded = {k for k, reason in shape.skipped if _kind(reason[len(model.names[k]) + 2:]) == "grid_folds"}
     for k in set(kinds[1]) - set(kinds[0]):
+        if k in folded:
+            # shape mode took the holed face to blocks, which fold at this resolution
+            assert kinds[1][k] == "holes", (k, kinds[1][k])
+            continue
         assert k in shape.indices, (k, kinds[1][k])  # shape mode grids it, decomposed
         assert len(shape.blocks_of(k)) > 1 or shape.blocks_of(k)[0].shape != (21, 21), k

@@ -71,15 +71,26 @@ def test_options_are_passed_to_generate():
     assert not np.allclose(clustered.points, uniform.points)
 
 
-def test_a_face_that_cannot_be_gridded_raises_unless_skipped():
+def test_a_face_with_a_hole_is_gridded_in_blocks():
     plate = cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5)
-    with pytest.raises(FaceError, match=r"face\d: has 1 hole \(2 wires\).*1 more faces"):
-        plate.surfaceGrid((5, 5), **SMALL)
-    grids = plate.surfaceGrid((5, 5), skip=True, **SMALL)
-    assert len(grids) == 5
+    grids = plate.surfaceGrid((5, 5), **SMALL)
+    top = FaceSurface(plate.faces(">Z").val())
+    blocks = [g for g in grids if top.distance(g.points).max() < 1e-9 * top.size]
+    assert len(blocks) > 4 and all(g.name.startswith(blocks[0].name.split(".")[0] + ".") for g in blocks)
     surface = FaceSurface(plate.faces("%CYLINDER").val())
     wall = [g for g in grids if surface.distance(g.points).max() < 1e-9 * surface.size]
     assert len(wall) == 1
+
+
+def test_a_face_that_cannot_be_gridded_raises_unless_skipped():
+    # a blind hole in a ball: its flat bottom neither makes one block nor decomposes
+    ball = cq.Workplane().add(
+        cq.Solid.makeSphere(1.0).cut(cq.Solid.makeCylinder(0.3, 2, cq.Vector(0.5, 0, 0), cq.Vector(1, 0, 0)))
+    ).faces()
+    with pytest.raises(FaceError, match=r"face\d: the background folds in \(u, v\).*; as blocks: cannot be decomposed"):
+        ball.surfaceGrid((5, 5), **SMALL)
+    grids = ball.surfaceGrid((5, 5), skip=True, **SMALL)
+    assert len(grids) == 4
 
 
 def test_edges_are_not_faces():
