@@ -280,6 +280,8 @@ def fuzz_runs() -> list[Run]:
     return run_all(int(os.environ.get("NURBSGRID_FUZZ_CASES", DEFAULT_CASES)))
 
 
+@pytest.mark.slow
+@pytest.mark.corpus
 def test_mutated_step_files_fail_cleanly_or_succeed(fuzz_runs):
     bad = [r for r in fuzz_runs if r.category not in GOOD + (WARNED,)]
     assert not bad, "\n" + table(fuzz_runs)
@@ -292,6 +294,8 @@ def test_mutated_step_files_fail_cleanly_or_succeed(fuzz_runs):
     "'no face could be gridded; nothing written' (exit 2 with several lines); make it one line",
     strict=False,
 )
+@pytest.mark.slow
+@pytest.mark.corpus
 def test_an_error_is_one_line(fuzz_runs):
     warned = [r for r in fuzz_runs if r.category == WARNED]
     assert not warned, "\n" + table(fuzz_runs)

@@ -216,7 +216,12 @@ _TIMEOUT = (120.0, 60.0)
 
 
 def _read_in_child(path: Path, fmt: str, timeout: float | None):
-    """Read in a forked child: (shape, unit, names), the shape through binary BREP."""
+    """Read in a forked child: (shape, unit, names, unread), the shape through binary BREP.
+
+    The child reads as :func:`_read_here` does, writes the shape with ``BinTools``
+    (every double bit for bit) and the rest as JSON into a temporary folder, and
+    leaves with ``os._exit``; its reader messages go to its own redirected streams.
+    """
     kind = fmt.upper()
     if timeout is None:
         timeout = _TIMEOUT[0] + _TIMEOUT[1] * path.stat().st_size / 1e6
@@ -248,7 +253,10 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
             )
         if os.WIFSIGNALED(status):
             sig = os.WTERMSIG(status)
-            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else f"signal {sig}"
+            try:
+                name = signal.Signals(sig).name
+            except ValueError:
+                name = f"signal {sig}"
             raise CADError(f"{path}: OpenCASCADE's {kind} reader crashed on this file ({name}): it is corrupt")
         try:
             result = json.loads(meta.read_text())
