@@ -264,14 +264,21 @@ def grid_shaped(
         The face cannot be gridded either way: the one block's reason, and the
         decomposition's after it.
     """
-    from .occ.loops import face_records
+    from .occ.loops import face_records, wire_counts
+
+    def records_of() -> Any:
+        try:
+            return face_records(face, name=name)
+        except LimitError:
+            raise
+        except GridError:
+            return None  # not decomposable: the one block says what is wrong
 
     try:
-        records = face_records(face, name=name)
-    except LimitError:
-        raise
+        wires, edges = wire_counts(face)
     except GridError:
-        records = None  # not decomposable: the one block says what is wrong
+        wires, edges = 1, 4  # not a face the loops can read: the one block says why
+    records = records_of() if wires > 1 or edges <= 3 else None  # built only where needed
     if records is not None and (records.holes or _is_cap(records)):
         return grid_decomposed(records, name, options, shape)
     try:
@@ -279,6 +286,7 @@ def grid_shaped(
     except LimitError:
         raise
     except GridError as exc:
+        records = records or records_of()
         if records is None:
             raise
         try:
@@ -289,6 +297,8 @@ def grid_shaped(
             if isinstance(exc, FaceError):
                 raise FaceError(f"{exc}; as blocks: {_unlabel(name, str(why))}", face=exc.face, name=name) from None
             raise exc from None
+    if edges > 4:
+        records = records or records_of()
     if records is not None and records.real_corners() > 4:
         try:
             blocks = grid_decomposed(records, name, options, shape)

@@ -50,7 +50,7 @@ from ..grid import BackgroundGrid
 from .surface import FaceSurface
 from .topology import LoopEdge as OccEdge
 
-__all__ = ["FaceRecords", "BlockBackground", "face_records", "block_backgrounds", "plan_decomposition",
+__all__ = ["FaceRecords", "BlockBackground", "face_records", "wire_counts", "block_backgrounds", "plan_decomposition",
            "describe_decomposition", "spacing_for_shape"]
 
 # Dense samples per edge for its arc-length table (refined once by arc length).
@@ -115,6 +115,27 @@ class FaceRecords:
         or above 200 degrees)."""
         a = self.loops.loops[0].angles
         return int(np.sum((a < _REAL_CORNER) | (a > 2 * math.pi - _REAL_CORNER)))
+
+
+def wire_counts(face: Any) -> tuple[int, int]:
+    """(wires, edges of the outer wire) of a face, without building anything (to
+    decide cheaply whether its records are needed)."""
+    from .surface import as_topods_face
+
+    topo = as_topods_face(face)
+    wires = 0
+    ex = TopExp_Explorer(topo, TopAbs_WIRE)
+    while ex.More():
+        wires += 1
+        ex.Next()
+    outer = BRepTools.OuterWire_s(topo)
+    edges = 0
+    if not outer.IsNull():
+        ex = TopExp_Explorer(outer, TopAbs_EDGE)
+        while ex.More():
+            edges += 1
+            ex.Next()
+    return wires, edges
 
 
 def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | None = None) -> FaceRecords:
