@@ -313,10 +313,29 @@ def grid_shaped(
 
 def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[int, int]) -> tuple[FaceGrid, ...]:
     """The blocks of a face's decomposition for ``shape``, each by :func:`grid_face`
-    on its ready background, its sides the points shared with its neighbours."""
+    on its ready background, its sides the points shared with its neighbours.
+
+    Where a face with holes gets a block that cannot be gridded (one that folds
+    where the O-grid's joins meet a slender hole), its holes are ringed again without
+    a ring of their own and then with a thinner one (``ring=None``, ``0.2``); the
+    first reason is the one raised when none works.
+    """
+    first = None
+    for ring in (0.35, None, 0.2) if records.holes else (0.35,):
+        try:
+            return _grid_blocks(records, name, options, shape, ring)
+        except LimitError:
+            raise
+        except GridError as exc:
+            first = first or exc
+    raise first
+
+
+def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int, int],
+                 ring: float | None) -> tuple[FaceGrid, ...]:
     from .occ.loops import block_backgrounds, plan_decomposition
 
-    dec = plan_decomposition(records, shape)
+    dec = plan_decomposition(records, shape, ring=ring)
     blocks = block_backgrounds(records, dec, name=name)
     out = []
     for b in blocks:

@@ -164,8 +164,11 @@ def test_linkrods_faces_with_holes_are_gridded_as_blocks():
     result = mesh_cad(path, SHAPE, background=(41, 41), exact=True)
     gridded = sorted(set(result.indices))
     assert len(gridded) + len(result.skipped) == len(model) == 37
-    # before: 31 gridded; the four annuli (a bolt hole in a round boss) are 4 ring sectors
-    assert len(gridded) >= 35
+    # before: 31 gridded; the four annuli (a bolt hole in a round boss) are 4 ring
+    # sectors; the slotted cylinder (face 1) is ringed again without a ring of its own
+    # (with one, a join block folds at the slot's end); face 6 wraps around its seam
+    assert len(gridded) >= 36 and [k for k, _ in result.skipped] == [6]
+    assert len(result.blocks_of(1)) == 6
     for k in (2, 4, 7, 9):
         blocks = result.blocks_of(k)
         assert len(blocks) == 4, k

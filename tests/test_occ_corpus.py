@@ -125,7 +125,7 @@ GRIDDED = {
     "afem/supersonic.stp": 232,
     "afem/uniform_wing.stp": 7,
     "build123d/M6-1x12-countersunk-screw.step": 25,
-    "occt/linkrods.step": 35,
+    "occt/linkrods.step": 36,
     "tmr/ucrm_final_surface.igs": 11,
 }
 GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\); ")

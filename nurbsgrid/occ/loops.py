@@ -383,8 +383,9 @@ def spacing_for_shape(records: FaceRecords, shape: tuple[int, int]) -> float:
     return records.perimeter / (2.0 * ((nl - 1) + (nm - 1)))
 
 
-def plan_decomposition(records: FaceRecords, shape: tuple[int, int]) -> dc.Decomposition:
-    """The face's decomposition for a grid ``shape`` (see :func:`spacing_for_shape`).
+def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: float | None = 0.35) -> dc.Decomposition:
+    """The face's decomposition for a grid ``shape`` (see :func:`spacing_for_shape`);
+    ``ring`` as for :func:`nurbsgrid.decompose.decompose`.
 
     Raises
     ------
@@ -393,7 +394,7 @@ def plan_decomposition(records: FaceRecords, shape: tuple[int, int]) -> dc.Decom
         points.
     """
     try:
-        dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape))
+        dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape), ring=ring)
     except FaceError as exc:
         raise FaceError(f"{records.name}: cannot be decomposed: {exc}") from None
     for a, b in records.seams:
