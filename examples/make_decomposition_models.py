@@ -21,6 +21,7 @@ Deterministic: the same bytes on every run.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -89,8 +90,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     for name, face in models().items():
-        size = write_step(face, args.out / name)
-        print(f"{args.out / name}: {size} bytes")
+        path = args.out / name
+        write_step(face, path)
+        # OpenCASCADE numbers the products it writes in a process: name it instead
+        text = re.sub(r"'Open CASCADE STEP translator ([\d.]+) \d+'", rf"'Open CASCADE STEP translator \1 {path.stem}'",
+                      path.read_text())
+        path.write_text(text)
+        print(f"{path}: {path.stat().st_size} bytes")
     return 0
 
 

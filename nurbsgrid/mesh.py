@@ -294,9 +294,11 @@ def grid_shaped(
         except LimitError:
             raise
         except GridError as why:
-            if isinstance(exc, FaceError):
-                raise FaceError(f"{exc}; as blocks: {_unlabel(name, str(why))}", face=exc.face, name=name) from None
-            raise exc from None
+            # both reasons: the one block's first (its kind), then the blocks'
+            first = _label(name, _fold_reason(exc)) if isinstance(exc, FoldedGridError) else _label(name, str(exc))
+            blocks = _fold_reason(why) if isinstance(why, FoldedGridError) else str(why)
+            raise FaceError(f"{first}; as blocks: {_unlabel(name, blocks)}", face=getattr(exc, "face", None),
+                            name=name) from None
     if edges > 4:
         records = records or records_of()
     if records is not None and records.real_corners() > 4:

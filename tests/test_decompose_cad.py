@@ -234,3 +234,15 @@ def test_decomposed_faces_in_worker_processes_are_the_serial_blocks_bitwise(tmp_
         assert np.array_equal(a.points, b.points)
         # the surface left in the worker: one made on first use, the same
         assert np.array_equal(b.surface.evaluate(b.native_uv), a.surface.evaluate(a.native_uv))
+
+
+def test_the_models_are_the_script_s_output_byte_for_byte(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_decomposition_models",
+                                                  REPO / "examples" / "make_decomposition_models.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["-o", str(tmp_path)]) == 0
+    for name in CASES:
+        assert (tmp_path / name).read_bytes() == model(name).read_bytes(), name

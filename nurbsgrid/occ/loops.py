@@ -396,7 +396,10 @@ def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: fl
     try:
         dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape), ring=ring)
     except FaceError as exc:
-        raise FaceError(f"{records.name}: cannot be decomposed: {exc}") from None
+        why = " ".join(str(exc).split())  # one line (numpy prints arrays over several)
+        prefix = f"face {records.loops.name!r}: "
+        why = why[len(prefix):] if why.startswith(prefix) else why
+        raise FaceError(f"{records.name}: cannot be decomposed: {why}") from None
     for a, b in records.seams:
         pa, pb = dec.edge_params[a], dec.edge_params[b]
         if len(pa) != len(pb) or np.abs(pa - (1.0 - pb[::-1])).max() > 1e-9:
