@@ -204,8 +204,8 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
             pts = (e.uv[keep] - origin) * scale
             if recs:
                 pts[0] = recs[-1].points[-1]  # pcurves meet within tolerance: one vertex
-            if e is loop[-1] and len(loop) > 1:
-                pts[-1] = recs[0].points[0]
+            if e is loop[-1]:
+                pts[-1] = recs[0].points[0] if recs else pts[0]  # the loop closes
             recs.append(dc.LoopEdge(ident, e.length, pts, par))
         try:
             loops.append(dc.Loop(tuple(recs), angles))
