@@ -463,12 +463,15 @@ class _Task:
 
 
 def _run_task(
-    task: _Task, local: bool = False, plans: Mapping[int, Any] | None = None
+    task: _Task,
+    local: bool = False,
+    plans: Mapping[int, Any] | None = None,
+    each: Callable[[tuple[int, Any]], Any] | None = None,
 ) -> list[tuple[int, FaceGrid | FaceError]]:
     """Grid a task's faces; in another process (``local`` False) the grids leave their
     surface behind (the caller gives them one made on first use). ``plans``: the
     caller's (loop, layout) of shell blocks, by key; elsewhere they are rebuilt from
-    the face, the same."""
+    the face, the same. ``each(item)`` is called after each face (in this process)."""
     from .occ.shell import block_layouts, block_loop
 
     faces = _read_model(task.path) if task.path is not None else task.faces
@@ -493,6 +496,8 @@ def _run_task(
         elif not local and isinstance(result, tuple):
             result = tuple(replace(r, grid=replace(r.grid, surface=None)) for r in result)
         out.append((key, result))
+        if each is not None:
+            each(out[-1])
     return out
 
 
@@ -510,17 +515,21 @@ def _run(
     done = 0
     results: dict[int, FaceGrid | FaceError] = {}
 
-    def collect(out) -> None:
+    def collect_one(item) -> None:
         nonlocal done
-        results.update(out)
-        done += len(out)
+        results[item[0]] = item[1]
+        done += 1
         if progress is not None:
             progress(done, total)
+
+    def collect(out) -> None:
+        for item in out:
+            collect_one(item)
 
     owned = None
     if executor is None and jobs is not None and jobs > 1 and len(tasks) > 1:
         # the first task here: the kernels are compiled (or loaded) once, before the fork
-        collect(_run_task(tasks[0], local=True, plans=plans))
+        _run_task(tasks[0], local=True, plans=plans, each=collect_one)
         tasks = tasks[1:]
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -529,7 +538,7 @@ def _run(
     try:
         if executor is None:
             for task in tasks:
-                collect(_run_task(task, local=True, plans=plans))
+                _run_task(task, local=True, plans=plans, each=collect_one)
         else:
             from concurrent.futures import as_completed
 
