@@ -129,3 +129,29 @@ def test_touching_solids_each_get_their_own_watertight_shell(tmp_path):
         assert mesh.is_watertight and abs(mesh.volume) == pytest.approx(1.0, rel=1e-9)
     with pytest.raises(ng.OptionError, match="solids='both'"):
         ng.mesh_cad(path, spacing=0.25, solids="both")
+
+
+@pytest.mark.corpus
+def test_sewing_never_gives_a_face_an_edge_that_does_not_lie_on_it():
+    """On the OpenVSP 777 (one surface per component), sewing at the default tolerance
+    would give six faces a neighbour's edge that meets them only at its ends (edge
+    tolerance 2.5 ft after sewing): those faces keep their own edges, and every sewn
+    face's edges lie on it within twice the tolerance."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+
+    from nurbsgrid.occ.surface import as_topods_face
+    from occ_helpers import corpus_file
+
+    model = ng.read_cad(corpus_file("afem/777-200LR_nosplit.stp"))
+    faces = [as_topods_face(f) for f in model]
+    sewn, report = sew_faces(faces)
+    assert report.undone and report.joined > 0
+    for n, face in enumerate(sewn):
+        explorer = TopExp_Explorer(face, TopAbs_EDGE)
+        while explorer.More():
+            assert BRep_Tool.Tolerance_s(TopoDS.Edge_s(explorer.Current())) <= 2 * report.tolerance, n
+            explorer.Next()
+        if n in report.undone:
+            assert face.IsSame(faces[n])

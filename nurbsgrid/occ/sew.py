@@ -20,7 +20,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Compound
-from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
 from ..errors import InputError
 
@@ -44,6 +44,10 @@ class SewReport:
         Edges bounding more than two faces after sewing.
     faces_changed : int
         Faces whose edges sewing replaced.
+    undone : tuple of int
+        Faces (positions in the input) whose sewn edges no longer lie on them within
+        twice the tolerance (sewing took a neighbour's edge that only touches this
+        face at its ends): they keep their own edges, and the shell stays open there.
     """
 
     tolerance: float
@@ -52,11 +56,13 @@ class SewReport:
     joined: int
     nonmanifold: int
     faces_changed: int
+    undone: tuple[int, ...] = ()
 
     def __str__(self) -> str:
+        undone = f"; undone on faces {', '.join(map(str, self.undone))}" if self.undone else ""
         return (
             f"sewing at {self.tolerance:.3g}: {self.free_before} free edges as read, {self.free_after} after "
-            f"({self.joined} joined, {self.nonmanifold} shared by more than two faces)"
+            f"({self.joined} joined, {self.nonmanifold} shared by more than two faces{undone})"
         )
 
 
@@ -131,19 +137,39 @@ def sew_faces(faces: Sequence[Any], tolerance: float | None = None) -> tuple[lis
     for f in faces:
         sewing.Add(f)
     sewing.Perform()
-    out, changed = [], 0
-    for f in faces:
+    out, changed, undone = [], 0, []
+    for n, f in enumerate(faces):
         if sewing.IsModifiedSubShape(f):
             new = sewing.ModifiedSubShape(f)
             if not new.IsNull() and new.ShapeType() == TopAbs_FACE:
-                out.append(TopoDS.Face_s(new))
-                changed += 1
-                continue
+                new = TopoDS.Face_s(new)
+                if _same_boundary(f, new, float(tolerance)):
+                    out.append(new)
+                    changed += 1
+                    continue
+                undone.append(n)
         out.append(f)
     after, multiple = free_edges(out)
     edges_before = _edge_count(faces)
     edges_after = _edge_count(out)
-    return out, SewReport(float(tolerance), before, after, max(0, edges_before - edges_after), multiple, changed)
+    return out, SewReport(
+        float(tolerance), before, after, max(0, edges_before - edges_after), multiple, changed, tuple(undone)
+    )
+
+
+def _same_boundary(old: Any, new: Any, tolerance: float) -> bool:
+    """The sewn face's edges lie on its surface as its own did: no edge's tolerance
+    (the distance between its 3-D curve and its curve on the face) grew past twice
+    the sewing tolerance. An edge that did was taken from a neighbour that only
+    touches this face at the edge's ends."""
+    return _worst_edge_tolerance(new) <= 2.0 * max(tolerance, _worst_edge_tolerance(old))
+
+
+def _worst_edge_tolerance(face: Any) -> float:
+    edges = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(face, TopAbs_EDGE, edges)
+    return max((BRep_Tool.Tolerance_s(TopoDS.Edge_s(edges.FindKey(k))) for k in range(1, edges.Extent() + 1)),
+               default=0.0)  # fmt: skip
 
 
 def _edge_count(faces: Sequence[Any]) -> int:
