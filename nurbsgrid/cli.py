@@ -262,6 +262,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "name, surface type, edges and sides, size, and whether it can be "
                           "gridded or why not.")  # fmt: skip
     info.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
+    info.add_argument("--shape", type=_size("NLxNM"), default=(41, 31), metavar="NLxNM",
+                      help="grid the planned blocks are sized for, as mesh would (default: 41x31)")  # fmt: skip
     info.add_argument("--background", type=_size("NIxNJ"), default=(101, 101), metavar="NIxNJ",
                       help="background the check samples, as mesh would (default: 101x101)")  # fmt: skip
     info.set_defaults(handler=_info)
@@ -345,35 +347,45 @@ def _mesh(args: argparse.Namespace) -> int:
 
 def _info(args: argparse.Namespace) -> int:
     import nurbsgrid as ng
+    from nurbsgrid.occ.loops import describe_decomposition
     from nurbsgrid.occ.sample import describe_face
 
     faces = ng.read_cad(args.input)
-    infos = []
+    infos, plans = [], []
     with _progress("faces", total=len(faces)) as progress:
         for k, (face, name) in enumerate(zip(faces, faces.names)):
-            infos.append(describe_face(face, name=name, shape=args.background))
+            info = describe_face(face, name=name, shape=args.background)
+            infos.append(info)
+            # the blocks shape mode would make, where one block is not the whole story
+            plan = describe_decomposition(face, args.shape, name=name)
+            plans.append(None if info.can_grid and plan.startswith("one block") else plan)
             if progress is not None:
                 progress(k + 1, len(faces))
     unit = f", unit {faces.unit}" if faces.unit else ""
     print(f"{args.input}: {len(faces)} face{'s' if len(faces) != 1 else ''}{unit}")
-    print(_info_table(infos))
+    print(_info_table(infos, plans))
     return EXIT_OK
 
 
-def _info_table(infos: Sequence[Any]) -> str:
+def _info_table(infos: Sequence[Any], plans: Sequence[str | None]) -> str:
     head = ("#", "name", "surface", "edges", "sides", "size", "grid")
     rows = []
-    for k, f in enumerate(infos):
+    for k, (f, plan) in enumerate(zip(infos, plans)):
         kind = ("rational " if f.rational else "") + f.surface
-        if f.can_grid:
+        reason = f.reason or "unknown reason"
+        if reason.startswith(f"{f.name}: "):
+            reason = reason[len(f.name) + 2 :]
+        decomposes = plan is not None and "not decomposable" not in plan
+        if f.can_grid and plan is None:
             notes = [f"{f.collapsed} collapsed"] if f.collapsed else []
             notes += ["periodic"] if f.periodic else []
             grid = "yes" + (f" ({', '.join(notes)})" if notes else "")
+        elif decomposes:
+            grid = f"yes, {plan}" + ("" if f.can_grid else f" (as one block: {reason})")
+        elif f.can_grid:
+            grid = f"yes ({plan})"
         else:
-            reason = f.reason or "unknown reason"
-            if reason.startswith(f"{f.name}: "):
-                reason = reason[len(f.name) + 2 :]
-            grid = f"no: {reason}"
+            grid = f"no: {reason}" + (f"; {plan}" if plan else "")
         rows.append((str(k), f.name, kind, str(f.edges), str(f.sides), f"{f.size:.4g}", grid))
     widths = [max(len(r[c]) for r in [head, *rows]) for c in range(len(head) - 1)]
     lines = []
@@ -400,12 +412,22 @@ def _plot(args: argparse.Namespace) -> int:
         )
     name = faces.names[args.face]
     options = _grid_value(args)
-    bg = ng.sample_face(faces[args.face], args.background or (101, 101), name=name)
-    from nurbsgrid.pipeline import make_grid
+    title = f"{Path(args.input).name}, face {args.face} ({name})"
+    from nurbsgrid.mesh import grid_shaped
 
-    grid = make_grid(bg, args.shape, options)
-    figure_face(bg, args.space, grid, out, title=f"{Path(args.input).name}, face {args.face} ({name})",
-                unit=faces.unit)  # fmt: skip
+    made = grid_shaped(faces[args.face], name, options, args.shape, args.background)
+    if isinstance(made, tuple):
+        # a face decomposed into blocks: all of them, each in its colour
+        from nurbsgrid.plot import plot_blocks
+
+        grids = [b.grid for b in made]
+        plot_blocks(grids, title=f"{title}: {len(grids)} blocks", unit=faces.unit, path=out)
+        sizes = ", ".join(f"{g.shape[0]}x{g.shape[1]}" for g in grids[:6]) + (", ..." if len(grids) > 6 else "")
+        print(f"{out}: face {args.face} ({name}), {len(grids)} blocks ({sizes}) in the {args.space} space")
+        return EXIT_OK
+    grid = made.grid
+    bg = ng.sample_face(faces[args.face], args.background or (101, 101), name=name)  # for its panels
+    figure_face(bg, args.space, grid, out, title=title, unit=faces.unit)
     print(f"{out}: face {args.face} ({name}), background {bg.shape[0]}x{bg.shape[1]}, "
           f"grid {grid.shape[0]}x{grid.shape[1]} in the {args.space} space")  # fmt: skip
     return EXIT_OK

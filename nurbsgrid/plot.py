@@ -38,6 +38,7 @@ __all__ = [
     "plot_grid",
     "figure_face",
     "plot_case",
+    "plot_blocks",
     "save",
     "MAX_LINES",
     "BACKGROUND_LINES",

@@ -30,7 +30,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def cad(tmp_path_factory):
     """STEP files: a filleted box (10 faces), a cylinder, a plate with a hole (faces 2
-    and 4, with two wires, no grid can cover), and bad files: not CAD, empty,
+    and 4, with two wires, which one block cannot cover), and bad files: not CAD, empty,
     truncated, a text file."""
     import cadquery as cq
 
@@ -186,11 +186,17 @@ def test_info_says_why_a_face_cannot_be_gridded(cad, capsys):
     code, out, _ = run(["info", cad["cylinder"]], capsys)
     assert code == 0
     rows = out.strip().splitlines()[2:]
-    assert "yes (periodic)" in rows[0] and all(r.split()[-1] == "yes" for r in rows[1:])
+    assert "yes (periodic)" in rows[0]
+    # its two caps: butterflies (a centre block and four around it), not one block
+    assert all("yes, decomposed (a cap): butterfly, 5 blocks" in r for r in rows[1:])
     code, out, _ = run(["info", cad["holed"], "--background", "21x21"], capsys)
     rows = out.strip().splitlines()[2:]
-    assert [k for k, r in enumerate(rows) if "no: " in r] == [2, 4]
-    assert "has 1 hole (2 wires)" in rows[2]
+    # the holed faces are not one block, and info shows the blocks mesh makes instead
+    assert [k for k, r in enumerate(rows) if "(as one block: " in r] == [2, 4]
+    for k in (2, 4):
+        assert "yes, decomposed (1 hole): " in rows[k] and "blocks (" in rows[k]
+        assert "(as one block: has 1 hole (2 wires)" in rows[k]
+    assert not any("no: " in r for r in rows)
 
 
 @pytest.mark.parametrize("model", MODELS, ids=[m.name for m in MODELS])
@@ -537,3 +543,11 @@ def test_spacing_reports_sewing_and_open_edges_and_writes_one_mesh_per_solid(tmp
     assert not out.exists()
     code, _, err = run(["mesh", str(path), "-o", str(out), "--solids", "each"], capsys)
     assert_one_line_error(code, err, "need --spacing")
+
+
+def test_plot_draws_the_blocks_of_a_decomposed_face(cad, tmp_path, capsys):
+    out = tmp_path / "holed.png"
+    code, stdout, err = run(["plot", cad["holed"], "--face", "2", "-o", out, "--shape", "21x21"], capsys)
+    assert code == 0, err
+    assert out.read_bytes()[:8] == PNG_MAGIC
+    assert "face 2" in stdout and " blocks (" in stdout
