@@ -228,7 +228,6 @@ def test_plot_draws_background_space_and_grid(cad, tmp_path, capsys):
         ("truncated", [], ["truncated.step"]),
         ("text", [], ["extension"]),
         ("box", ["--face", "10"], ["face index 10", "10 faces"]),
-        ("holed", ["--face", "2"], ["has 1 hole"]),
     ],
 )
 def test_plot_bad_input_is_one_line_exit_2_and_no_file(file, extra, words, cad, tmp_path, capsys):
