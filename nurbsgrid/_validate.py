@@ -2,21 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-from .errors import InputError, OptionError
-
-
-def option(name: str, value: Any, allowed: Iterable[str]) -> str:
-    """Return ``value`` if it is one of ``allowed``, else raise OptionError naming both."""
-    allowed = tuple(allowed)
-    if not isinstance(value, str) or value not in allowed:
-        choices = ", ".join(repr(a) for a in allowed)
-        raise OptionError(f"{name}={value!r} is not one of {choices}")
-    return value
+from .errors import InputError
+from .options import check_choice as option  # noqa: F401  (one check of a choice)
 
 
 def grid_array(name: str, array: Any, last: int, *, min_size: int = 2) -> np.ndarray:
