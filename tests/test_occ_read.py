@@ -105,6 +105,42 @@ def test_returns_a_list_of_cadquery_faces(fixture, request):
     assert sum(f.Area() for f in model) == pytest.approx(2 * (200 + 300 + 600))
 
 
+def test_model_faces_are_the_occ_faces_and_pickle_as_cadquery_faces(box_step):
+    import pickle
+
+    model = read_cad(box_step)
+    occ = model.occ_faces
+    assert len(occ) == 6 and all(isinstance(f, TopoDS_Face) for f in occ)
+    assert all(f.wrapped.IsSame(o) for f, o in zip(model, occ))
+    assert model.occ_shape.IsSame(model.shape.wrapped)
+    back = pickle.loads(pickle.dumps(model))
+    assert isinstance(back, CADModel) and back.names == model.names and back.unit == model.unit
+    assert all(isinstance(f, cq.Face) for f in back)
+    assert sum(f.Area() for f in back) == pytest.approx(sum(f.Area() for f in model))
+
+
+def test_read_cad_imports_cadquery_only_when_the_faces_are_used(box_step):
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from nurbsgrid.occ.read import read_cad\n"
+        f"m = read_cad({str(box_step)!r})\n"
+        "assert len(m) == 6 and len(m.occ_faces) == 6 and 'cadquery' not in sys.modules\n"
+        "import nurbsgrid as ng\n"
+        "bg = ng.sample_face(m.occ_faces[0], shape=(5, 5))\n"
+        "assert 'cadquery' not in sys.modules\n"
+        "f = m[0]\n"
+        "import cadquery as cq\n"
+        "assert isinstance(f, cq.Face) and f.wrapped.IsSame(m.occ_faces[0])\n"
+        "print('ok')\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "ok"
+
+
 def test_public_name_is_read_cad(box_step):
     assert ng.read_cad is read_cad
 

@@ -33,8 +33,8 @@ import tempfile
 import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import cadquery as cq
 from OCP.BinTools import BinTools
 from OCP.BRep import BRep_Builder
 from OCP.BRepTools import BRepTools
@@ -51,6 +51,9 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from ..errors import CADError
+
+if TYPE_CHECKING:
+    import cadquery as cq
 
 __all__ = ["CADModel", "read_cad", "FORMATS", "UNITS"]
 
@@ -79,6 +82,12 @@ class CADModel(list):
     shape the file holds (``TopExp.MapShapes_s`` order), so indices are stable from
     one read to the next.
 
+    cadquery (about 2 s to import) is imported when the list is first used as a
+    list (indexed, iterated, compared, ...): the faces become cadquery ``Face``
+    objects then. :attr:`occ_faces` and :attr:`occ_shape` give the OpenCASCADE
+    objects without importing cadquery (what the meshing path uses); ``len()``
+    does not import it either.
+
     Attributes
     ----------
     path : pathlib.Path
@@ -92,6 +101,11 @@ class CADModel(list):
         one, else ``f"face{k}"``; unique within the model.
     shape : cadquery.Shape
         Everything the file holds, as one shape.
+    occ_faces : tuple of OCP.TopoDS.TopoDS_Face
+        The faces as read (``model[k].wrapped is model.occ_faces[k]`` holds for the
+        faces read), without cadquery.
+    occ_shape : OCP.TopoDS.TopoDS_Shape
+        :attr:`shape` without cadquery.
     unread : int or None
         Faces of a STEP file (face entities, bare surfaces) that OpenCASCADE could
         not transfer (corrupt ones): they are not in the list, and the list's
@@ -101,26 +115,94 @@ class CADModel(list):
 
     def __init__(
         self,
-        faces: Iterable[cq.Face],
+        faces: Iterable[Any],
         *,
         path: Path,
         unit: str | None,
         names: list[str],
-        shape: cq.Shape,
+        shape: Any,
         unread: int | None = None,
     ) -> None:
-        super().__init__(faces)
+        faces = list(faces)
+        # cadquery Faces (or TopoDS_Face): the list holds them unwrapped until used
+        self.occ_faces = tuple(getattr(f, "wrapped", f) for f in faces)
+        self._cq = all(_is_cq(f) for f in faces) and bool(faces)
+        super().__init__(faces if self._cq else self.occ_faces)
         if len(names) != len(self):
             raise ValueError(f"{len(names)} names for {len(self)} faces")
         self.path = path
         self.unit = unit
         self.names = names
-        self.shape = shape
+        self.occ_shape = getattr(shape, "wrapped", shape)
+        self._shape = shape if _is_cq(shape) else None
         self.unread = unread
+
+    @property
+    def shape(self) -> cq.Shape:
+        if self._shape is None:
+            import cadquery as cq
+
+            self._shape = cq.Shape.cast(self.occ_shape)
+        return self._shape
+
+    @shape.setter
+    def shape(self, value: Any) -> None:
+        self.occ_shape = getattr(value, "wrapped", value)
+        self._shape = value if _is_cq(value) else None
+
+    def _wrap(self) -> None:
+        """The faces as cadquery Faces, from now on (imports cadquery)."""
+        if self._cq:
+            return
+        import cadquery as cq
+
+        faces = [f if isinstance(f, cq.Shape) else cq.Face(f) for f in list.__iter__(self)]
+        list.__setitem__(self, slice(None), faces)
+        self._cq = True
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        # cadquery Faces and Shapes pickle (as binary BRep); OCP's own objects do not
+        self._wrap()
+        return (_model, (list(self), self.path, self.unit, self.names, self.shape, self.unread))
 
     def __repr__(self) -> str:
         unread = f", {self.unread} unread" if self.unread else ""
         return f"CADModel({str(self.path)!r}, {len(self)} faces{unread}, unit={self.unit!r})"
+
+
+def _model(faces: list, path: Path, unit: str | None, names: list[str], shape: Any, unread: int | None) -> CADModel:
+    return CADModel(faces, path=path, unit=unit, names=names, shape=shape, unread=unread)
+
+
+def _is_cq(obj: Any) -> bool:
+    """A cadquery Shape (without importing cadquery when it is not imported yet)."""
+    cq = sys.modules.get("cadquery")
+    return cq is not None and isinstance(obj, cq.Shape)
+
+
+def _wrapping(name: str):
+    method = getattr(list, name)
+
+    def wrapped(self, *args, **kwargs):
+        self._wrap()
+        for other in args:
+            if isinstance(other, CADModel):  # compared or added item by item, in C
+                other._wrap()
+        return method(self, *args, **kwargs)
+
+    wrapped.__name__ = name
+    wrapped.__doc__ = method.__doc__
+    return wrapped
+
+
+# Every list operation that hands out, takes or compares faces wraps them first.
+for _name in ("__getitem__", "__iter__", "__reversed__", "__contains__", "__eq__", "__ne__", "__lt__",
+              "__le__", "__gt__", "__ge__", "__add__", "__iadd__", "__mul__", "__rmul__", "__imul__",
+              "__setitem__", "__delitem__", "append", "extend", "insert", "pop",
+              "remove", "index", "count", "copy", "sort", "reverse", "clear"):  # fmt: skip
+    setattr(CADModel, _name, _wrapping(_name))
+del _name
+CADModel.__hash__ = None  # type: ignore[assignment]  (a list: unhashable, as before)
 
 
 def read_cad(
@@ -179,10 +261,8 @@ def read_cad(
             raise CADError(f"{path}: {len(face_names)} faces read, {len(faces)} handed back by the reader process")
     else:
         shape, unit, faces, face_names, unread = _read_here(path, fmt)
-    return CADModel(
-        (cq.Face(f) for f in faces), path=path, unit=unit, names=face_names, shape=cq.Shape.cast(shape),
-        unread=unread,
-    )
+    # cadquery is imported when the faces are first used as a list (see CADModel)
+    return CADModel(faces, path=path, unit=unit, names=face_names, shape=shape, unread=unread)
 
 
 def _read_here(path: Path, fmt: str):
