@@ -562,3 +562,33 @@ def test_a_disc_bounded_by_one_closed_edge_is_split_in_four_sides():
     n = np.cross(bg.points[1, 0] - bg.points[0, 0], bg.points[0, 1] - bg.points[0, 0])
     assert np.dot(n, bg.surface.normal(bg.uv[0, 0])) > 0
     assert describe_face(disc).can_grid
+
+
+# -- the polygon test of _check_inside --------------------------------------------------------
+
+
+def test_inside_polygon_agrees_with_matplotlib_on_random_star_polygons():
+    from matplotlib.path import Path as MplPath
+
+    from nurbsgrid.occ.sample import _inside_polygon
+
+    rng = np.random.default_rng(12)
+    for trial in range(60):
+        n = int(rng.integers(3, 300))
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+        r = rng.uniform(0.2, 1.0, n)
+        polygon = np.c_[r * np.cos(t), r * np.sin(t)]
+        if trial % 2:  # closed explicitly, with repeated vertices (edge ends), as loops are
+            polygon = np.repeat(np.concatenate([polygon, polygon[:1]]), 2, axis=0)
+        points = rng.uniform(-1, 1, (4000, 2))
+        expected = MplPath(polygon).contains_points(points)
+        np.testing.assert_array_equal(_inside_polygon(polygon, points), expected)
+
+
+def test_inside_polygon_of_an_l_shape():
+    from nurbsgrid.occ.sample import _inside_polygon
+
+    l_shape = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], float)
+    points = np.array([[0.5, 0.5], [1.5, 0.5], [0.5, 1.5], [1.5, 1.5], [-0.1, 0.5], [2.5, 0.5], [0.5, 2.5]])
+    np.testing.assert_array_equal(_inside_polygon(l_shape, points), [True, True, True, False, False, False, False])
+    assert not _inside_polygon(l_shape[:2], points).any()  # a polygon with no area holds nothing

@@ -39,7 +39,6 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-from matplotlib.path import Path
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.GeomAbs import GeomAbs_BSplineSurface, GeomAbs_BezierSurface
@@ -312,7 +311,7 @@ def _check_inside(uv: np.ndarray, loop: FaceLoop, layout: GridLayout) -> None:
         return
     polygon = np.concatenate([e.uv for e in loop.edges])
     inner = uv[1:-1, 1:-1].reshape(-1, 2)
-    outside = ~Path(polygon).contains_points(inner)
+    outside = ~_inside_polygon(polygon, inner)
     if not outside.any():
         return
     # the polygon's chords cut inside a curved edge: OpenCASCADE's classifier, which
@@ -327,6 +326,48 @@ def _check_inside(uv: np.ndarray, loop: FaceLoop, layout: GridLayout) -> None:
             f"outside the face: the outline between corners {layout.corners} is too concave "
             "for transfinite interpolation; try other corners="
         )
+
+
+def _inside_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Whether each point is inside the closed polygon, by the even-odd rule.
+
+    Parameters
+    ----------
+    polygon : (n, 2) float
+        The vertices in order; the last joins the first.
+    points : (m, 2) float
+
+    Returns
+    -------
+    (m,) bool
+
+    Notes
+    -----
+    A ray from each point towards +x crosses the edges whose v-range holds the
+    point's v (half open, ``lo <= v < hi``, as matplotlib's ``points_in_path``).
+    With the points sorted by v, each edge's points are one run of that order: the
+    work is the crossings, about m times the edges a horizontal line meets, not m
+    times n.
+    """
+    a = polygon
+    b = np.roll(polygon, -1, axis=0)
+    order = np.argsort(points[:, 1], kind="stable")
+    ys = points[order, 1]
+    lo = np.minimum(a[:, 1], b[:, 1])
+    hi = np.maximum(a[:, 1], b[:, 1])
+    start = np.searchsorted(ys, lo, "left")
+    count = np.searchsorted(ys, hi, "left") - start
+    keep = np.flatnonzero(count > 0)  # horizontal and zero-length edges cross nothing
+    count, start = count[keep], start[keep]
+    if not count.size:
+        return np.zeros(len(points), dtype=bool)
+    edge = np.repeat(keep, count)
+    rank = np.arange(edge.size) + np.repeat(start - (np.cumsum(count) - count), count)
+    p = order[rank]
+    x, y = points[p, 0], points[p, 1]
+    ax, ay = a[edge, 0], a[edge, 1]
+    cross = x < ax + (y - ay) * (b[edge, 0] - ax) / (b[edge, 1] - ay)
+    return (np.bincount(p[cross], minlength=len(points)) & 1).astype(bool)
 
 
 # -- face analysis ----------------------------------------------------------------------------
