@@ -515,3 +515,17 @@ def test_faces_opencascade_could_not_transfer_are_counted(tmp_path, box_step, bo
     lost = read_cad(path)
     assert (len(lost), lost.unread) == (12, 1)
     assert "1 unread" in repr(lost)
+
+
+@pytest.mark.parametrize(("value", "why"), [("nan", "nan where a number should be"), ("1e+308", "the real 1e\\+308 is beyond 1e100")])
+def test_brep_text_with_non_finite_or_huge_numbers_is_refused(value, why, tmp_path, box_brep):
+    # OpenCASCADE's BREP reader loops forever on a NaN among the surfaces
+    lines = box_brep.read_text().split("\n")
+    k = lines.index(next(line for line in lines if line.startswith("Surfaces "))) + 1
+    tokens = lines[k].split(" ")
+    tokens[3] = value
+    lines[k] = " ".join(tokens)
+    path = tmp_path / "bad.brep"
+    path.write_text("\n".join(lines))
+    with pytest.raises(CADError, match=rf"bad\.brep: line {k + 1}: {why}"):
+        read_cad(path)

@@ -7,16 +7,20 @@ feet (OpenCASCADE's readers convert to millimetres unless told otherwise), and
 Corrupt files must not take the process down with them. OpenCASCADE's STEP and IGES
 transfers crash (SIGSEGV) or loop on some: reals that overflow (``1.E999``) or come
 close (``1.E308``, ``1.E200``), and in IGES even reals of ``1.E30`` where the model
-is a few metres across. Two guards, both ending as :class:`~nurbsgrid.errors.CADError`:
+is a few metres across; its BREP reader loops on a NaN or a ``1e+30`` in the wrong
+place. Two guards, both ending as :class:`~nurbsgrid.errors.CADError`:
 
 - a scan of the file's bytes for reals of magnitude 1e100 or more (OpenCASCADE's
   infinity, ``Precision::Infinite()``, is 2e100: no model has such coordinates,
   parameters or weights), naming the line and the entity; it costs a
   translation of the bytes and plain finds (about 55 ms for 10 MB);
-- STEP and IGES files are read in a forked child process (where ``os.fork``
-  exists), which hands the shape back in OpenCASCADE's binary BREP format (exact:
-  every double is kept bit for bit) with the unit and the face names; a child that
-  dies or runs out of time is a corrupt file.
+- files are read in a forked child process (where ``os.fork`` exists), which hands
+  the shape back in OpenCASCADE's binary BREP format (exact: every double is kept
+  bit for bit) with the unit and the face names; a child that dies or runs out of
+  time is a corrupt file.
+
+BREP text holding ``nan`` or ``inf`` is refused as well (OpenCASCADE never writes
+them; its reader loops on a NaN).
 """
 
 from __future__ import annotations
@@ -215,11 +219,11 @@ def read_cad(
     path : str or path-like
         The file; its extension (any case) chooses the reader.
     isolated : bool
-        Read STEP and IGES files in a forked child process, so that a file that
-        crashes or hangs OpenCASCADE's reader ends as a :class:`CADError` (where
-        ``os.fork`` exists; elsewhere, and with False, in this process).
+        Read the file in a forked child process, so that a file that crashes or
+        hangs OpenCASCADE's reader ends as a :class:`CADError` (where ``os.fork``
+        exists; elsewhere, and with False, in this process).
     timeout : float, optional
-        Seconds the child may take (default 120 s plus 60 s per MB of file).
+        Seconds the child may take (default 60 s plus 60 s per MB of file).
 
     Returns
     -------
@@ -252,9 +256,8 @@ def read_cad(
         raise CADError(f"{path}: unknown CAD file extension {path.suffix!r}; expected one of {known}")
     if path.stat().st_size == 0:
         raise CADError(f"{path}: empty file")
-    if fmt != "brep":
-        _check_reals(path, fmt)
-    if isolated and fmt != "brep" and hasattr(os, "fork"):
+    _check_reals(path, fmt)
+    if isolated and hasattr(os, "fork"):
         shape, unit, face_names, unread = _read_in_child(path, fmt, timeout)
         faces = _face_map(shape)
         if len(faces) != len(face_names):  # pragma: no cover - the binary format is exact
@@ -292,7 +295,7 @@ def _read_here(path: Path, fmt: str):
 # -- the reader's process -----------------------------------------------------------
 
 # Time a reader child may take: seconds, plus seconds per MB of file.
-_TIMEOUT = (120.0, 60.0)
+_TIMEOUT = (60.0, 60.0)
 
 
 def _read_in_child(path: Path, fmt: str, timeout: float | None):
@@ -393,6 +396,7 @@ _SPOTS = (b"E00", b"E+00")
 _NUMBER_BYTES = frozenset(b"0123456789.+-")
 _ENTITY = re.compile(rb"\s*(#\d+)\s*=")
 _NEWLINE = b"\n"
+_NOT_FINITE = re.compile(rb"(?i)(?<![\w.])[-+]?(?:nan|inf(?:inity)?)(?![\w.])")
 _NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][-+]?\d+)?$")
 
 
@@ -419,6 +423,11 @@ def _check_reals(path: Path, fmt: str) -> None:
             if first < at and not (first > 0 and (chr(data[first - 1]).isalnum() or data[first - 1] in b"_#$")):
                 _check_number(path, fmt, data, first, end)  # digits before it, not in a name
             at = spot.find(pattern, end)
+    if fmt == "brep":
+        bad = _NOT_FINITE.search(data)
+        if bad:
+            line = data.count(_NEWLINE, 0, bad.start()) + 1
+            raise CADError(f"{path}: line {line}: {bad.group().decode()} where a number should be: the file is corrupt")
     at = spot.find(b"0" * 100, start)
     while at >= 0:
         end = at
