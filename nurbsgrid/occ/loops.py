@@ -49,6 +49,7 @@ from ..errors import FaceError, GridError
 from ..grid import BackgroundGrid
 from .surface import FaceSurface
 from .topology import LoopEdge as OccEdge
+from .topology import pcurve_values
 
 __all__ = ["FaceRecords", "BlockBackground", "face_records", "wire_counts", "block_backgrounds", "plan_decomposition",
            "describe_decomposition", "spacing_for_shape"]
@@ -273,15 +274,7 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
 
 
 def _curve(c2d):
-    def curve(t: np.ndarray) -> np.ndarray:
-        out = np.empty((len(t), 2))
-        for k, x in enumerate(np.asarray(t, dtype=np.float64).tolist()):
-            p = c2d.Value(x)
-            out[k, 0] = p.X()
-            out[k, 1] = p.Y()
-        return out
-
-    return curve
+    return pcurve_values(c2d)
 
 
 def _arc_table(curve, t0: float, t1: float, surface: FaceSurface):

@@ -276,12 +276,20 @@ def _signed_area(uv: np.ndarray) -> float:
 
 def _corner_sines(uv: np.ndarray) -> np.ndarray:
     """Sine of the angle at each corner of each cell, (ni-1, nj-1, 4), NaN where a side is 0."""
-    a, b, c, d = uv[:-1, :-1], uv[1:, :-1], uv[1:, 1:], uv[:-1, 1:]
-    out = np.empty(a.shape[:2] + (4,))
-    for m, (p, q, r) in enumerate(((a, b, d), (b, c, a), (c, d, b), (d, a, c))):
-        e1, e2 = q - p, r - p
-        cross = e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]
-        norm = np.linalg.norm(e1, axis=-1) * np.linalg.norm(e2, axis=-1)
+    # each cell side once (a side and its reverse have the same length, bit for bit)
+    di = uv[1:] - uv[:-1]  # (ni-1, nj, 2), a -> b along i
+    dj = uv[:, 1:] - uv[:, :-1]  # (ni, nj-1, 2), a -> d along j
+    li = np.sqrt(di[..., 0] * di[..., 0] + di[..., 1] * di[..., 1])
+    lj = np.sqrt(dj[..., 0] * dj[..., 0] + dj[..., 1] * dj[..., 1])
+    ab, dc, ad, bc = di[:, :-1], di[:, 1:], dj[:-1], dj[1:]
+    lab, ldc, lad, lbc = li[:, :-1], li[:, 1:], lj[:-1], lj[1:]
+    out = np.empty(ab.shape[:2] + (4,))
+    # corners a, b, c, d: (e1, e2, |e1| |e2|) with e1 = q - p, e2 = r - p as (a, b, d), (b, c, a), ...
+    for m, (e1, s1, e2, s2, norm) in enumerate((
+        (ab, 1.0, ad, 1.0, lab * lad), (bc, 1.0, ab, -1.0, lbc * lab),
+        (dc, -1.0, bc, -1.0, ldc * lbc), (ad, -1.0, dc, 1.0, lad * ldc),
+    )):  # fmt: skip
+        cross = (s1 * s2) * (e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0])
         with np.errstate(invalid="ignore", divide="ignore"):
             out[..., m] = np.where(norm > 0, cross / norm, np.nan)
     return out

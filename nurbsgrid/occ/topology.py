@@ -28,6 +28,7 @@ import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve2d
 from OCP.BRepTools import BRepTools_WireExplorer
+from OCP.GeomAbs import GeomAbs_Line
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
@@ -149,6 +150,27 @@ def _pcurve(edge, face) -> tuple[Callable[[np.ndarray], np.ndarray], float, floa
         # OpenCASCADE dereferences the null curve (SIGSEGV) on evaluation
         raise ValueError("the edge has no pcurve on the face")
     first, last = c2d.FirstParameter(), c2d.LastParameter()
+    curve = pcurve_values(c2d)
+    if edge.Orientation() == TopAbs_REVERSED:
+        first, last = last, first
+    return curve, first, last
+
+
+def pcurve_values(c2d) -> Callable[[np.ndarray], np.ndarray]:
+    """(u, v) of a ``BRepAdaptor_Curve2d`` at an array of parameters, (n,) -> (n, 2).
+
+    Lines (most pcurves) are evaluated at once, as OpenCASCADE does (``ElCLib``:
+    location + t direction, the same bits); other curves point by point.
+    """
+    if c2d.GetType() == GeomAbs_Line:
+        line = c2d.Line()
+        loc, d = line.Location(), line.Direction()
+        origin, direction = np.array([loc.X(), loc.Y()]), np.array([d.X(), d.Y()])
+
+        def line_values(t: np.ndarray) -> np.ndarray:
+            return origin + np.asarray(t, dtype=np.float64)[:, None] * direction
+
+        return line_values
 
     def curve(t: np.ndarray) -> np.ndarray:
         out = np.empty((len(t), 2))
@@ -158,9 +180,7 @@ def _pcurve(edge, face) -> tuple[Callable[[np.ndarray], np.ndarray], float, floa
             out[k, 1] = p.Y()
         return out
 
-    if edge.Orientation() == TopAbs_REVERSED:
-        first, last = last, first
-    return curve, first, last
+    return curve
 
 
 def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bool):
