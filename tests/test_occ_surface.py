@@ -414,3 +414,24 @@ def test_compiled_de_boor_matches_ndbspline_at_knots_ends_and_beyond():
         out = np.empty((len(uv), 4))
         _de_boor(tu, tv, pu, pv, coef, uv, out)
         np.testing.assert_allclose(out, ref(uv), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: cq.Solid.makeBox(2, 3, 4),  # planes: line pcurves
+    lambda: cq.Solid.makeCylinder(1.5, 2.0),  # a seam (lines) and circles
+    lambda: cq.Workplane().box(2, 2, 0.5).faces(">Z").workplane().hole(0.5).val(),
+])  # fmt: skip
+def test_pcurve_values_equal_opencascades_value_bit_for_bit(make):
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+
+    from nurbsgrid.occ.topology import pcurve_values
+
+    checked = 0
+    for face in make().Faces():
+        for edge in face.Edges():
+            c2d = BRepAdaptor_Curve2d(edge.wrapped, face.wrapped)
+            t = np.linspace(c2d.FirstParameter(), c2d.LastParameter(), 33)
+            expected = np.array([[c2d.Value(x).X(), c2d.Value(x).Y()] for x in t])
+            np.testing.assert_array_equal(pcurve_values(c2d)(t), expected)
+            checked += 1
+    assert checked >= 5
