@@ -352,8 +352,10 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
         shape = TopoDS_Shape()
         try:
             BinTools.Read_s(shape, str(brep))
-        except Exception as exc:  # pragma: no cover - written a moment ago by the child
-            raise CADError(f"{path}: the shape handed back by the reader process is unreadable ({exc})") from None
+        except Exception as exc:  # the reader made geometry its own checks refuse (knots too close)
+            raise CADError(
+                f"{path}: the {kind} file is corrupt: OpenCASCADE refuses the shape its reader made ({exc})"
+            ) from None
     return shape, result["unit"], list(result["names"]), result["unread"]
 
 
