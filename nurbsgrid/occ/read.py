@@ -354,7 +354,8 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
             BinTools.Read_s(shape, str(brep))
         except Exception as exc:  # the reader made geometry its own checks refuse (knots too close)
             raise CADError(
-                f"{path}: the {kind} file is corrupt: OpenCASCADE refuses the shape its reader made ({exc})"
+                f"{path}: the {kind} file is corrupt: OpenCASCADE refuses the shape its reader made "
+                f"({re.sub(r' 0x[0-9a-f]+', '', str(exc)).strip()})"
             ) from None
     return shape, result["unit"], list(result["names"]), result["unread"]
 
