@@ -353,11 +353,14 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
         try:
             BinTools.Read_s(shape, str(brep))
         except Exception as exc:  # the reader made geometry its own checks refuse (knots too close)
+            why = " ".join(_ADDRESS.sub("", str(exc)).split())
             raise CADError(
-                f"{path}: the {kind} file is corrupt: OpenCASCADE refuses the shape its reader made "
-                f"({re.sub(r' 0x[0-9a-f]+', '', str(exc)).strip()})"
+                f"{path}: the {kind} file is corrupt: OpenCASCADE refuses the shape its reader made ({why})"
             ) from None
     return shape, result["unit"], list(result["names"]), result["unread"]
+
+
+_ADDRESS = re.compile(r"\s0x[0-9a-fA-F]+")
 
 
 def _wait(pid: int, timeout: float) -> int | None:
