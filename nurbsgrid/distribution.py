@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .errors import InputError
 
@@ -215,8 +214,12 @@ def _solve(b: float) -> tuple[float, bool]:
         hi = 1.0
         while math.sinh(hi) / hi < b:
             hi *= 2.0
+        from scipy.optimize import brentq  # here: scipy.optimize costs 0.3 s to import
+
         return brentq(lambda d: math.sinh(d) / d - b, 1e-12, hi, xtol=1e-15), True
     b = max(b, 1e-12)
+    from scipy.optimize import brentq
+
     return brentq(lambda d: math.sin(d) / d - b, 1e-12, math.pi * (1 - 1e-15), xtol=1e-15), False
 
 

@@ -474,7 +474,8 @@ def _run_task(
     the face, the same. ``each(item)`` is called after each face (in this process)."""
     from .occ.shell import block_layouts, block_loop
 
-    faces = _read_model(task.path) if task.path is not None else task.faces
+    # the file's OpenCASCADE faces: cadquery is not needed to grid them
+    faces = _read_model(task.path).occ_faces if task.path is not None else task.faces
     out = []
     for key, k, name, layout, sides in task.items:
         face = faces[k]
@@ -951,14 +952,14 @@ def mesh_cad(
         if solids == "each":
             from .occ.shell import solid_groups
 
-            of = solid_groups(model.shape, [model[k] for k in selected])
+            of = solid_groups(model.occ_shape, [model.occ_faces[k] for k in selected])
             groups = [[k for k, s in zip(selected, of) if s == g] for g in sorted(set(of))]
         else:
             groups = [selected]
         shells, grids, skipped, indices, solid_of = [], [], [], [], []
         for s, group in enumerate(groups):
             shell = grid_shell(
-                [model[k] for k in group], [model.names[k] for k in group],
+                [model.occ_faces[k] for k in group], [model.names[k] for k in group],
                 spacing=float(spacing), cluster=cluster, background=background, skip=True,
                 options=opts, progress=progress, executor=executor, jobs=jobs,
                 path=path, indices=group, sew=sew,
@@ -986,7 +987,7 @@ def mesh_cad(
     model = _read_model(os.fspath(path))
     selected = _select(faces, len(model), path)
     grids, skipped, indices = grid_faces(
-        [model[k] for k in selected], [model.names[k] for k in selected], shape, opts,
+        [model.occ_faces[k] for k in selected], [model.names[k] for k in selected], shape, opts,
         background=background, progress=progress, executor=executor, jobs=jobs,
         path=path, indices=selected,
     )  # fmt: skip
@@ -1044,7 +1045,7 @@ def mesh_many(
         offsets.append(len(faces))
         for k in range(len(model)):
             items.append((os.fspath(p), (len(faces), k, model.names[k], -1, None)))
-            faces.append(model[k])
+            faces.append(model.occ_faces[k])
     tasks = []
     for chunk in _chunks(items, executor, jobs):
         # one file per task: a worker reads it once
