@@ -317,10 +317,17 @@ def _mesh(args: argparse.Namespace) -> int:
     with _progress("faces") as progress:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
                              progress=progress, options=options, jobs=args.jobs, **conformal)  # fmt: skip
+    if not result.grids:
+        # one line: the reason of the first face, and how many share the fate
+        index, reason = result.skipped[0] if result.skipped else (None, "the file has no faces")
+        more = f" (and {len(result.skipped) - 1} more faces)" if len(result.skipped) > 1 else ""
+        where = f"face {index}: " if index is not None else ""
+        raise ng.FaceError(f"{args.input}: no face could be gridded; nothing written; {where}{reason}{more}")
     for index, reason in result.skipped:
         _warn(f"face {index} skipped: {reason}")
-    if not result.grids:
-        raise ng.FaceError(f"{args.input}: no face could be gridded; nothing written")
+    if getattr(result, "unread", None):
+        _warn(f"{result.unread} face{'s' if result.unread != 1 else ''} of {args.input} could not be read "
+              "by OpenCASCADE and are left out")  # fmt: skip
     if getattr(result, "solids", None) is not None and write_options.get("merge"):
         written = []
         for s, grids in result.by_solid().items():
@@ -362,7 +369,8 @@ def _info(args: argparse.Namespace) -> int:
             if progress is not None:
                 progress(k + 1, len(faces))
     unit = f", unit {faces.unit}" if faces.unit else ""
-    print(f"{args.input}: {len(faces)} face{'s' if len(faces) != 1 else ''}{unit}")
+    unread = f"; {faces.unread} more that OpenCASCADE could not read" if faces.unread else ""
+    print(f"{args.input}: {len(faces)} face{'s' if len(faces) != 1 else ''}{unit}{unread}")
     print(_info_table(infos, plans))
     return EXIT_OK
 

@@ -76,6 +76,9 @@ class MeshResult:
     solids : list of int or None
         With ``solids="each"``: the solid of each grid (the order of the file's
         solids; faces in no solid come last, as one more group).
+    unread : int or None
+        Faces of the file that OpenCASCADE's reader left out (see
+        :attr:`CADModel.unread`).
     """
 
     grids: list[SurfaceGrid]
@@ -85,6 +88,7 @@ class MeshResult:
     shell: ShellGrid | None = field(default=None, repr=False)
     shells: list[ShellGrid] = field(default_factory=list, repr=False)
     solids: list[int] | None = None
+    unread: int | None = None
 
     def by_solid(self) -> dict[int, list[SurfaceGrid]]:
         """The grids of each solid (with ``solids="each"``; else all under 0)."""
@@ -977,6 +981,7 @@ def mesh_cad(
             shell=shells[0] if solids == "together" else None,
             shells=shells,
             solids=solid_of if solids == "each" else None,
+            unread=model.unread,
         )
     if cluster is not None:
         raise InputError("cluster= needs spacing=")
@@ -996,6 +1001,7 @@ def mesh_cad(
         skipped=[(selected[e.face], str(e)) for e in skipped],
         unit=model.unit,
         indices=[selected[n] for n in indices],
+        unread=model.unread,
     )
 
 

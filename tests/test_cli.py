@@ -335,12 +335,12 @@ def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monk
 def test_mesh_with_no_griddable_face_writes_nothing(cad, tmp_path, capsys, monkeypatch):
     import nurbsgrid as ng
 
-    monkeypatch.setitem(vars(ng), "mesh_cad", lambda *a, **k: _FakeResult([], [(0, "face0: a hole")]))
+    skipped = [(0, "face0: a hole"), (1, "face1: zero area")]
+    monkeypatch.setitem(vars(ng), "mesh_cad", lambda *a, **k: _FakeResult([], skipped))
     out = tmp_path / "grid.x"
     code, _, err = run(["mesh", cad["box"], "-o", out], capsys)
-    assert code == 2
-    assert err.strip().splitlines()[-1].startswith("nurbsgrid: error: ")
-    assert "no face could be gridded" in err
+    # one line: why the first face failed, and how many more did
+    assert_one_line_error(code, err, "no face could be gridded", "face 0: face0: a hole", "and 1 more faces")
     assert not out.exists()
 
 

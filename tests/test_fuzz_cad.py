@@ -10,7 +10,7 @@ timeout, and each run falls in one category:
 - ``clean error``: exit 2, exactly one stderr line, starting ``"nurbsgrid: "``, and the
   older output file left as it was;
 - ``error after warnings``: exit 2 whose error line follows ``face k skipped``
-  warnings (the CLI's to fix; an xfail test counts them);
+  warnings (none may happen: every error is one line);
 - ``traceback``, ``segfault`` (killed by a signal), ``hang`` (the timeout),
   ``partial output`` (a failure that touched the older ``out.x``, a success that did
   not write a complete one, a temporary file left behind), ``stray stderr`` (a
@@ -55,7 +55,7 @@ TIMEOUT = 120.0  # seconds per command; a healthy run takes under 10
 GOOD = ("success", "clean error")
 CATEGORIES = ("success", "clean error", "error after warnings", "traceback", "segfault", "hang",
               "partial output", "stray stderr", "other")  # fmt: skip
-# An error line after "face k skipped" warnings: cli.py's to make one line (see the xfail).
+# An error line after "face k skipped" warnings: the one-line rule broken (must not happen).
 WARNED = "error after warnings"
 
 # A STEP real: digits, a point, digits, an optional exponent (not inside a name or #id).
@@ -283,17 +283,12 @@ def fuzz_runs() -> list[Run]:
 @pytest.mark.slow
 @pytest.mark.corpus
 def test_mutated_step_files_fail_cleanly_or_succeed(fuzz_runs):
-    bad = [r for r in fuzz_runs if r.category not in GOOD + (WARNED,)]
+    bad = [r for r in fuzz_runs if r.category not in GOOD]
     assert not bad, "\n" + table(fuzz_runs)
     # both outcomes occur: the mutants are neither all harmless nor all fatal
     assert {"success", "clean error"} <= {r.category for r in fuzz_runs}, table(fuzz_runs)
 
 
-@pytest.mark.xfail(
-    reason="cli._mesh prints one 'face k skipped: ...' warning per face before its error "
-    "'no face could be gridded; nothing written' (exit 2 with several lines); make it one line",
-    strict=False,
-)
 @pytest.mark.slow
 @pytest.mark.corpus
 def test_an_error_is_one_line(fuzz_runs):

@@ -47,7 +47,7 @@ from OCP.TopoDS import TopoDS
 from .. import decompose as dc
 from ..errors import FaceError, GridError
 from ..grid import BackgroundGrid
-from .surface import FaceSurface
+from .surface import ABSURD, FaceSurface
 from .topology import LoopEdge as OccEdge
 from .topology import pcurve_values
 
@@ -251,7 +251,13 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
     for k, edge in enumerate(ordered):
         try:
             c2d = BRepAdaptor_Curve2d(edge, topo)
+            if c2d.Curve() is None:
+                # OpenCASCADE dereferences the null curve (SIGSEGV) on evaluation
+                raise FaceError(f"{label}: edge {k} of wire {index} has no pcurve on the face")
             t0, t1 = c2d.FirstParameter(), c2d.LastParameter()
+            if not (abs(t0) <= ABSURD and abs(t1) <= ABSURD):
+                raise FaceError(f"{label}: edge {k} of wire {index} has parameters ({t0:g}, {t1:g}) "
+                                f"beyond {ABSURD:g}: corrupt geometry")  # fmt: skip
             if edge.Orientation() == TopAbs_REVERSED:
                 t0, t1 = t1, t0
             curve = _curve(c2d)
@@ -289,7 +295,10 @@ def _arc_table(curve, t0: float, t1: float, surface: FaceSurface):
         t = np.concatenate([t, extra])[order]
         t = t[np.concatenate([[True], np.diff(key[order]) > 0.0])]
     uv = curve(t)
-    return t, uv, _cumulative(surface.evaluate(uv))
+    s = _cumulative(surface.evaluate(uv))
+    if not (np.isfinite(uv).all() and np.isfinite(s[-1])):
+        raise FaceError("a pcurve has non-finite points: corrupt geometry")
+    return t, uv, s
 
 
 def _cumulative(points: np.ndarray) -> np.ndarray:
