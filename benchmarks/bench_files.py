@@ -106,7 +106,7 @@ def main() -> None:
     total_s = total_faces = 0
     for path in files:
         seconds, result = median(lambda: ng.mesh_cad(path, SHAPE), args.repeat)
-        faces = len(result.grids) + len(result.skipped)
+        faces = len(set(result.indices)) + len(result.skipped)  # a decomposed face is several blocks
         points = sum(g.points.shape[0] * g.points.shape[1] for g in result.grids)
         total_s += seconds
         total_faces += faces

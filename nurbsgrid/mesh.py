@@ -532,10 +532,11 @@ def _run(
             collect_one(item)
 
     owned = None
-    if executor is None and jobs is not None and jobs > 1 and len(tasks) > 1:
-        # the first task here: the kernels are compiled (or loaded) once, before the fork
-        _run_task(tasks[0], local=True, plans=plans, each=collect_one)
-        tasks = tasks[1:]
+    if executor is None and jobs is not None and jobs > 1 and total > 1:
+        # the first face here: the kernels are compiled (or loaded) once, before the fork
+        first = tasks[0]
+        _run_task(replace(first, items=first.items[:1]), local=True, plans=plans, each=collect_one)
+        tasks = [replace(first, items=first.items[1:])] * (len(first.items) > 1) + tasks[1:]
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
@@ -568,7 +569,7 @@ def _chunks(items: list, executor: Executor | None, jobs: int | None) -> list[li
     if executor is None and (jobs is None or jobs <= 1):
         return [items] if items else []
     workers = jobs or getattr(executor, "_max_workers", None) or 2
-    size = max(1, math.ceil(len(items) / (4 * workers)))
+    size = max(1, math.ceil(len(items) / (8 * workers)))
     return [items[k:k + size] for k in range(0, len(items), size)]
 
 
