@@ -54,6 +54,7 @@ __all__ = [
     "assign_counts",
     "estimate_points",
     "weld",
+    "grid_sides",
     "side_line",
     "edge_mismatch",
 ]
@@ -527,6 +528,18 @@ class SideRun:
     stop: int
     first: int
     last: int
+
+
+def grid_sides(flipped: bool) -> dict[str, tuple[int, bool]]:
+    """For each block side: the layout side it is and whether it runs against it.
+
+    A layout's sides run around its loop: 0 along j = 0 (i increasing), 1 along
+    i = ni - 1 (j increasing), 2 back along j = nj - 1, 3 back along i = 0; a flipped
+    background (j reversed to make the normal point out) swaps sides 0 and 2.
+    """
+    if not flipped:
+        return {"jmin": (0, False), "imax": (1, False), "jmax": (2, True), "imin": (3, True)}
+    return {"jmin": (2, True), "imax": (1, True), "jmax": (0, False), "imin": (3, False)}
 
 
 def side_line(

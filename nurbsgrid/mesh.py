@@ -31,7 +31,7 @@ from typing import Any, Literal, TypeVar
 import numpy as np
 
 from . import _validate
-from .conformal import SideRun, ShellGrid, assign_counts, side_line, weld
+from .conformal import SideRun, ShellGrid, assign_counts, grid_sides, side_line, weld
 from .distribution import Explicit
 from .errors import FaceError, FoldedGridError, GridError, InputError, LimitError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
@@ -201,20 +201,19 @@ def grid_face(
             raise InputError("grid_face needs shape= or sides=")
         bg = sample_face(face, background or BACKGROUND, name=name)
         return FaceGrid(make_grid(bg, shape, options))
-    from .occ.shell import grid_sides
 
     lines, positions, runs = list(sides.lines), list(sides.positions), list(sides.runs)
     n_i, n_j = len(lines[0]), len(lines[1])
     if background_grid is not None:
         # the sides run around the background: the unflipped layout's mapping
-        bg, around = background_grid, grid_sides(None, False)
+        bg, around = background_grid, grid_sides(False)
         check_size(n_i * n_j, bg.shape[0] * bg.shape[1], options.max_points, what=f"block {name!r}")
     else:
         if background is None:
             background = tuple(int(min(max(2 * n + 1, 41), 301)) for n in (n_i, n_j))
         check_size(n_i * n_j, background[0] * background[1], options.max_points, what=f"block {name!r}")
         bg, flipped = sample_layout(loop, layout, background, name=name)
-        around = grid_sides(layout, flipped)
+        around = grid_sides(flipped)
     dist, target, side_runs = {}, {}, {}
     for side, (s, rev) in around.items():
         x, t, r = lines[s], positions[s], runs[s]

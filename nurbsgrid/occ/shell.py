@@ -44,7 +44,7 @@ from .surface import as_topods_face
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
 __all__ = [
-    "ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "grid_sides", "faces_of",
+    "ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "faces_of",
     "solid_groups",
 ]
 
@@ -449,15 +449,3 @@ def solid_groups(shape: Any, faces: Sequence[Any]) -> list[int]:
         k = owner.FindIndex(as_topods_face(f))
         out.append(where[k - 1] if k > 0 else solids.Extent())
     return out
-
-
-def grid_sides(layout: GridLayout, flipped: bool) -> dict[str, tuple[int, bool]]:
-    """For each block side: the layout side it is and whether it runs against it.
-
-    The layout's sides run around the loop: 0 along j = 0 (i increasing), 1 along
-    i = ni - 1 (j increasing), 2 back along j = nj - 1, 3 back along i = 0; a flipped
-    background has j reversed.
-    """
-    if not flipped:
-        return {"jmin": (0, False), "imax": (1, False), "jmax": (2, True), "imin": (3, True)}
-    return {"jmin": (2, True), "imax": (1, True), "jmax": (0, False), "imin": (3, False)}
