@@ -226,6 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     mesh.add_argument("-o", "--output", metavar="OUT", required=True, help="grid file to write")
     mesh.add_argument("--faces", type=_faces, metavar="LIST",
                       help="face indices to grid, e.g. 0,2-5 (default: all)")  # fmt: skip
+    mesh.add_argument("--strict", action="store_true",
+                      help="refuse a file in which some entities fail to load (default: mesh the "
+                           "faces that load and list what was lost)")  # fmt: skip
     mesh.add_argument("--jobs", "-j", type=_whole(1, "a number of processes"), default=1, metavar="N",
                       help="grid the faces on N worker processes (default: 1)")  # fmt: skip
     _grid_options(mesh)
@@ -262,6 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "name, surface type, edges and sides, size, and whether it can be "
                           "gridded or why not.")  # fmt: skip
     info.add_argument("input", metavar="IN", help="STEP, IGES or BREP file")
+    info.add_argument("--strict", action="store_true",
+                      help="refuse a file in which some entities fail to load")  # fmt: skip
     info.add_argument("--shape", type=_size("NLxNM"), default=(41, 31), metavar="NLxNM",
                       help="grid the planned blocks are sized for, as mesh would (default: 41x31)")  # fmt: skip
     info.add_argument("--background", type=_size("NIxNJ"), default=(101, 101), metavar="NIxNJ",
@@ -316,7 +321,8 @@ def _mesh(args: argparse.Namespace) -> int:
     options = _grid_value(args)
     with _progress("faces") as progress:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
-                             progress=progress, options=options, jobs=args.jobs, **conformal)  # fmt: skip
+                             progress=progress, options=options, jobs=args.jobs, strict=args.strict,
+                             **conformal)  # fmt: skip
     if not result.grids:
         # one line: the reason of the first face, and how many share the fate
         index, reason = result.skipped[0] if result.skipped else (None, "the file has no faces")
@@ -325,6 +331,8 @@ def _mesh(args: argparse.Namespace) -> int:
         raise ng.FaceError(f"{args.input}: no face could be gridded; nothing written; {where}{reason}{more}")
     for index, reason in result.skipped:
         _warn(f"face {index} skipped: {reason}")
+    if getattr(result, "lost", None):
+        _warn(_lost(args.input, result.lost))
     if getattr(result, "unread", None):
         _warn(f"{result.unread} face{'s' if result.unread != 1 else ''} of {args.input} could not be read "
               "by OpenCASCADE and are left out")  # fmt: skip
@@ -357,7 +365,9 @@ def _info(args: argparse.Namespace) -> int:
     from nurbsgrid.occ.loops import describe_decomposition
     from nurbsgrid.occ.sample import describe_face
 
-    faces = ng.read_cad(args.input)
+    faces = ng.read_cad(args.input, strict=args.strict)
+    if faces.lost:
+        _warn(_lost(args.input, faces.lost))
     infos, plans = [], []
     with _progress("faces", total=len(faces)) as progress:
         for k, (face, name) in enumerate(zip(faces, faces.names)):
@@ -452,6 +462,13 @@ def _check_output_dir(out: Any) -> None:
         raise ng.FormatError(f"cannot write {str(out)!r}: no directory {str(parent)!r}")
     if out.is_dir():
         raise ng.FormatError(f"cannot write {str(out)!r}: it is a directory")
+
+
+def _lost(path: Any, lost: Sequence[str]) -> str:
+    """One line naming the entities of a file that failed to load."""
+    shown = "; ".join(lost[:3]) + ("; ..." if len(lost) > 3 else "")
+    plural = "entity" if len(lost) == 1 else "entities"
+    return f"{path}: {len(lost)} {plural} could not be read and what they held is left out ({shown}); --strict refuses such files"
 
 
 def _warn(message: str) -> None:

@@ -79,6 +79,8 @@ class MeshResult:
     unread : int or None
         Faces of the file that OpenCASCADE's reader left out (see
         :attr:`CADModel.unread`).
+    lost : tuple of str
+        Entities of the file that failed to load (see :attr:`CADModel.lost`).
     """
 
     grids: list[SurfaceGrid]
@@ -89,6 +91,7 @@ class MeshResult:
     shells: list[ShellGrid] = field(default_factory=list, repr=False)
     solids: list[int] | None = None
     unread: int | None = None
+    lost: tuple[str, ...] = ()
 
     def by_solid(self) -> dict[int, list[SurfaceGrid]]:
         """The grids of each solid (with ``solids="each"``; else all under 0)."""
@@ -408,20 +411,20 @@ def _label(name: str, message: str) -> str:
 
 # Models read in this process, by file identity: a worker reads a file once, and
 # workers forked from the caller find the caller's model here already.
-_MODELS: dict[tuple[str, int, int], Any] = {}
+_MODELS: dict[tuple[str, int, int, bool], Any] = {}
 
 
-def _read_model(path: str) -> Any:
+def _read_model(path: str, strict: bool = False) -> Any:
     from .occ.read import read_cad
 
     try:
         st = os.stat(path)
     except OSError:
         return read_cad(path)  # which says what is wrong with the path
-    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
+    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size, bool(strict))
     model = _MODELS.get(key)
     if model is None:
-        model = read_cad(path)
+        model = read_cad(path, strict=strict)
         if len(_MODELS) >= 8:
             _MODELS.pop(next(iter(_MODELS)))
         _MODELS[key] = model
@@ -867,6 +870,7 @@ def mesh_cad(
     jobs: int | None = None,
     sew: bool | float = True,
     solids: Literal["together", "each"] = "together",
+    strict: bool = False,
     **generate_options: Any,
 ) -> MeshResult:
     """Grid the faces of a STEP, IGES or BREP file.
@@ -903,6 +907,9 @@ def mesh_cad(
         forked from this one (which reads the file once).
     sew : bool or float
         With ``spacing``: sew the faces first (see :func:`grid_shell`).
+    strict : bool
+        Refuse a file in which some entities fail to load (see :func:`read_cad`);
+        by default its other faces are gridded and ``result.lost`` names them.
     solids : {"together", "each"}
         With ``spacing``: one shell of all faces (solids that touch then share the
         points of their common walls, which a merged mesh makes non-manifold), or
@@ -951,7 +958,7 @@ def mesh_cad(
             raise OptionError(f"solids={solids!r} is not one of 'together', 'each'")
         if solids == "each" and cluster is not None:
             raise InputError("cluster= names edges of one shell; it cannot be used with solids='each'")
-        model = _read_model(os.fspath(path))
+        model = _read_model(os.fspath(path), strict)
         selected = _select(faces, len(model), path)
         if solids == "each":
             from .occ.shell import solid_groups
@@ -982,6 +989,7 @@ def mesh_cad(
             shells=shells,
             solids=solid_of if solids == "each" else None,
             unread=model.unread,
+            lost=model.lost,
         )
     if cluster is not None:
         raise InputError("cluster= needs spacing=")
@@ -989,7 +997,7 @@ def mesh_cad(
     background = _validate.grid_shape("background", background or BACKGROUND)
     check_size(shape[0] * shape[1], background[0] * background[1], opts.max_points,
                what=f"a {shape[0]}x{shape[1]} grid on a {background[0]}x{background[1]} background")  # fmt: skip
-    model = _read_model(os.fspath(path))
+    model = _read_model(os.fspath(path), strict)
     selected = _select(faces, len(model), path)
     grids, skipped, indices = grid_faces(
         [model.occ_faces[k] for k in selected], [model.names[k] for k in selected], shape, opts,
@@ -1002,6 +1010,7 @@ def mesh_cad(
         unit=model.unit,
         indices=[selected[n] for n in indices],
         unread=model.unread,
+        lost=model.lost,
     )
 
 

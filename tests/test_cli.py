@@ -322,7 +322,7 @@ def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monk
     assert Path(path) == cad["box"] and tuple(shape) == (9, 7)
     progress = kwargs.pop("progress")
     assert progress is None  # stderr is not a terminal under pytest
-    assert kwargs == dict(faces=[0, 2, 3], background=(33, 21), jobs=1, options=ng.GridOptions(
+    assert kwargs == dict(faces=[0, 2, 3], background=(33, 21), jobs=1, strict=False, options=ng.GridOptions(
         space="centripetal", edge_measure="parameter", interpolation="bilinear", derivatives="akima",
         derivative_scale="spline", exact=True))  # fmt: skip
     assert err.strip() == "nurbsgrid: face 3 skipped: face3: it has a hole"

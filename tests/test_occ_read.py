@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import faulthandler
 import os
+import pickle
 import re
 import shutil
 import signal
@@ -339,12 +340,40 @@ def test_truncated_step(fraction, tmp_path, box_step):
         read_cad(path)
 
 
-def test_corrupt_step_entity(tmp_path, box_step):
+def test_a_corrupt_step_entity_is_refused_when_strict_and_reported_when_not(tmp_path, box_step):
     text = _step_text(box_step)
     path = tmp_path / "corrupt.step"
     path.write_text(text.replace("ADVANCED_FACE", "ADVANCED_FAXE", 1))
     with pytest.raises(CADError, match=r"corrupt\.step: the STEP file is corrupt: 1 entity could not be read \(entity \d+: .*illegal type"):
-        read_cad(path)
+        read_cad(path, strict=True)
+    whole = read_cad(box_step)
+    model = read_cad(path)  # the faces that load, and what was lost
+    assert len(model.lost) == 1 and re.match(r"entity \d+: .*illegal type", model.lost[0])
+    assert 0 < len(model) < len(whole) and whole.lost == ()
+    pickled = pickle.loads(pickle.dumps(model))
+    assert pickled.lost == model.lost
+
+
+def test_mesh_cad_and_the_command_grid_what_loads_and_name_what_was_lost(tmp_path, box_step):
+    import subprocess
+    import sys
+
+    import nurbsgrid as ng
+
+    path = tmp_path / "corrupt.step"
+    path.write_text(_step_text(box_step).replace("ADVANCED_FACE", "ADVANCED_FAXE", 1))
+    result = ng.mesh_cad(path, (9, 9))
+    assert result.grids and len(result.lost) == 1
+    with pytest.raises(CADError, match="1 entity could not be read"):
+        ng.mesh_cad(path, (9, 9), strict=True)
+    out = tmp_path / "g.x"
+    proc = subprocess.run([sys.executable, "-m", "nurbsgrid", "mesh", str(path), "-o", str(out), "--shape", "9x9"],
+                          capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == 0 and out.exists()
+    assert "1 entity could not be read" in proc.stderr and "--strict refuses" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "nurbsgrid", "mesh", str(path), "-o", str(tmp_path / "h.x"),
+                           "--strict"], capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "is corrupt" in proc.stderr
 
 
 def test_not_an_iges_file(tmp_path):
@@ -461,7 +490,7 @@ def test_a_reader_that_crashes_is_a_cad_error(monkeypatch, tmp_path, box_step):
     # the child process dies as OpenCASCADE's transfer did on some corrupt files
     import nurbsgrid.occ.read as read
 
-    def crash(path, fmt):
+    def crash(path, fmt, strict=False):
         faulthandler.disable()  # no dump of the child's stack on the test's stderr
         os.kill(os.getpid(), signal.SIGSEGV)
 
@@ -473,7 +502,7 @@ def test_a_reader_that_crashes_is_a_cad_error(monkeypatch, tmp_path, box_step):
 def test_a_reader_that_hangs_is_a_cad_error(monkeypatch, tmp_path, box_step):
     import nurbsgrid.occ.read as read
 
-    monkeypatch.setattr(read, "_read_here", lambda path, fmt: time.sleep(60))
+    monkeypatch.setattr(read, "_read_here", lambda path, fmt, strict=False: time.sleep(60))
     with pytest.raises(CADError, match=r"box\.step: OpenCASCADE's STEP reader did not finish in 1 s"):
         read_cad(box_step, timeout=1.0)
 
@@ -498,9 +527,11 @@ def test_isolated_and_in_process_errors_say_the_same(tmp_path, box_step):
     messages = []
     for isolated in (True, False):
         with pytest.raises(CADError) as info:
-            read_cad(path, isolated=isolated)
+            read_cad(path, isolated=isolated, strict=True)
         messages.append(str(info.value))
-    assert messages[0] == messages[1]
+        lenient = read_cad(path, isolated=isolated)
+        messages.append(lenient.lost)
+    assert messages[0] == messages[2] and messages[1] == messages[3]
 
 
 def test_faces_opencascade_could_not_transfer_are_counted(tmp_path, box_step, box_iges):

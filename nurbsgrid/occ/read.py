@@ -115,6 +115,9 @@ class CADModel(list):
         not transfer (corrupt ones): they are not in the list, and the list's
         indices skip them. 0 when all were read (or when faces are shared between
         instances); None for IGES and BREP files, which are not counted.
+    lost : tuple of str
+        Entities of the file that failed to load, ``"entity N: why"`` (read without
+        ``strict``): what the faces read may be missing.
     """
 
     def __init__(
@@ -126,6 +129,7 @@ class CADModel(list):
         names: list[str],
         shape: Any,
         unread: int | None = None,
+        lost: tuple[str, ...] = (),
     ) -> None:
         faces = list(faces)
         # cadquery Faces (or TopoDS_Face): the list holds them unwrapped until used
@@ -140,6 +144,7 @@ class CADModel(list):
         self.occ_shape = getattr(shape, "wrapped", shape)
         self._shape = shape if _is_cq(shape) else None
         self.unread = unread
+        self.lost = tuple(lost)
 
     @property
     def shape(self) -> cq.Shape:
@@ -167,15 +172,17 @@ class CADModel(list):
     def __reduce_ex__(self, protocol: Any) -> Any:
         # cadquery Faces and Shapes pickle (as binary BRep); OCP's own objects do not
         self._wrap()
-        return (_model, (list(self), self.path, self.unit, self.names, self.shape, self.unread))
+        return (_model, (list(self), self.path, self.unit, self.names, self.shape, self.unread, self.lost))
 
     def __repr__(self) -> str:
         unread = f", {self.unread} unread" if self.unread else ""
         return f"CADModel({str(self.path)!r}, {len(self)} faces{unread}, unit={self.unit!r})"
 
 
-def _model(faces: list, path: Path, unit: str | None, names: list[str], shape: Any, unread: int | None) -> CADModel:
-    return CADModel(faces, path=path, unit=unit, names=names, shape=shape, unread=unread)
+def _model(
+    faces: list, path: Path, unit: str | None, names: list[str], shape: Any, unread: int | None, lost: tuple = ()
+) -> CADModel:
+    return CADModel(faces, path=path, unit=unit, names=names, shape=shape, unread=unread, lost=lost)
 
 
 def _is_cq(obj: Any) -> bool:
@@ -210,7 +217,7 @@ CADModel.__hash__ = None  # type: ignore[assignment]  (a list: unhashable, as be
 
 
 def read_cad(
-    path: str | os.PathLike, *, isolated: bool = True, timeout: float | None = None
+    path: str | os.PathLike, *, isolated: bool = True, timeout: float | None = None, strict: bool = False
 ) -> CADModel:
     """Read the faces of a STEP (.step, .stp), IGES (.igs, .iges) or BREP file.
 
@@ -224,6 +231,10 @@ def read_cad(
         exists; elsewhere, and with False, in this process).
     timeout : float, optional
         Seconds the child may take (default 60 s plus 60 s per MB of file).
+    strict : bool
+        Refuse a STEP or IGES file in which some entities fail to load. By default
+        the faces the reader still makes are read, and ``model.lost`` names the
+        entities that were lost (``"entity N: why"``), for the caller to warn about.
 
     Returns
     -------
@@ -258,24 +269,25 @@ def read_cad(
         raise CADError(f"{path}: empty file")
     _check_reals(path, fmt)
     if isolated and hasattr(os, "fork"):
-        shape, unit, face_names, unread = _read_in_child(path, fmt, timeout)
+        shape, unit, face_names, unread, lost = _read_in_child(path, fmt, timeout, strict)
         faces = _face_map(shape)
         if len(faces) != len(face_names):  # pragma: no cover - the binary format is exact
             raise CADError(f"{path}: {len(face_names)} faces read, {len(faces)} handed back by the reader process")
     else:
-        shape, unit, faces, face_names, unread = _read_here(path, fmt)
+        shape, unit, faces, face_names, unread, lost = _read_here(path, fmt, strict)
     # cadquery is imported when the faces are first used as a list (see CADModel)
-    return CADModel(faces, path=path, unit=unit, names=face_names, shape=shape, unread=unread)
+    return CADModel(faces, path=path, unit=unit, names=face_names, shape=shape, unread=unread, lost=tuple(lost))
 
 
-def _read_here(path: Path, fmt: str):
-    """Read in this process: (shape, unit, faces, names, unread)."""
+def _read_here(path: Path, fmt: str, strict: bool = False):
+    """Read in this process: (shape, unit, faces, names, unread, lost)."""
+    lost: list[str] = []
     with _quiet() as output:
         try:
             if fmt == "step":
-                shape, unit, names, expected = _read_step(path)
+                shape, unit, names, expected, lost = _read_step(path, strict)
             elif fmt == "iges":
-                (shape, unit, names), expected = _read_iges(path), None
+                (shape, unit, names, lost), expected = _read_iges(path, strict), None
             else:
                 shape, unit, names, expected = _read_brep(path), None, _no_names, None
         except CADError as exc:
@@ -287,9 +299,13 @@ def _read_here(path: Path, fmt: str):
         raise CADError(f"{error}: {detail}" if detail else str(error)) from None
     faces = _face_map(shape)
     if not faces:
+        if lost:
+            plural = "entity" if len(lost) == 1 else "entities"
+            raise CADError(f"{path}: the file is corrupt: {len(lost)} {plural} could not be read ({lost[0]}), "
+                           "and no face was")  # fmt: skip
         raise CADError(f"{path}: the file holds no faces")
     unread = None if expected is None else max(expected - len(faces), 0)
-    return shape, unit, faces, _unique_names([names(f) for f in faces]), unread
+    return shape, unit, faces, _unique_names([names(f) for f in faces]), unread, lost
 
 
 # -- the reader's process -----------------------------------------------------------
@@ -298,8 +314,8 @@ def _read_here(path: Path, fmt: str):
 _TIMEOUT = (60.0, 60.0)
 
 
-def _read_in_child(path: Path, fmt: str, timeout: float | None):
-    """Read in a forked child: (shape, unit, names, unread), the shape through binary BREP.
+def _read_in_child(path: Path, fmt: str, timeout: float | None, strict: bool):
+    """Read in a forked child: (shape, unit, names, unread, lost), the shape through binary BREP.
 
     The child reads as :func:`_read_here` does, writes the shape with ``BinTools``
     (every double bit for bit) and the rest as JSON into a temporary folder, and
@@ -318,9 +334,9 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
             code = 1
             try:
                 try:
-                    shape, unit, _, names, unread = _read_here(path, fmt)
+                    shape, unit, _, names, unread, lost = _read_here(path, fmt, strict)
                     BinTools.Write_s(shape, str(brep))
-                    meta.write_text(json.dumps({"unit": unit, "names": names, "unread": unread}))
+                    meta.write_text(json.dumps({"unit": unit, "names": names, "unread": unread, "lost": lost}))
                 except CADError as exc:
                     meta.write_text(json.dumps({"error": str(exc)}))
                 except Exception as exc:
@@ -357,7 +373,7 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None):
             raise CADError(
                 f"{path}: the {kind} file is corrupt: OpenCASCADE refuses the shape its reader made ({why})"
             ) from None
-    return shape, result["unit"], list(result["names"]), result["unread"]
+    return shape, result["unit"], list(result["names"]), result["unread"], list(result["lost"])
 
 
 _ADDRESS = re.compile(r"\s0x[0-9a-fA-F]+")
@@ -476,7 +492,7 @@ def _check_number(path: Path, fmt: str, data: bytes, first: int, end: int) -> No
 # -- readers ------------------------------------------------------------------------
 
 
-def _read_step(path: Path):
+def _read_step(path: Path, strict: bool):
     reader = STEPControl_Reader()
     status = _read_file(reader, path, "STEP")
     if status != IFSelect_RetDone:
@@ -484,7 +500,7 @@ def _read_step(path: Path):
     model = reader.StepModel()
     if model is None or model.NbEntities() == 0:
         raise CADError(f"{path}: empty STEP file: no entities")
-    _check_load(reader, path, "STEP")
+    lost = _check_load(reader, path, "STEP", strict)
     if reader.NbRootsForTransfer() == 0:
         raise CADError(f"{path}: the STEP file holds no shapes to transfer")
     factor = _step_length_factor(model)
@@ -502,10 +518,10 @@ def _read_step(path: Path):
         value = entity.Name()
         return None if value is None else value.ToCString()
 
-    return shape, _unit_name(1.0 if factor is None else factor), name, _step_faces(model)
+    return shape, _unit_name(1.0 if factor is None else factor), name, _step_faces(model), lost
 
 
-def _read_iges(path: Path):
+def _read_iges(path: Path, strict: bool):
     _check_iges_text(path)
     reader = IGESControl_Reader()
     status = _read_file(reader, path, "IGES")
@@ -514,7 +530,7 @@ def _read_iges(path: Path):
     model = reader.IGESModel()
     if model is None or model.NbEntities() == 0:
         raise CADError(f"{path}: not an IGES file, or an empty one: no entities")
-    _check_load(reader, path, "IGES")
+    lost = _check_load(reader, path, "IGES", strict)
     if reader.NbRootsForTransfer() == 0:
         raise CADError(f"{path}: the IGES file holds no shapes to transfer")
     section = model.GlobalSection()
@@ -535,7 +551,7 @@ def _read_iges(path: Path):
             return None
         return entity.NameValue().ToCString()
 
-    return shape, _unit_name(factor), name
+    return shape, _unit_name(factor), name, lost
 
 
 def _read_brep(path: Path) -> TopoDS_Shape:
@@ -566,21 +582,24 @@ def _transfer(reader, path: Path, kind: str) -> None:
         raise CADError(f"{path}: the {kind} file is corrupt or empty: no shape could be transferred")
 
 
-def _check_load(reader, path: Path, kind: str) -> None:
-    """Raise CADError when entities of the file failed to load (a corrupt file)."""
+def _check_load(reader, path: Path, kind: str, strict: bool) -> list[str]:
+    """The entities of the file that failed to load, each ``"entity N: why"``.
+
+    With ``strict`` a file with any is refused (CADError); otherwise the faces the
+    reader still makes are kept and the caller reports what was lost.
+    """
     checks = reader.WS().ModelCheckList(False)
-    failed, first = 0, ""
+    lost = []
     checks.Start()
     while checks.More():
         check = checks.Value()
         if check.HasFailed():
-            failed += 1
-            if not first:
-                first = f"entity {checks.Number()}: {check.Fail(1, True).ToCString()}"
+            lost.append(f"entity {checks.Number()}: {check.Fail(1, True).ToCString()}")
         checks.Next()
-    if failed:
-        plural = "entity" if failed == 1 else "entities"
-        raise CADError(f"{path}: the {kind} file is corrupt: {failed} {plural} could not be read ({first})")
+    if lost and strict:
+        plural = "entity" if len(lost) == 1 else "entities"
+        raise CADError(f"{path}: the {kind} file is corrupt: {len(lost)} {plural} could not be read ({lost[0]})")
+    return lost
 
 
 def _check_iges_text(path: Path) -> None:
