@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import cadquery as cq
 import numpy as np
-import pytest
 import trimesh
 
 import nurbsgrid as ng

@@ -49,7 +49,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from .. import _validate
-from ..errors import FaceError, GridError, InputError
+from ..errors import FaceError, GridError
 from ..grid import BackgroundGrid
 from .surface import ABSURD, as_topods_face
 from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout, split_loop

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import BSpline
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.Geom import Geom_TrimmedCurve
@@ -307,7 +308,10 @@ def _curve_evaluator(fwd) -> tuple[Callable[[np.ndarray], np.ndarray], float, fl
         knots = np.array([seq.Value(i) for i in range(seq.Lower(), seq.Upper() + 1)])
         spline = BSpline(knots, np.column_stack([poles * weights[:, None], weights]), curve.Degree())
         b0, b1 = curve.FirstParameter(), curve.LastParameter()
-    except Exception:  # OpenCASCADE's Standard_Failure on an odd curve: per point
+    except Exception as exc:  # OpenCASCADE's Standard_Failure on an odd curve: per point
+        if not (type(exc).__module__.startswith("OCP") or isinstance(exc, ValueError)):
+            raise
+
         def slow(params: np.ndarray) -> np.ndarray:
             return np.array([_xyz(adaptor.Value(t)) for t in np.asarray(params).tolist()]).reshape(-1, 3)
 
@@ -318,14 +322,6 @@ def _curve_evaluator(fwd) -> tuple[Callable[[np.ndarray], np.ndarray], float, fl
         return h[:, :3] / h[:, 3:]
 
     return evaluate, b0, b1
-
-
-def _xyz(p) -> np.ndarray:
-    return np.array([p.X(), p.Y(), p.Z()])
-
-
-def _pnt(vertex) -> np.ndarray:
-    return _xyz(BRep_Tool.Pnt_s(TopoDS.Vertex_s(vertex)))
 
 
 def _xyz(p) -> np.ndarray:
