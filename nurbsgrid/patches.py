@@ -174,23 +174,35 @@ def _bilinear(F, pi, pj, ps, pt, out):
             out[n, k] = a * F[i, j, k] + b * F[i + 1, j, k] + c * F[i, j + 1, k] + d * F[i + 1, j + 1, k]
 
 
+@jit(inline="always")
+def _hermite(s, h):
+    # Hermite basis: [S][M] of eq. 14 in the order (R_i, R_i+1, R'_i, R'_i+1)
+    s2 = s * s
+    s3 = s2 * s
+    h[0] = 2 * s3 - 3 * s2 + 1
+    h[1] = -2 * s3 + 3 * s2
+    h[2] = s3 - 2 * s2 + s
+    h[3] = s3 - s2
+
+
+@jit(inline="always")
+def _hermite_slope(s, d):
+    # d/ds of _hermite's basis
+    s2 = s * s
+    d[0] = 6 * s2 - 6 * s
+    d[1] = -6 * s2 + 6 * s
+    d[2] = 3 * s2 - 4 * s + 1
+    d[3] = 3 * s2 - 2 * s
+
+
 @jit
 def _bicubic(D, pi, pj, ps, pt, out):
-    # Hermite basis: [S][M] of eq. 14 in the order (R_i, R_i+1, R'_i, R'_i+1)
     hs = np.empty(4)
     ht = np.empty(4)
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
-        s2, t2 = s * s, t * t
-        s3, t3 = s2 * s, t2 * t
-        hs[0] = 2 * s3 - 3 * s2 + 1
-        hs[1] = -2 * s3 + 3 * s2
-        hs[2] = s3 - 2 * s2 + s
-        hs[3] = s3 - s2
-        ht[0] = 2 * t3 - 3 * t2 + 1
-        ht[1] = -2 * t3 + 3 * t2
-        ht[2] = t3 - 2 * t2 + t
-        ht[3] = t3 - t2
+        _hermite(s, hs)
+        _hermite(t, ht)
         for k in range(D.shape[3]):
             acc = 0.0
             for a in range(4):
@@ -249,24 +261,10 @@ def _bicubic_d(D, pi, pj, ps, pt, out):
     dt = np.empty(4)
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
-        s2, t2 = s * s, t * t
-        s3, t3 = s2 * s, t2 * t
-        hs[0] = 2 * s3 - 3 * s2 + 1
-        hs[1] = -2 * s3 + 3 * s2
-        hs[2] = s3 - 2 * s2 + s
-        hs[3] = s3 - s2
-        ht[0] = 2 * t3 - 3 * t2 + 1
-        ht[1] = -2 * t3 + 3 * t2
-        ht[2] = t3 - 2 * t2 + t
-        ht[3] = t3 - t2
-        ds[0] = 6 * s2 - 6 * s
-        ds[1] = -6 * s2 + 6 * s
-        ds[2] = 3 * s2 - 4 * s + 1
-        ds[3] = 3 * s2 - 2 * s
-        dt[0] = 6 * t2 - 6 * t
-        dt[1] = -6 * t2 + 6 * t
-        dt[2] = 3 * t2 - 4 * t + 1
-        dt[3] = 3 * t2 - 2 * t
+        _hermite(s, hs)
+        _hermite(t, ht)
+        _hermite_slope(s, ds)
+        _hermite_slope(t, dt)
         for k in range(D.shape[3]):
             v = 0.0
             vs = 0.0
