@@ -357,6 +357,11 @@ def _mesh(args: argparse.Namespace) -> int:
         opened = shell.open_edges
         where = f": edges {', '.join(map(str, opened[:12]))}{', ...' if len(opened) > 12 else ''}" if opened else ""
         print(f"{head}: the merged grid is open along {len(opened)} edge{'s' if len(opened) != 1 else ''}{where}")
+        shared = shell.nonmanifold_edges
+        if shared:
+            where = f"{', '.join(map(str, shared[:12]))}{', ...' if len(shared) > 12 else ''}"
+            print(f"{head}: the merged grid is non-manifold along {len(shared)} edge{'s' if len(shared) != 1 else ''} "
+                  f"(shared by more than two faces, or two copies of one curve): {where}")  # fmt: skip
     return EXIT_OK
 
 

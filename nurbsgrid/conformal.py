@@ -649,6 +649,21 @@ class ShellGrid:
         ]  # fmt: skip
 
     @property
+    def nonmanifold_edges(self) -> list[int]:
+        """Edges along which a merged mesh of the blocks is non-manifold: edges bounding
+        more than two block sides (the CAD's own non-manifold edges, where three or more
+        faces meet after sewing), and edges of some length whose points are those of
+        another edge (two copies of one curve, each with its own faces, that sewing did
+        not join)."""
+        copies: dict[bytes, list[int]] = {}
+        for g, p in enumerate(self.edge_points):
+            if len(p) > 1 and np.ptp(p, axis=0).max() > 0:
+                first = p if tuple(p[0]) <= tuple(p[-1]) else p[::-1]
+                copies.setdefault(np.ascontiguousarray(first).tobytes(), []).append(g)
+        twins = {g for group in copies.values() if len(group) > 1 for g in group}
+        return [g for g, f in enumerate(self.edge_faces) if len(f) > 2 or g in twins]
+
+    @property
     def points(self) -> int:
         """Total grid points of all blocks."""
         return int(sum(g.points.shape[0] * g.points.shape[1] for g in self.grids))
@@ -656,7 +671,7 @@ class ShellGrid:
     def __repr__(self) -> str:
         return (
             f"ShellGrid({len(self.grids)} blocks, {self.points} points, {len(self.edge_points)} edges, "
-            f"{len(self.open_edges)} open, {len(self.skipped)} skipped, boundary shift {self.boundary_shift:.3g})"
+            f"{len(self.open_edges)} open, {len(self.nonmanifold_edges)} non-manifold, {len(self.skipped)} skipped, boundary shift {self.boundary_shift:.3g})"
         )
 
 

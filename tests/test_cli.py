@@ -540,6 +540,10 @@ def test_spacing_reports_sewing_and_open_edges_and_writes_one_mesh_per_solid(tmp
     for s in (0, 1):
         assert trimesh.load(tmp_path / f"two.solid{s}.stl").is_watertight
     assert not out.exists()
+    # together: the two copies of each of the common wall's four edges are named
+    code, stdout, err = run(["mesh", str(path), "-o", str(out), "--spacing", "0.25"], capsys)
+    assert code == 0, err
+    assert "non-manifold along 8 edges (shared by more than two faces, or two copies of one curve)" in stdout
     code, _, err = run(["mesh", str(path), "-o", str(out), "--solids", "each"], capsys)
     assert_one_line_error(code, err, "need --spacing")
 

@@ -81,16 +81,35 @@ def test_a_bad_sewing_tolerance_is_refused():
         sew_faces(faces, -1.0)
 
 
-def _open_segments(mesh: trimesh.Trimesh) -> np.ndarray:
+def _segments(mesh: trimesh.Trimesh, uses) -> np.ndarray:
     edges, counts = np.unique(np.sort(mesh.edges, axis=1), axis=0, return_counts=True)
-    edges = edges[(counts == 1) & (edges[:, 0] != edges[:, 1])]
+    edges = edges[uses(counts) & (edges[:, 0] != edges[:, 1])]
     return mesh.vertices[edges]  # (n, 2, 3)
+
+
+def _on_edges(segments: np.ndarray, shell, edges: list[int]) -> bool:
+    """Every end of every segment is one of the shared points of those shell edges."""
+    from scipy.spatial import cKDTree
+
+    if len(segments) == 0:
+        return True
+    if not edges:
+        return False
+    rim = np.concatenate([shell.edge_points[g] for g in edges])
+    return float(cKDTree(rim).query(segments.reshape(-1, 3))[0].max()) == 0.0
 
 
 @pytest.mark.slow
 @pytest.mark.corpus
-@pytest.mark.parametrize("key", ["tmr/ucrm_final_surface.igs", "afem/777-200LR_Onshape.step", "afem/supersonic.stp"])
+@pytest.mark.parametrize("key", ["tmr/ucrm_final_surface.igs", "afem/777-200LR_Onshape.step", "afem/supersonic.stp",
+                                 "afem/simple_wing.stp"])  # fmt: skip
 def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_skipped_faces(key):
+    """...and non-manifold only along the edges that sewing left shared by more than two
+    faces or left as two copies (the CAD's own: a bare-surface wing's reference plane
+    meets its skins at the leading and trailing edges). supersonic.stp also holds
+    zero-thickness sheets whose faces lie on each other (faces 13 and 35): their
+    interiors meet where their points happen to coincide, so its non-manifold
+    segments are not checked."""
     from occ_helpers import corpus_file
 
     path = corpus_file(key)
@@ -99,14 +118,34 @@ def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_
     shell = result.shell
     if not result.skipped:
         assert len(shell.open_edges) == shell.sewing.free_after
-    # every open segment of the merged mesh runs between two points of an open edge
-    segments = _open_segments(_mesh(shell))
-    rim = np.concatenate([shell.edge_points[g] for g in shell.open_edges]) if shell.open_edges else np.empty((0, 3))
+    mesh = _mesh(shell)
+    assert _on_edges(_segments(mesh, lambda c: c == 1), shell, shell.open_edges)
+    if "supersonic" not in key:
+        assert _on_edges(_segments(mesh, lambda c: c > 2), shell, shell.nonmanifold_edges)
+
+
+@pytest.mark.corpus
+def test_a_bare_surface_wing_is_closed_after_sewing_and_its_points_are_shared_exactly():
+    """simple_wing.stp (OpenVSP: upper and lower skins, tip caps, zero-area trailing-edge
+    faces and a reference plane inside): the manifold pass leaves 6 free edges; the
+    non-manifold pass joins the plane's edges with the skins' leading and trailing edges.
+    The merged grid has no open edge, is non-manifold exactly along the 4 edges three
+    faces share, and no two of its points are closer than 1e-9 of the diagonal without
+    being one (tips and collapsed trailing edges included)."""
     from scipy.spatial import cKDTree
 
-    d, _ = cKDTree(rim).query(segments.reshape(-1, 3)) if len(rim) else (np.array([]), None)
-    assert len(segments) == 0 or d.max() == 0.0
-    assert shell.sewing.nonmanifold == 0
+    from occ_helpers import corpus_file
+
+    path = corpus_file("afem/simple_wing.stp")
+    model = ng.read_cad(path)
+    diag = model.shape.BoundingBox().DiagonalLength
+    shell = ng.mesh_cad(path, spacing=diag / 40).shell
+    assert shell.sewing.passes == 2 and shell.sewing.free_after == 0 and shell.sewing.nonmanifold == 4
+    assert shell.open_edges == [] and len(shell.nonmanifold_edges) == 4
+    mesh = _mesh(shell)
+    assert len(_segments(mesh, lambda c: c == 1)) == 0
+    assert _on_edges(_segments(mesh, lambda c: c > 2), shell, shell.nonmanifold_edges)
+    assert not cKDTree(mesh.vertices).query_pairs(1e-9 * diag)
 
 
 def _edge_uses(mesh: trimesh.Trimesh) -> np.ndarray:

@@ -5,6 +5,15 @@ edge it shares with a neighbour; a conformal shell would then give the two copie
 their own points and leave the merged mesh open along them. OpenCASCADE's
 ``BRepBuilderAPI_Sewing`` replaces coincident edges by one, so that
 :func:`nurbsgrid.occ.shell.shell_topology` finds them shared.
+
+Sewing runs in two passes. The first pairs edges (manifold sewing). Where it leaves
+free edges, a second, non-manifold pass joins an edge with every coincident one, so
+that three or more faces can share it: a wing's halves meeting a centre-line face,
+a reference surface inside a wing, a component face ending on another's edge. That
+pass is kept only if it gives no face an edge that does not lie on it (see
+``SewReport.undone``) and leaves fewer free edges; the report counts the edges shared
+by more than two faces, the CAD's own non-manifold edges, which a merged mesh then
+has too.
 """
 
 from __future__ import annotations
@@ -44,6 +53,8 @@ class SewReport:
         Edges bounding more than two faces after sewing.
     faces_changed : int
         Faces whose edges sewing replaced.
+    passes : int
+        1, or 2 when the non-manifold pass was kept.
     undone : tuple of int
         Faces (positions in the input) whose sewn edges no longer lie on them within
         twice the tolerance (sewing took a neighbour's edge that only touches this
@@ -57,9 +68,11 @@ class SewReport:
     nonmanifold: int
     faces_changed: int
     undone: tuple[int, ...] = ()
+    passes: int = 1
 
     def __str__(self) -> str:
         undone = f"; undone on faces {', '.join(map(str, self.undone))}" if self.undone else ""
+        undone += "; non-manifold pass" if self.passes == 2 else ""
         return (
             f"sewing at {self.tolerance:.3g}: {self.free_before} free edges as read, {self.free_after} after "
             f"({self.joined} joined, {self.nonmanifold} shared by more than two faces{undone})"
@@ -133,7 +146,27 @@ def sew_faces(faces: Sequence[Any], tolerance: float | None = None) -> tuple[lis
     elif not (isinstance(tolerance, (int, float)) and tolerance > 0):
         raise InputError(f"sewing tolerance must be a positive length; got {tolerance!r}")
     before, _ = free_edges(faces)
-    sewing = BRepBuilderAPI_Sewing(float(tolerance))
+    out, changed, undone = _sew(faces, float(tolerance), nonmanifold=False)
+    after, multiple = free_edges(out)
+    passes = 1
+    if after:
+        again, _, refused = _sew(out, float(tolerance), nonmanifold=True)
+        free, shared = free_edges(again)
+        if not refused and free < after:
+            out, after, multiple, passes = again, free, shared, 2
+            changed = sum(not a.IsSame(b) for a, b in zip(faces, out))
+    edges_before = _edge_count(faces)
+    edges_after = _edge_count(out)
+    return out, SewReport(
+        float(tolerance), before, after, max(0, edges_before - edges_after), multiple, changed, tuple(undone),
+        passes,
+    )
+
+
+def _sew(faces: list[Any], tolerance: float, *, nonmanifold: bool) -> tuple[list[Any], int, list[int]]:
+    """One sewing pass: the faces after it (in order), how many changed, and the faces
+    whose sewn edges did not lie on them (those keep their own)."""
+    sewing = BRepBuilderAPI_Sewing(tolerance, True, True, True, nonmanifold)
     for f in faces:
         sewing.Add(f)
     sewing.Perform()
@@ -143,18 +176,13 @@ def sew_faces(faces: Sequence[Any], tolerance: float | None = None) -> tuple[lis
             new = sewing.ModifiedSubShape(f)
             if not new.IsNull() and new.ShapeType() == TopAbs_FACE:
                 new = TopoDS.Face_s(new)
-                if _same_boundary(f, new, float(tolerance)):
+                if _same_boundary(f, new, tolerance):
                     out.append(new)
                     changed += 1
                     continue
                 undone.append(n)
         out.append(f)
-    after, multiple = free_edges(out)
-    edges_before = _edge_count(faces)
-    edges_after = _edge_count(out)
-    return out, SewReport(
-        float(tolerance), before, after, max(0, edges_before - edges_after), multiple, changed, tuple(undone)
-    )
+    return out, changed, undone
 
 
 def _same_boundary(old: Any, new: Any, tolerance: float) -> bool:
