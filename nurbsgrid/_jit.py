@@ -1,14 +1,32 @@
-"""numba's ``njit`` with an on-disk cache that can never crash a command.
+"""One kernel source, two execution modes: plain Python for small work, numba for the rest.
 
-``@jit`` (or ``@jit(inline="always")``) is ``numba.njit(cache=True)`` where numba can
-cache, and ``numba.njit`` compiling in memory where it cannot, with at most one line of
-warning per process. What numba 0.68 does by itself, found by experiment:
+``@jit(work=...)`` (or ``@jit(inline="always")`` for a helper that kernels call) turns
+a function written in numba's subset of Python into a :class:`Kernel`. Calling it runs
+the function as it is, uncompiled, as long as the work it has done in this process (the
+sum of ``work(*args)`` over its calls, an estimate of the microseconds it takes
+uncompiled) stays within :data:`PYTHON_WORK`; the first call that would go beyond
+compiles it with numba (loading it from numba's on-disk cache: 10-25 ms a kernel, plus
+0.3-0.8 s to import numba and set up its compiler the first time) and every later call
+runs compiled. So a small job never imports numba, and a big one pays at most about
+twice what the better of the two modes would have cost (the rule of renting skis until
+the rent would pay for them). Uncompiled, a kernel is 10-100 times slower than
+compiled, so the crossover comes early: about 100 located grid points, or 2000
+points of a B-spline background (``benchmarks/bench_core.py --jit`` measures it). The two modes run the same
+operations in the same order on IEEE doubles (numba is not allowed ``fastmath``), so
+they give bitwise equal results; ``tests/test_jit.py`` checks it kernel by kernel.
+
+``NURBSGRID_JIT`` (read once, at import) forces a mode: ``python`` never compiles,
+``numba`` always does; ``auto`` (the default) is the rule above.
+
+Compiling is ``numba.njit(cache=True)`` where numba can cache, and ``numba.njit``
+compiling in memory where it cannot, with at most one line of warning per process.
+What numba 0.68 does by itself, found by experiment:
 
 - An unusable ``NUMBA_CACHE_DIR`` (read-only, or under a regular file) is passed over
   silently for the ``__pycache__`` beside the module, then the user-wide cache
   (``~/.cache/numba``). When none of them is writable (a read-only install and home),
   ``njit(cache=True)`` raises ``RuntimeError: cannot cache function ...: no locator
-  available`` when the module is imported.
+  available``.
 - A corrupt index (``.nbi``: garbage, truncated, empty) or data file (``.nbc``: garbage,
   truncated, empty, flipped bytes in the object code) raises at the function's first
   call: ``UnpicklingError``, ``EOFError`` or ``RuntimeError: LLVM bitcode parsing
@@ -21,16 +39,28 @@ next run writes a good cache again.
 
 from __future__ import annotations
 
+import functools
+import os
 import re
+import threading
+import types
 import warnings
 from collections.abc import Callable
 from typing import Any
 
-import numba
-from numba.core.caching import FunctionCache
-from numba.core.dispatcher import Dispatcher
+__all__ = ["jit", "Kernel", "JitCacheWarning", "PYTHON_WORK", "MODE", "MODES"]
 
-__all__ = ["jit", "JitCacheWarning"]
+MODES = ("auto", "python", "numba")
+#: The execution mode, from ``NURBSGRID_JIT`` (default ``"auto"``).
+MODE = os.environ.get("NURBSGRID_JIT", "auto").strip().lower() or "auto"
+if MODE not in MODES:
+    raise ValueError(f"NURBSGRID_JIT must be one of {', '.join(MODES)}; got {MODE!r}")
+
+#: The work a kernel does uncompiled in a process before it is compiled, in microseconds
+#: of Python time (each kernel's ``work`` estimates its calls' from their sizes): about
+#: what loading a kernel from the cache costs, 10-25 ms, plus its share of numba's
+#: import and first compilation, 0.3-0.8 s for all (benchmarks/bench_core.py --jit).
+PYTHON_WORK = 50_000
 
 
 class JitCacheWarning(UserWarning):
@@ -38,6 +68,7 @@ class JitCacheWarning(UserWarning):
 
 
 _warned = False
+_lock = threading.RLock()
 
 
 def _warn(message: str) -> None:
@@ -54,47 +85,140 @@ def _warn(message: str) -> None:
         pass
 
 
-class _GuardedCache(FunctionCache):
-    """numba's cache of one function, whose failures fall back to compiling in memory."""
+class Kernel:
+    """A function with two execution modes: itself, and compiled by numba.
 
-    def load_overload(self, sig: Any, target_context: Any) -> Any:
-        try:
-            return super().load_overload(sig, target_context)
-        except Exception as exc:  # a corrupt index or data file: see the module's notes
-            _warn(
-                f"numba cache in {self.cache_path} is unreadable ({type(exc).__name__}: {exc}); "
-                f"compiling in memory"
-            )
-            try:
-                self.flush()  # an empty index in place of the corrupt one
-            except Exception:
-                self.disable()
-            return None
+    Parameters
+    ----------
+    func : callable
+        Written in numba's subset of Python. The kernels and helpers it calls are
+        module globals that are Kernels too; each mode calls them in the same mode.
+    options : dict
+        For ``numba.njit`` (``inline="always"`` for helpers).
+    work : callable or None
+        ``work(*args)``: the work of one call uncompiled, in microseconds, estimated
+        from the sizes of its arguments. None: always compiled (helpers, which only other
+        kernels call, and kernels only big jobs use).
+    """
 
-    def save_overload(self, sig: Any, data: Any) -> None:
-        try:
-            super().save_overload(sig, data)
-        except Exception as exc:
-            self.disable()
-            _warn(
-                f"numba cache in {self.cache_path} cannot be written ({type(exc).__name__}: {exc}); "
-                f"compiling in memory"
-            )
+    def __init__(self, func: Callable, options: dict[str, Any], work: Callable[..., int] | None) -> None:
+        functools.update_wrapper(self, func)
+        self.py_func = func
+        self.options = options
+        self.work = work
+        self.done = 0  # work done uncompiled so far in this process
+        self._python: Callable | None = None
+        self._dispatcher: Any = None
+        self._run: Callable | None = None  # the compiled entry, once chosen
+
+    def __call__(self, *args: Any) -> Any:
+        run = self._run
+        if MODE == "python":
+            return self.python(*args)
+        if run is not None:
+            return run(*args)
+        work = 0 if self.work is None else self.work(*args)
+        if MODE == "numba" or self.work is None or self.done + work > PYTHON_WORK:
+            self._run = run = self.compiled
+            return run(*args)
+        self.done += work
+        return self.python(*args)
+
+    @property
+    def python(self) -> Callable:
+        """The function uncompiled, calling its kernels uncompiled."""
+        if self._python is None:
+            self._python = _rebind(self.py_func, lambda k: k.python)
+        return self._python
+
+    @property
+    def compiled(self) -> Callable:
+        """The numba dispatcher (compiled, or loaded from the cache, at its first call)."""
+        with _lock:
+            if self._dispatcher is None:
+                self._dispatcher = _compile(self)
+        return self._dispatcher
+
+    @property
+    def is_compiled(self) -> bool:
+        """Whether calls now run compiled."""
+        return self._run is not None
 
 
-def jit(func: Callable | None = None, /, **options: Any) -> Any:
-    """``numba.njit(cache=True, **options)``, falling back to compiling in memory.
+def jit(func: Callable | None = None, /, *, work: Callable[..., int] | None = None, **options: Any) -> Any:
+    """Make ``func`` a :class:`Kernel`: ``@jit(work=...)``, or ``@jit(inline="always")``.
 
-    Use as ``@jit`` or ``@jit(inline="always")``.
+    Parameters
+    ----------
+    work : callable, optional
+        ``work(*args)``, the work of a call uncompiled in microseconds (see :class:`Kernel`).
+        Without it the kernel is always compiled (but for ``MODE="python"``).
+    **options
+        For ``numba.njit``.
     """
     if func is None:
-        return lambda f: jit(f, **options)
-    dispatcher = numba.njit(**options)(func)
+        return lambda f: jit(f, work=work, **options)
+    return Kernel(func, options, work)
+
+
+def _rebind(func: Callable, variant: Callable[[Kernel], Any]) -> Callable:
+    """``func`` with the Kernels among its globals replaced by ``variant(kernel)``."""
+    scope = dict(func.__globals__)
+    for name in func.__code__.co_names:  # the globals it uses (kernels are not recursive)
+        if isinstance(scope.get(name), Kernel):
+            scope[name] = variant(scope[name])
+    out = types.FunctionType(func.__code__, scope, func.__name__, func.__defaults__, func.__closure__)
+    out.__qualname__ = func.__qualname__
+    out.__doc__ = func.__doc__
+    out.__kwdefaults__ = func.__kwdefaults__
+    return out
+
+
+def _compile(kernel: Kernel) -> Any:
+    import numba
+    from numba.core.dispatcher import Dispatcher
+
+    func = _rebind(kernel.py_func, lambda k: k.compiled)
+    dispatcher = numba.njit(**kernel.options)(func)
     if not isinstance(dispatcher, Dispatcher):  # NUMBA_DISABLE_JIT: the Python function
         return dispatcher
     try:
         # what numba's enable_caching does (Dispatcher._cache), with the guarded cache
-        dispatcher._cache = _GuardedCache(func)
+        dispatcher._cache = _guarded_cache_class()(func)
     except Exception as exc:  # RuntimeError: no writable cache location at all
         _warn(f"no writable numba cache directory for {func.__module__} ({exc}); compiling in memory")
     return dispatcher
+
+
+@functools.cache
+def _guarded_cache_class() -> type:
+    from numba.core.caching import FunctionCache
+
+    class GuardedCache(FunctionCache):
+        """numba's cache of one function, whose failures fall back to compiling in memory."""
+
+        def load_overload(self, sig: Any, target_context: Any) -> Any:
+            try:
+                return super().load_overload(sig, target_context)
+            except Exception as exc:  # a corrupt index or data file: see the module's notes
+                _warn(
+                    f"numba cache in {self.cache_path} is unreadable ({type(exc).__name__}: {exc}); "
+                    f"compiling in memory"
+                )
+                try:
+                    self.flush()  # an empty index in place of the corrupt one
+                except Exception:
+                    self.disable()
+                return None
+
+        def save_overload(self, sig: Any, data: Any) -> None:
+            try:
+                super().save_overload(sig, data)
+            except Exception as exc:
+                self.disable()
+                _warn(
+                    f"numba cache in {self.cache_path} cannot be written ({type(exc).__name__}: {exc}); "
+                    f"compiling in memory"
+                )
+
+    return GuardedCache

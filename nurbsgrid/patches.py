@@ -28,7 +28,6 @@ the samples too), always with the arc length of the background's points.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
 from ._jit import jit
 from .options import DERIVATIVES, INTERPOLATIONS, SCALES, Derivatives, Interpolation, Scale
@@ -114,8 +113,14 @@ def _index_derivative(
     if method == "pchip":
         simple = advancing & ~closed & (scale == "average")
         out[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
+    rest = np.flatnonzero(~simple)
+    if not rest.size:
+        return np.moveaxis(out, 0, axis)
+    # here: scipy.interpolate costs about 1 s to import, and most backgrounds never need it
+    from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
+
     spline = {"cubic": CubicSpline, "akima": Akima1DInterpolator, "pchip": PchipInterpolator}[method]
-    for line in np.flatnonzero(~simple):
+    for line in rest:
         if not advancing[line]:
             out[:, line] = spline(index, f[:, line], axis=0)(index, 1)
             continue
@@ -162,7 +167,7 @@ def evaluate(
     return out.reshape(shape + (k,))
 
 
-@jit
+@jit(work=lambda F, pi, pj, ps, pt, out: 8 * out.size)
 def _bilinear(F, pi, pj, ps, pt, out):
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
@@ -195,7 +200,7 @@ def _hermite_slope(s, d):
     d[3] = 3 * s2 - 2 * s
 
 
-@jit
+@jit(work=lambda D, pi, pj, ps, pt, out: 50 * out.size)
 def _bicubic(D, pi, pj, ps, pt, out):
     hs = np.empty(4)
     ht = np.empty(4)
@@ -240,7 +245,7 @@ def evaluate_derivatives(
     return tuple(o.reshape(shape + (k,)) for o in out)
 
 
-@jit
+@jit(work=lambda F, pi, pj, ps, pt, out: 8 * out.size)
 def _bilinear_d(F, pi, pj, ps, pt, out):
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
@@ -252,7 +257,7 @@ def _bilinear_d(F, pi, pj, ps, pt, out):
             out[2, n, k] = (1 - s) * (f01 - f00) + s * (f11 - f10)
 
 
-@jit
+@jit(work=lambda D, pi, pj, ps, pt, out: 40 * out.size)
 def _bicubic_d(D, pi, pj, ps, pt, out):
     # the Hermite basis of _bicubic and its derivatives
     hs = np.empty(4)
@@ -313,7 +318,7 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return d
 
 
-@jit
+@jit(work=lambda x, y, out: 8 * y.size)
 def _not_a_knot_slopes(x, y, out):
     """dy/dx at the knots of not-a-knot cubic splines, one per line.
 

@@ -77,7 +77,7 @@ def tfi(
     return w
 
 
-@jit
+@jit(work=lambda imin, imax, jmin, jmax, g1, g2, h1, h2, w: 12 * w.size)
 def _tfi(imin, imax, jmin, jmax, g1, g2, h1, h2, w):
     # eq. 7 with the blending of eqs. 8-9, point by point (no temporaries)
     nl, nm, k = w.shape

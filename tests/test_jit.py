@@ -1,4 +1,5 @@
-"""No writable numba cache, or a corrupt one, never crashes: compile in memory, warn once.
+"""Kernels run uncompiled or compiled with the same results; no writable numba cache,
+or a corrupt one, never crashes: compile in memory, warn once.
 
 Each case runs in a fresh interpreter (numba decides about its cache at import). A
 directory nobody can write into is a path below a regular file: chmod does not stop
@@ -14,6 +15,7 @@ import sys
 from pathlib import Path
 
 import numba
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -28,6 +30,97 @@ print(repr(float(g.points.sum())), g.stats.failures)
 """
 
 
+SMALL = """
+import sys
+import numpy as np
+import nurbsgrid as ng
+a, b = np.meshgrid(np.linspace(-0.9, 0.9, 9), np.linspace(-0.7, 0.7, 7), indexing="ij")
+p = 2.0 * np.stack([np.cos(b) * np.cos(a), np.cos(b) * np.sin(a), np.sin(b)], axis=-1)
+g = ng.generate(ng.BackgroundGrid(p), (5, 4))
+print(repr(float(g.points.sum())), "numba" in sys.modules)
+"""
+
+
+def _modes(monkeypatch, fn):
+    """fn() uncompiled and compiled."""
+    from nurbsgrid import _jit
+
+    out = []
+    for mode in ("python", "numba"):
+        monkeypatch.setattr(_jit, "MODE", mode)
+        out.append(fn())
+    return out
+
+
+def _same(a, b) -> None:
+    for x, y in zip(a if isinstance(a, tuple) else (a,), b if isinstance(b, tuple) else (b,)):
+        x, y = np.asarray(x), np.asarray(y)
+        assert x.dtype == y.dtype and x.shape == y.shape
+        assert np.array_equal(x, y, equal_nan=True), np.abs(x - y).max()
+
+
+def _background(ni=23, nj=19) -> np.ndarray:
+    a, b = np.meshgrid(np.linspace(-0.9, 0.9, ni) ** 3, np.linspace(-0.7, 0.7, nj), indexing="ij")
+    return 2.0 * np.stack([np.cos(b) * np.cos(a), np.cos(b) * np.sin(a), np.sin(b) + 0.1 * a * b], axis=-1)
+
+
+@pytest.mark.parametrize("kind", ["bilinear", "bicubic"])
+def test_patch_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch, kind):
+    from nurbsgrid.patches import evaluate, evaluate_derivatives, hermite_data
+
+    p = _background()
+    rng = np.random.default_rng(3)
+    i, j = rng.integers(0, 22, 300), rng.integers(0, 18, 300)
+    s, t = rng.uniform(0, 1, 300), rng.uniform(0, 1, 300)
+    s[:20], t[20:40] = 0.0, 1.0
+    data = _modes(monkeypatch, lambda: hermite_data(p, p, "cubic")) if kind == "bicubic" else [p, p]
+    _same(*data)  # the not-a-knot slopes
+    _same(*_modes(monkeypatch, lambda: evaluate(data[0], i, j, s, t, kind)))
+    _same(*_modes(monkeypatch, lambda: evaluate_derivatives(data[0], i, j, s, t, kind)))
+
+
+def test_search_and_tfi_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.locate import locate
+    from nurbsgrid.parameter_space import parameterize
+    from nurbsgrid.tfi import tfi
+
+    U, V = parameterize(_background(), "arclength")
+    u, v = np.linspace(0, 1, 17), np.linspace(0, 1, 13)
+    g = np.linspace(0, 1, 17) ** 1.3
+    h = np.linspace(0, 1, 13) ** 0.8
+    sides = (np.stack([0 * v, v], -1), np.stack([0 * v + 1, v], -1), np.stack([u, 0 * u], -1), np.stack([u, 0 * u + 1], -1))
+    w = _modes(monkeypatch, lambda: tfi(*sides, g, g, h, h))
+    _same(*w)
+    off = w[0].copy()
+    off[3, 4] = (1.5, 0.5)  # one point off the background: the whole search, not found
+    for points in (w[0], off, w[0].reshape(-1, 2)):
+        _same(*_modes(monkeypatch, lambda: tuple(locate(U, V, points))))
+
+
+def test_bspline_points_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.occ.read import read_cad
+    from nurbsgrid.occ.surface import FaceSurface
+
+    surface = FaceSurface(read_cad(REPO / "models" / "wing.step").occ_faces[0])
+    assert surface.kind == "Geom_BSplineSurface"
+    umin, umax, vmin, vmax = surface.bounds
+    rng = np.random.default_rng(5)
+    uv = np.stack([rng.uniform(umin - 0.1, umax + 0.1, 500), rng.uniform(vmin - 0.1, vmax + 0.1, 500)], -1)
+    uv[:4] = [(umin, vmin), (umax, vmax), (umin, vmax), (umax, vmin)]
+    _same(*_modes(monkeypatch, lambda: surface.evaluate(uv)))
+
+
+def test_a_small_job_runs_uncompiled_without_numba_with_the_compiled_result(tmp_path):
+    auto = run(SMALL, environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)
+    compiled = run(SMALL, environment(NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)
+    assert auto.returncode == 0 and compiled.returncode == 0, auto.stderr + compiled.stderr
+    assert auto.stdout.split()[1] == "False" and compiled.stdout.split()[1] == "True"
+    assert auto.stdout.split()[0] == compiled.stdout.split()[0]
+    big = run(GENERATE.replace("print(", "import sys; print('numba' in sys.modules, "),
+              environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)  # fmt: skip
+    assert big.returncode == 0 and big.stdout.startswith("True"), big.stderr
+
+
 def run(code_or_args: str | list[str], env: dict[str, str], cwd: Path) -> subprocess.CompletedProcess:
     args = [sys.executable, "-c", code_or_args] if isinstance(code_or_args, str) else [sys.executable, *code_or_args]
     return subprocess.run(args, env=env, cwd=cwd, capture_output=True, text=True, timeout=600)
@@ -35,7 +128,8 @@ def run(code_or_args: str | list[str], env: dict[str, str], cwd: Path) -> subpro
 
 def environment(**changes: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
-    env.update(PYTHONPATH=str(REPO), PYTHONDONTWRITEBYTECODE="1", **changes)
+    # compiled even where the work is small enough to run uncompiled (nurbsgrid._jit)
+    env.update({"PYTHONPATH": str(REPO), "PYTHONDONTWRITEBYTECODE": "1", "NURBSGRID_JIT": "numba", **changes})
     return env
 
 

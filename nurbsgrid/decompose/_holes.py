@@ -18,7 +18,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..errors import FaceError
 from . import _geometry as geo
@@ -60,6 +59,8 @@ def ring_holes(g: Graph, holes: list[_Hole], ring: float | None, density: float,
 
 def _extents(g: Graph, b: int, holes: list[_Hole]) -> tuple[np.ndarray, tuple[int, int]]:
     """(len(holes), 4) int: l0, l1, m0, m1 of each hole in block b's grid indices."""
+    from scipy.spatial import cKDTree  # here: scipy.spatial costs about 1 s to import
+
     G = g.block_grid(b)
     tree = cKDTree(G.reshape(-1, 2))
     out = []
@@ -191,6 +192,8 @@ def _ogrid(g: Graph, b: int, hole: _Hole, ring: float | None, density: float, na
     arcs = [g.between(run, hs[(k + 1) % 4], hs[k]) for k in range(4)]
     inner, anchors = [[p for p in a] for a in arcs], list(hs)
     if ring:
+        from scipy.spatial import cKDTree
+
         box = g.block_polygon(b)
         clearance = float(cKDTree(box).query(hole.poly)[0].min())
         d = ring * clearance

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import BSpline
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.Geom import Geom_TrimmedCurve
@@ -295,6 +294,8 @@ def _curve_evaluator(fwd) -> tuple[Callable[[np.ndarray], np.ndarray], float, fl
     circle's angle), which does not matter: points are placed by arc length.
     Where the conversion fails, OCP's ``BRepAdaptor_Curve.Value`` is called per point.
     """
+    from scipy.interpolate import BSpline  # here: scipy.interpolate costs about 1 s to import
+
     adaptor = BRepAdaptor_Curve(fwd)
     t0, t1 = adaptor.FirstParameter(), adaptor.LastParameter()
     try:

@@ -67,8 +67,6 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Shape
-from scipy.interpolate import BSpline, NdBSpline
-from scipy.spatial import cKDTree
 
 from .._jit import jit
 from ..errors import FaceError, InputError
@@ -302,6 +300,8 @@ class FaceSurface:
         umin, umax, vmin, vmax = self.bounds
         uu, vv = np.meshgrid(np.linspace(umin, umax, 64), np.linspace(vmin, vmax, 64), indexing="ij")
         grid_uv = np.stack([uu, vv], axis=-1).reshape(-1, 2)
+        from scipy.spatial import cKDTree  # here: scipy.spatial costs 0.3 s to import
+
         tree = cKDTree(self.evaluate(grid_uv))
         return grid_uv[tree.query(p)[1]].copy()
 
@@ -519,7 +519,7 @@ def _basis(t, p, k, x, out, left, right):
         out[j] = saved
 
 
-@jit
+@jit(work=lambda tu, tv, pu, pv, coef, uv, out: 6 * (pu + 1) * (pv + 1) * uv.shape[0])
 def _de_boor(tu, tv, pu, pv, coef, uv, out):
     """Tensor-product B-spline points: coef (nu, nv, d), d = 3 or 4 (homogeneous),
     uv (n, 2) -> out (n, d)."""
@@ -551,8 +551,25 @@ def _de_boor(tu, tv, pu, pv, coef, uv, out):
             out[n, 3] = h
 
 
+def _check_spline(knots: tuple[np.ndarray, ...], coef: np.ndarray, degrees: tuple[int, ...]) -> None:
+    """Raise ValueError where scipy's NdBSpline would refuse the spline, before it is
+    made (its checks: too few knots, decreasing or non-finite knots, a single internal
+    knot, coefficients that do not match)."""
+    for axis, (t, k) in enumerate(zip(knots, degrees)):
+        n = t.size - k - 1
+        if n < k + 1:
+            raise ValueError(f"need at least {2 * k + 2} knots for degree {k} in dimension {axis}")
+        if (np.diff(t) < 0).any() or not np.isfinite(t).all():
+            raise ValueError(f"knots in dimension {axis} must be finite and non-decreasing")
+        if len(np.unique(t[k : n + 1])) < 2:
+            raise ValueError(f"need at least two internal knots in dimension {axis}")
+        if coef.shape[axis] != n:
+            raise ValueError(f"{coef.shape[axis]} coefficients for {t.size} knots of degree {k} in dimension {axis}")
+
+
 class _BSplineSurface:
-    """Homogeneous control points evaluated with NdBSpline."""
+    """Homogeneous control points: points by a compiled de Boor loop, derivatives by
+    scipy's NdBSpline."""
 
     def __init__(self, geom: Geom_BSplineSurface) -> None:
         geom = geom.Copy()
@@ -583,9 +600,21 @@ class _BSplineSurface:
             coef = xyz
         tu = np.array(list(geom.UKnotSequence()), dtype=np.float64)
         tv = np.array(list(geom.VKnotSequence()), dtype=np.float64)
-        self.spline = NdBSpline((tu, tv), coef, (geom.UDegree(), geom.VDegree()), extrapolate=True)
         self.degrees = (geom.UDegree(), geom.VDegree())
+        self.knots = (tu, tv)
         self.coef = np.ascontiguousarray(coef, dtype=np.float64)
+        _check_spline(self.knots, self.coef, self.degrees)
+        self._spline = None
+
+    @property
+    def spline(self):
+        """The surface as a scipy NdBSpline (for derivatives), made at first use:
+        importing scipy.interpolate costs about 1 s, and points alone do not need it."""
+        if self._spline is None:
+            from scipy.interpolate import NdBSpline
+
+            self._spline = NdBSpline(self.knots, self.coef, self.degrees, extrapolate=True)
+        return self._spline
 
     def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
         if self.periods[0] is not None or self.periods[1] is not None:
@@ -597,13 +626,13 @@ class _BSplineSurface:
         n = len(uv)
         if order == 0:
             # points only: compiled de Boor, about 5x faster than NdBSpline here
-            tu, tv = self.spline.t
-            out = np.empty((n, self.spline.c.shape[-1]))
+            tu, tv = self.knots
+            out = np.empty((n, self.coef.shape[-1]))
             _de_boor(tu, tv, self.degrees[0], self.degrees[1], self.coef, np.ascontiguousarray(x), out)
             if self.rational:
                 out = out[:, :3] / out[:, 3:]
             return out[:, None, None, :]
-        h = np.zeros((n, order + 1, order + 1, self.spline.c.shape[-1]))
+        h = np.zeros((n, order + 1, order + 1, self.coef.shape[-1]))
         for k in range(order + 1):
             for l in range(order + 1):
                 if k > self.degrees[0] or l > self.degrees[1]:
@@ -768,6 +797,8 @@ class _BSplineCurve:
         else:
             coef = xyz
         t = np.array(list(geom.KnotSequence()), dtype=np.float64)
+        from scipy.interpolate import BSpline  # here: only swept surfaces need it (1 s to import)
+
         self.spline = BSpline(t, coef, geom.Degree(), extrapolate=True)
 
     def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
