@@ -242,10 +242,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --spacing: sewing tolerance in model units for faces whose edges "
                         "touch without being shared (default: from the model's size and edge "
                         "tolerances)")  # fmt: skip
-    c.add_argument("--solids", choices=("together", "each"), default="together",
+    c.add_argument("--solids", choices=("together", "each", "skin"), default="together",
                    help="with --spacing: one conformal shell of all faces (solids that touch "
-                        "share their walls), or one per solid; merged outputs (.stl, .vtu, ...) "
-                        "are then written one file per solid, OUT.solidK.EXT (default: together)")  # fmt: skip
+                        "share their walls), one per solid (merged outputs (.stl, .vtu, ...) "
+                        "are then written one file per solid, OUT.solidK.EXT), or one of the "
+                        "solids' outer skin, their union without the walls they share "
+                        "(default: together)")  # fmt: skip
     c.add_argument("--no-sew", action="store_true",
                    help="with --spacing: take the faces' edges as they are")  # fmt: skip
     c.add_argument("--cluster", type=_cluster, action="append", metavar="EDGE:H",

@@ -33,7 +33,7 @@ import numpy as np
 from . import _validate
 from .conformal import SideRun, ShellGrid, assign_counts, grid_sides, side_line, weld
 from .distribution import Explicit
-from .errors import FaceError, FoldedGridError, GridError, InputError, LimitError, OptionError
+from .errors import CADError, FaceError, FoldedGridError, GridError, InputError, LimitError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
 from .options import GridOptions
 from .pipeline import check_folds, check_size, make_grid
@@ -869,7 +869,7 @@ def mesh_cad(
     executor: Executor | None = None,
     jobs: int | None = None,
     sew: bool | float = True,
-    solids: Literal["together", "each"] = "together",
+    solids: Literal["together", "each", "skin"] = "together",
     strict: bool = False,
     **generate_options: Any,
 ) -> MeshResult:
@@ -910,11 +910,14 @@ def mesh_cad(
     strict : bool
         Refuse a file in which some entities fail to load (see :func:`read_cad`);
         by default its other faces are gridded and ``result.lost`` names them.
-    solids : {"together", "each"}
+    solids : {"together", "each", "skin"}
         With ``spacing``: one shell of all faces (solids that touch then share the
-        points of their common walls, which a merged mesh makes non-manifold), or
-        one shell per solid (each closed solid watertight on its own; see
-        :meth:`MeshResult.by_solid`).
+        points of their common walls, which a merged mesh makes non-manifold), one
+        shell per solid (each closed solid watertight on its own; see
+        :meth:`MeshResult.by_solid`), or one shell of the solids' outer skin (their
+        union's boundary, without the walls they share: see
+        :func:`nurbsgrid.occ.sew.outer_skin`; ``indices`` then gives the file face each
+        skin face is, or is a part of).
     **generate_options
         Keyword options of :func:`nurbsgrid.generate` (``space``, ``edge_measure``,
         ``distribution``, ``interpolation``, ``derivatives``, ``derivative_scale``,
@@ -954,12 +957,37 @@ def mesh_cad(
             raise InputError("spacing= sets the distributions; do not pass distribution= with it")
         if background is not None:
             background = _validate.grid_shape("background", background)
-        if solids not in ("together", "each"):
-            raise OptionError(f"solids={solids!r} is not one of 'together', 'each'")
+        if solids not in ("together", "each", "skin"):
+            raise OptionError(f"solids={solids!r} is not one of 'together', 'each', 'skin'")
         if solids == "each" and cluster is not None:
             raise InputError("cluster= names edges of one shell; it cannot be used with solids='each'")
+        if solids == "skin" and faces is not None:
+            raise InputError("solids='skin' fuses whole solids; it cannot be used with faces=")
         model = _read_model(os.fspath(path), strict)
         selected = _select(faces, len(model), path)
+        if solids == "skin":
+            from .occ.sew import outer_skin
+
+            try:
+                skin, origin = outer_skin(model.occ_shape, model.occ_faces)
+            except CADError as exc:
+                raise CADError(f"{os.fspath(path)}: {exc}") from None
+            names = [model.names[k] if origin.count(k) == 1 else f"{model.names[k]}.{origin[:n].count(k)}"
+                     for n, k in enumerate(origin)]  # fmt: skip
+            shell = grid_shell(
+                skin, names, spacing=float(spacing), cluster=cluster, background=background, skip=True,
+                options=opts, progress=progress, executor=executor, jobs=jobs, sew=sew,
+            )  # fmt: skip
+            return MeshResult(
+                grids=shell.grids,
+                skipped=sorted((origin[n], r) for n, r in shell.skipped),
+                unit=model.unit,
+                indices=[origin[n] for n in shell.indices],
+                shell=shell,
+                shells=[shell],
+                unread=model.unread,
+                lost=model.lost,
+            )
         if solids == "each":
             from .occ.shell import solid_groups
 

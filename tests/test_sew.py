@@ -197,3 +197,24 @@ def test_sewing_never_gives_a_face_an_edge_that_does_not_lie_on_it():
             explorer.Next()
         if n in report.undone:
             assert face.IsSame(faces[n])
+
+
+@pytest.mark.parametrize("offset, faces", [((1.0, 0.0, 0.0), 6), ((0.0, 0.0, -1.0), 6)])
+def test_the_outer_skin_of_touching_solids_is_one_watertight_shell_without_their_common_wall(tmp_path, offset, faces):
+    """Two unit boxes touching on a whole wall (their union is one 2x1x1 box):
+    solids="skin" grids the union's boundary (the faces the fuse split merged again),
+    watertight, with the union's volume, and each skin face names the file face it is
+    part of. (Touching on part of a wall leaves L-shaped skin faces, which conformal
+    shells do not decompose yet: they are skipped with their reason.)"""
+    a = cq.Workplane().box(1.0, 1.0, 1.0).val()
+    b = cq.Workplane().box(1.0, 1.0, 1.0).translate(offset).val()
+    path = tmp_path / "two.step"
+    cq.Compound.makeCompound([a, b]).exportStep(str(path))
+    skin = ng.mesh_cad(path, spacing=0.125, solids="skin")
+    assert len(skin.grids) == faces and not skin.skipped
+    assert set(skin.indices) <= set(range(12)) and skin.shell.nonmanifold_edges == []
+    mesh = _mesh(skin.shell)
+    assert mesh.is_watertight and abs(mesh.volume) == pytest.approx(2.0, rel=1e-9)
+    assert np.allclose(np.ptp(mesh.vertices, axis=0), np.abs(offset) + 1.0)
+    with pytest.raises(ng.InputError, match="solids='skin'"):
+        ng.mesh_cad(path, faces=[0], spacing=0.125, solids="skin")

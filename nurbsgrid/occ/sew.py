@@ -14,6 +14,11 @@ pass is kept only if it gives no face an edge that does not lie on it (see
 ``SewReport.undone``) and leaves fewer free edges; the report counts the edges shared
 by more than two faces, the CAD's own non-manifold edges, which a merged mesh then
 has too.
+
+:func:`outer_skin` is for solids that touch (the components of an aircraft, parts of
+an assembly): their union's boundary, without the walls they share, from
+OpenCASCADE's Boolean fuse (``BRepAlgoAPI_Fuse``) and the merging of the faces it
+split that lie on one surface (``ShapeUpgrade_UnifySameDomain``).
 """
 
 from __future__ import annotations
@@ -25,15 +30,17 @@ from typing import Any
 from OCP.Bnd import Bnd_Box
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Compound
-from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape, TopTools_ListOfShape
 
-from ..errors import InputError
+from ..errors import CADError, InputError
 
-__all__ = ["SewReport", "sew_faces", "free_edges", "default_tolerance"]
+__all__ = ["SewReport", "sew_faces", "free_edges", "default_tolerance", "outer_skin"]
 
 
 @dataclass(frozen=True)
@@ -204,3 +211,66 @@ def _edge_count(faces: Sequence[Any]) -> int:
     amap = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndUniqueAncestors_s(_compound(faces), TopAbs_EDGE, TopAbs_FACE, amap)
     return amap.Extent()
+
+
+def outer_skin(shape: Any, faces: Sequence[Any]) -> tuple[list[Any], list[int]]:
+    """The outer skin of a shape's solids: the boundary of their union.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+        The model (its solids are fused; faces in no solid are kept as they are).
+    faces : sequence of TopoDS_Face
+        The model's faces, to say which one each skin face comes from.
+
+    Returns
+    -------
+    skin : list of TopoDS_Face
+        The union's faces (``TopExp.MapShapes`` order), then the faces in no solid.
+    origin : list of int
+        Per skin face, the position in ``faces`` of the face it is (a part of); faces
+        merged into one give the first.
+
+    Raises
+    ------
+    CADError
+        OpenCASCADE cannot fuse the solids.
+    """
+    faces = [TopoDS.Face_s(f) for f in faces]
+    solids = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_SOLID, solids)
+    in_solid = TopTools_IndexedMapOfShape()
+    for k in range(1, solids.Extent() + 1):
+        TopExp.MapShapes_s(solids.FindKey(k), TopAbs_FACE, in_solid)
+    loose = [n for n, f in enumerate(faces) if not in_solid.Contains(f)]
+    if solids.Extent() < 2:
+        return list(faces), list(range(len(faces)))
+    arguments, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+    arguments.Append(solids.FindKey(1))
+    for k in range(2, solids.Extent() + 1):
+        tools.Append(solids.FindKey(k))
+    fuse = BRepAlgoAPI_Fuse()
+    fuse.SetArguments(arguments)
+    fuse.SetTools(tools)
+    fuse.SetRunParallel(False)
+    fuse.Build()
+    if not fuse.IsDone():
+        raise CADError(f"OpenCASCADE cannot fuse the {solids.Extent()} solids into one skin")
+    unify = ShapeUpgrade_UnifySameDomain(fuse.Shape(), True, True, False)
+    unify.Build()
+    history = fuse.History()
+    history.Merge(unify.History())
+    result = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(unify.Shape(), TopAbs_FACE, result)
+    origin = [-1] * result.Extent()
+    for n, f in enumerate(faces):
+        images = [f] if not history.IsRemoved(f) and history.Modified(f).Size() == 0 else list(history.Modified(f))
+        for image in images:
+            k = result.FindIndex(image)
+            if k > 0 and origin[k - 1] < 0:
+                origin[k - 1] = n
+    skin = [TopoDS.Face_s(result.FindKey(k)) for k in range(1, result.Extent() + 1)]
+    if min(origin, default=0) < 0:
+        missing = origin.index(-1)
+        raise CADError(f"the fused skin's face {missing} comes from none of the model's faces")
+    return skin + [faces[n] for n in loose], origin + loose
