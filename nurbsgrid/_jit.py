@@ -41,14 +41,15 @@ from __future__ import annotations
 
 import functools
 import os
+from contextlib import contextmanager
 import re
 import threading
 import types
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
-__all__ = ["jit", "Kernel", "JitCacheWarning", "PYTHON_WORK", "MODE", "MODES"]
+__all__ = ["jit", "Kernel", "JitCacheWarning", "PYTHON_WORK", "MODE", "MODES", "compiled"]
 
 MODES = ("auto", "python", "numba")
 #: The execution mode, from ``NURBSGRID_JIT`` (default ``"auto"``).
@@ -159,6 +160,19 @@ def jit(func: Callable | None = None, /, *, work: Callable[..., int] | None = No
     if func is None:
         return lambda f: jit(f, work=work, **options)
     return Kernel(func, options, work)
+
+
+@contextmanager
+def compiled() -> Iterator[None]:
+    """Within: kernels run compiled (unless ``NURBSGRID_JIT=python``). For the face a
+    caller grids before forking workers for the rest: they inherit the kernels loaded."""
+    global MODE
+    before = MODE
+    MODE = "numba" if MODE == "auto" else MODE
+    try:
+        yield
+    finally:
+        MODE = before
 
 
 def _rebind(func: Callable, variant: Callable[[Kernel], Any]) -> Callable:

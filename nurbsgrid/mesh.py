@@ -536,8 +536,11 @@ def _run(
     owned = None
     if executor is None and jobs is not None and jobs > 1 and total > 1:
         # the first face here: the kernels are compiled (or loaded) once, before the fork
+        from ._jit import compiled
+
         first = tasks[0]
-        _run_task(replace(first, items=first.items[:1]), local=True, plans=plans, each=collect_one)
+        with compiled():
+            _run_task(replace(first, items=first.items[:1]), local=True, plans=plans, each=collect_one)
         tasks = [replace(first, items=first.items[1:])] * (len(first.items) > 1) + tasks[1:]
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor

@@ -64,18 +64,32 @@ def hermite_data(
         ``[..., 3, :]`` d2F/didj.
     """
     field = np.asarray(field, dtype=np.float64)
-    fi = _index_derivative(field, points, 0, derivatives, scale, periodic)
-    fj = _index_derivative(field, points, 1, derivatives, scale, False)
-    fij = _index_derivative(fi, points, 1, derivatives, scale, False)
+    # the arc lengths along j serve fj and the twist alike
+    arc_i, arc_j = (None, None) if derivatives == "central" else (_arc(points, 0), _arc(points, 1))
+    fi = _index_derivative(field, arc_i, 0, derivatives, scale, periodic)
+    fj = _index_derivative(field, arc_j, 1, derivatives, scale, False)
+    fij = _index_derivative(fi, arc_j, 1, derivatives, scale, False)
     return np.ascontiguousarray(np.stack([field, fi, fj, fij], axis=2))
 
 
-def _index_derivative(
-    field: np.ndarray, points: np.ndarray, axis: int, method: str, scale: str, periodic: bool
-) -> np.ndarray:
-    """dF/d(index) along ``axis`` of every line."""
-    f = np.moveaxis(field, axis, 0)
+def _arc(points: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Along ``axis``: the lengths of the intervals (n-1, m), which lines strictly
+    advance (m,), and what each line is splined against (n, m): its arc length, or
+    its index where it does not advance."""
     p = np.moveaxis(points, axis, 0)
+    e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, m)
+    index = np.arange(p.shape[0], dtype=np.float64)
+    advancing = np.all(e > 0, axis=0)  # lines splined against arc length
+    x = np.where(advancing, np.concatenate([np.zeros((1, e.shape[1])), np.cumsum(e, axis=0)]), index[:, None])
+    return e, advancing, x
+
+
+def _index_derivative(
+    field: np.ndarray, arc: tuple[np.ndarray, np.ndarray, np.ndarray] | None, axis: int, method: str,
+    scale: str, periodic: bool,
+) -> np.ndarray:
+    """dF/d(index) along ``axis`` of every line (``arc``: :func:`_arc` of the points)."""
+    f = np.moveaxis(field, axis, 0)
     n = f.shape[0]
     closed = np.zeros(f.shape[1], bool)
     if periodic and n >= 4:
@@ -90,10 +104,8 @@ def _index_derivative(
         else:
             out[:] = f[1] - f[0]
         return np.moveaxis(out, 0, axis)
-    e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, m)
+    e, advancing, x = arc
     index = np.arange(n, dtype=np.float64)
-    advancing = np.all(e > 0, axis=0)  # lines splined against arc length
-    x = np.where(advancing, np.concatenate([np.zeros((1, e.shape[1])), np.cumsum(e, axis=0)]), index[:, None])
     if scale == "average":
         dedi = np.empty_like(x)
         dedi[1:-1] = 0.5 * (e[:-1] + e[1:])

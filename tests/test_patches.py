@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import Akima1DInterpolator, CubicSpline
 
-from nurbsgrid.patches import _index_derivative, evaluate, hermite_data
+from nurbsgrid.patches import _arc, _index_derivative, evaluate, hermite_data
 
 from backgrounds import sphere_patch
 
@@ -12,7 +12,7 @@ def test_batched_not_a_knot_slopes_match_scipy_cubic_spline(n):
     rng = np.random.default_rng(n)
     p = np.cumsum(rng.random((n, 6, 3)) + 0.05, axis=0)  # lines with uneven spacing
     f = rng.normal(size=(n, 6, 2))
-    d = _index_derivative(f, p, 0, "cubic", "average", False)
+    d = _index_derivative(f, _arc(p, 0), 0, "cubic", "average", False)
     for line in range(6):
         e = np.linalg.norm(np.diff(p[:, line], axis=0), axis=1)
         E = np.concatenate([[0], np.cumsum(e)])
@@ -24,7 +24,7 @@ def test_batched_not_a_knot_slopes_match_scipy_cubic_spline(n):
 def test_akima_and_eq18_derivatives_follow_scipy():
     p = sphere_patch(11, 4, cluster=2.0)
     f = p
-    d = _index_derivative(f, p, 0, "akima", "spline", False)
+    d = _index_derivative(f, _arc(p, 0), 0, "akima", "spline", False)
     i = np.arange(11.0)
     line = p[:, 2]
     E = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
@@ -59,7 +59,7 @@ def test_batched_pchip_slopes_match_scipy_pchip(n):
     p = np.cumsum(rng.random((n, 5, 3)) + 0.05, axis=0)
     f = np.cumsum(rng.normal(size=(n, 5, 2)), axis=0)  # rises and falls: flat slopes too
     f[1:3, 0] = f[1, 0]  # a repeated value
-    d = _index_derivative(f, p, 0, "pchip", "average", False)
+    d = _index_derivative(f, _arc(p, 0), 0, "pchip", "average", False)
     for line in range(5):
         e = np.linalg.norm(np.diff(p[:, line], axis=0), axis=1)
         E = np.concatenate([[0], np.cumsum(e)])

@@ -414,6 +414,13 @@ def _size(surface: FaceSurface) -> float:
     return size if np.isfinite(pts).all() else math.inf
 
 
+def _reals(array) -> np.ndarray:
+    """An OpenCASCADE array of reals (TColStd_Array1OfReal) as a numpy array; by index:
+    ``list(array)`` takes a hundred times as long (about 2 ms for a knot vector)."""
+    value = array.Value
+    return np.array([value(i) for i in range(array.Lower(), array.Upper() + 1)], dtype=np.float64)
+
+
 def _xyz(p) -> np.ndarray:
     return np.array([p.X(), p.Y(), p.Z()])
 
@@ -585,21 +592,18 @@ class _BSplineSurface:
                 # The same surface and parameters over one period, as a plain B-spline.
                 setter()
         nu, nv = geom.NbUPoles(), geom.NbVPoles()
-        poles = geom.Poles()
-        xyz = np.array(
-            [[_xyz(poles.Value(i, j)) for j in range(1, nv + 1)] for i in range(1, nu + 1)]
-        )
+        pole = geom.Poles().Value  # one flat list of tuples: a third of the time of arrays per pole
+        xyz = np.array([pole(i, j).Coord() for i in range(1, nu + 1) for j in range(1, nv + 1)], dtype=np.float64)
+        xyz = xyz.reshape(nu, nv, 3)
         self.rational = bool(geom.IsURational() or geom.IsVRational())
         if self.rational:
-            weights = geom.Weights()
-            w = np.array(
-                [[weights.Value(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)]
-            )
+            weight = geom.Weights().Value
+            w = np.array([weight(i, j) for i in range(1, nu + 1) for j in range(1, nv + 1)], dtype=np.float64)
+            w = w.reshape(nu, nv)
             coef = np.concatenate([xyz * w[..., None], w[..., None]], axis=-1)
         else:
             coef = xyz
-        tu = np.array(list(geom.UKnotSequence()), dtype=np.float64)
-        tv = np.array(list(geom.VKnotSequence()), dtype=np.float64)
+        tu, tv = _reals(geom.UKnotSequence()), _reals(geom.VKnotSequence())
         self.degrees = (geom.UDegree(), geom.VDegree())
         self.knots = (tu, tv)
         self.coef = np.ascontiguousarray(coef, dtype=np.float64)
@@ -796,7 +800,7 @@ class _BSplineCurve:
             coef = np.concatenate([xyz * w[:, None], w[:, None]], axis=-1)
         else:
             coef = xyz
-        t = np.array(list(geom.KnotSequence()), dtype=np.float64)
+        t = _reals(geom.KnotSequence())
         from scipy.interpolate import BSpline  # here: only swept surfaces need it (1 s to import)
 
         self.spline = BSpline(t, coef, geom.Degree(), extrapolate=True)

@@ -556,26 +556,36 @@ def _turning(edges: Sequence[LoopEdge], surface: FaceSurface, orientation: int):
     tangents_in = np.full((n, 3), np.nan)
     tangents_out = np.full((n, 3), np.nan)
     edge_turning = np.zeros(n)
-    for k, e in enumerate(edges):
-        if e.degenerate or e.length <= 0.0:
-            continue
+    # every edge's points in one evaluation, every normal in one (each point's result
+    # does not depend on the others evaluated with it; a call costs more than a point)
+    used = [k for k, e in enumerate(edges) if not (e.degenerate or e.length <= 0.0)]
+    near, uvs = [], []
+    for k in used:
+        e = edges[k]
         t0, t1 = e.t[0], e.t[-1]
-        near = e.curve(np.array([t0, t0 + 1e-5 * (t1 - t0), t1 - 1e-5 * (t1 - t0), t1])) + e.shift
-        p = surface.evaluate(near)
+        near.append(e.curve(np.array([t0, t0 + 1e-5 * (t1 - t0), t1 - 1e-5 * (t1 - t0), t1])) + e.shift)
+        uvs.append(e.uv)
+    if used:
+        pts = np.split(surface.evaluate(np.concatenate(near + uvs)), np.cumsum([4] * len(used) + [len(u) for u in uvs])[:-1])
+    mids, turned = [], []
+    for m, k in enumerate(used):
+        p = pts[m]
         tangents_out[k] = _unit3(p[1] - p[0])
         tangents_in[k] = _unit3(p[3] - p[2])
-        pts = surface.evaluate(e.uv)
-        chords = np.diff(pts, axis=0)
+        chords = np.diff(pts[len(used) + m], axis=0)
         ok = np.linalg.norm(chords, axis=1) > 0.0
         chords = chords[ok]
-        mids = e.uv[1:][ok]
         if len(chords) > 1:
-            edge_turning[k] = np.sum(
-                _signed_angle(chords[:-1], chords[1:], normals(mids[:-1]))
-            )
+            mids.append(edges[k].uv[1:][ok][:-1])
+            turned.append((k, chords))
+    starts = np.array([e.start for e in edges])
+    with np.errstate(invalid="ignore"):
+        nrm = np.split(normals(np.concatenate(mids + [starts])), np.cumsum([len(x) for x in mids]))
+    for (k, chords), at in zip(turned, nrm):
+        edge_turning[k] = np.sum(_signed_angle(chords[:-1], chords[1:], at))
     prev = np.roll(tangents_in, 1, axis=0)
     with np.errstate(invalid="ignore"):
-        turning = _signed_angle(prev, tangents_out, normals(np.array([e.start for e in edges])))
+        turning = _signed_angle(prev, tangents_out, nrm[-1])
     turning[np.isnan(prev).any(axis=1) | np.isnan(tangents_out).any(axis=1)] = np.nan
     return turning, edge_turning
 
