@@ -13,7 +13,12 @@ In one run, on every corpus file ($NURBSGRID_CORPUS, default ../shared/corpus):
 4. the command ``nurbsgrid mesh models/wing.step -o w.x --shape 21x21``, whole process,
    and the top entries of ``python -X importtime`` for it.
 
-    python benchmarks/bench_files.py [--repeat 3] [--skip-gmsh] [--skip-dask]
+With ``--against DIR`` (another checkout of nurbsgrid, e.g. ``git worktree add /tmp/old
+HEAD~3``) it prints instead, in the same run, the whole-file times of both (each in its
+own worker process, warmed up on models/wing.step, the two taking turns on each file)
+and the command's times (runs alternating) and top imports of both.
+
+    python benchmarks/bench_files.py [--repeat 3] [--skip-gmsh] [--skip-dask] [--against DIR]
 """
 
 from __future__ import annotations
@@ -75,14 +80,93 @@ def command(repeat: int) -> tuple[float, list[tuple[float, str]]]:
     argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out),
             "--shape", "21x21"]  # fmt: skip
     seconds, _ = median(lambda: subprocess.run(argv, check=True, capture_output=True), repeat)
-    proc = subprocess.run([sys.executable, "-X", "importtime", *argv[1:]], capture_output=True, text=True)
+    return seconds, import_times(REPO)
+
+
+_WORKER = r"""
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import nurbsgrid as ng
+assert ng.__file__.startswith(sys.argv[1]), ng.__file__
+ng.mesh_cad(sys.argv[2], (21, 21))
+print("ready", flush=True)
+for line in sys.stdin:
+    t = time.perf_counter()
+    result = ng.mesh_cad(line.strip(), (21, 21))
+    faces = len(set(result.indices)) + len(result.skipped)
+    print(time.perf_counter() - t, faces, len(result.grids), flush=True)
+"""
+
+
+def against(files: list[Path], other: Path, repeat: int) -> None:
+    """Whole-file times of this checkout and ``other``, side by side, and the command."""
+    trees = {"this": REPO, "other": other.resolve()}
+    workers = {}
+    for name, tree in trees.items():
+        env = dict(os.environ, PYTHONPATH=str(tree))
+        workers[name] = subprocess.Popen(
+            [sys.executable, "-c", _WORKER, str(tree), str(REPO / "models" / "wing.step")],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=tree,
+        )  # fmt: skip
+        assert workers[name].stdout.readline().strip() == "ready"
+    print(f"## Whole files, mesh_cad(shape={SHAPE[0]}x{SHAPE[1]}): this checkout against {other}; "
+          f"median of {repeat}, runs alternating\n")  # fmt: skip
+    print("| file | faces | ms/face other | ms/face this | s other | s this | other / this |")
+    print("|---|---|---|---|---|---|---|")
+    totals = {"this": 0.0, "other": 0.0}
+    all_faces = 0
+    for path in files:
+        times = {"this": [], "other": []}
+        for _ in range(repeat):
+            for name in ("other", "this"):
+                workers[name].stdin.write(f"{path}\n")
+                workers[name].stdin.flush()
+                seconds, faces, _ = workers[name].stdout.readline().split()
+                times[name].append(float(seconds))
+        m = {name: statistics.median(t) for name, t in times.items()}
+        faces = int(faces)
+        all_faces += faces
+        for name in totals:
+            totals[name] += m[name]
+        print(f"| {path.name} | {faces} | {1e3 * m['other'] / faces:.1f} | {1e3 * m['this'] / faces:.1f} | "
+              f"{m['other']:.2f} | {m['this']:.2f} | {m['other'] / m['this']:.2f} |", flush=True)  # fmt: skip
+    for w in workers.values():
+        w.stdin.close()
+        w.wait()
+    print(f"\nAll files, {all_faces} faces: other {1e3 * totals['other'] / all_faces:.1f} ms a face, "
+          f"this {1e3 * totals['this'] / all_faces:.1f} ms a face\n")  # fmt: skip
+    out = Path(tempfile.mkdtemp()) / "w.x"
+    runs = {"this": [], "other": []}
+    for _ in range(repeat):
+        for name, tree in (("other", trees["other"]), ("this", trees["this"])):
+            argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out),
+                    "--shape", "21x21"]  # fmt: skip
+            t = time.perf_counter()
+            subprocess.run(argv, check=True, capture_output=True, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree)))
+            runs[name].append(time.perf_counter() - t)
+    print(f"## The command `nurbsgrid mesh models/wing.step -o w.x --shape 21x21`, median of {repeat}, "
+          "runs alternating\n")  # fmt: skip
+    for name in ("other", "this"):
+        print(f"- {name}: {statistics.median(runs[name]):.2f} s ({', '.join(f'{r:.2f}' for r in runs[name])})")
+    for name in ("other", "this"):
+        print(f"\nTop imports, {name} (python -X importtime, cumulative s):\n")
+        for s, module in import_times(trees[name]):
+            print(f"- {module}: {s:.3f}")
+
+
+def import_times(tree: Path) -> list[tuple[float, str]]:
+    """The ten slowest top-level imports of the command, run in ``tree``."""
+    out = Path(tempfile.mkdtemp()) / "w.x"
+    argv = [sys.executable, "-X", "importtime", "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"),
+            "-o", str(out), "--shape", "21x21"]  # fmt: skip
+    proc = subprocess.run(argv, capture_output=True, text=True, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree)))
     rows = []
     for line in proc.stderr.splitlines():
         m = re.match(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)", line)
         if m and not m.group(3).strip() and len(m.group(3)) <= 1:
             rows.append((int(m.group(2)) / 1e6, m.group(4)))
     rows.sort(reverse=True)
-    return seconds, rows[:10]
+    return rows[:10]
 
 
 def main() -> None:
@@ -91,6 +175,7 @@ def main() -> None:
     parser.add_argument("--skip-gmsh", action="store_true")
     parser.add_argument("--skip-dask", action="store_true")
     parser.add_argument("--gmsh-timeout", type=float, default=300.0)
+    parser.add_argument("--against", type=Path, help="another checkout to time side by side")
     args = parser.parse_args()
 
     import nurbsgrid as ng
@@ -98,6 +183,9 @@ def main() -> None:
     files = sorted(p for p in CORPUS.rglob("*") if p.suffix.lower() in (".stp", ".step", ".igs", ".iges"))
     if not files:
         sys.exit(f"no corpus at {CORPUS}: set NURBSGRID_CORPUS")
+    if args.against is not None:
+        against(files, args.against, args.repeat)
+        return
     ng.mesh_cad(REPO / "models" / "wing.step", SHAPE)  # compile / load the kernels once
 
     print(f"## Whole files, mesh_cad(shape={SHAPE[0]}x{SHAPE[1]}), 101 x 101 backgrounds; median of {args.repeat}\n")

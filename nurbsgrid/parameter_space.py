@@ -138,23 +138,26 @@ def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
     FoldedParameterSpaceError
         Naming how many patches fold and the first.
     """
-    W = np.stack([U, V], axis=-1)
-    ring = [W[:-1, :-1], W[1:, :-1], W[1:, 1:], W[:-1, 1:]]  # counter-clockwise
-    sines = []
-    for k, v in enumerate(ring):
-        a = ring[(k + 1) % 4] - v
-        b = ring[k - 1] - v
-        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-        norms = np.hypot(a[..., 0], a[..., 1]) * np.hypot(b[..., 0], b[..., 1])
+    U = np.asarray(U, dtype=np.float64)
+    V = np.asarray(V, dtype=np.float64)
+    ru = [U[:-1, :-1], U[1:, :-1], U[1:, 1:], U[:-1, 1:]]  # corners counter-clockwise
+    rv = [V[:-1, :-1], V[1:, :-1], V[1:, 1:], V[:-1, 1:]]
+    # side k runs from corner k to corner k + 1; at corner k the two sides are side k
+    # and side k - 1 reversed (negation is exact: the sines are those of the corners'
+    # own vectors, bit for bit)
+    eu = [ru[(k + 1) % 4] - ru[k] for k in range(4)]
+    ev = [rv[(k + 1) % 4] - rv[k] for k in range(4)]
+    length = [np.hypot(eu[k], ev[k]) for k in range(4)]
+    reflex = []
+    for k in range(4):
+        cross = ev[k] * eu[k - 1] - eu[k] * ev[k - 1]
+        norms = length[k] * length[k - 1]
         with np.errstate(invalid="ignore", divide="ignore"):
-            sines.append(np.where(norms > 0, cross / np.where(norms > 0, norms, 1.0), 0.0))
-    sines = np.stack(sines)
-    reflex = sines < -1e-12
-    area = 0.5 * sum(
-        ring[k][..., 0] * ring[(k + 1) % 4][..., 1] - ring[(k + 1) % 4][..., 0] * ring[k][..., 1]
-        for k in range(4)
-    )
-    bad = (reflex.sum(axis=0) >= 2) | ~(area > 0)
+            sines = np.where(norms > 0, cross / np.where(norms > 0, norms, 1.0), 0.0)
+        reflex.append(sines < -1e-12)
+    area = 0.5 * sum(ru[k] * rv[(k + 1) % 4] - ru[(k + 1) % 4] * rv[k] for k in range(4))
+    count = reflex[0].astype(np.int8) + reflex[1] + reflex[2] + reflex[3]
+    bad = (count >= 2) | ~(area > 0)
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise FoldedParameterSpaceError(
@@ -162,4 +165,7 @@ def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
             f"the first at patch (i, j) = ({i}, {j}); the background grid crosses "
             "itself or is too skewed for this space"
         )
-    return np.where(reflex.any(axis=0), np.argmax(reflex, axis=0), -1).astype(np.int8)
+    first = np.full(count.shape, -1, np.int8)
+    for k in (3, 2, 1, 0):  # the first reflex corner
+        first[reflex[k]] = k
+    return first
