@@ -219,7 +219,8 @@ def _solve(W, reflex, i, j, wu, wv):
     return ok, min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0), it
 
 
-@jit(work=lambda W, reflex, w, *out: 500 * w.shape[0] * w.shape[1])
+# uncompiled: about 500 us a point, and 3 us a background point for the first one's blind search
+@jit(work=lambda W, reflex, w, *out: 500 * w.shape[0] * w.shape[1] + 3 * W.shape[0] * W.shape[1])
 def _locate_grid(W, reflex, w, pi, pj, ps, pt, found, patches, newton):
     ni, nj = W.shape[0], W.shape[1]
     npi, npj = ni - 1, nj - 1
