@@ -11,7 +11,9 @@ Each file holds one face (millimetres), decomposed into 4-sided blocks by
   U-shaped flanges;
 - ``fillet_pentagon.step``: a curved 5-sided patch (OpenCASCADE's N-sided filling
   surface through five boundary curves), as a fillet ends in at a corner;
-- ``disc_cap.step``: a flat disc bounded by one closed edge (a cylinder's end cap).
+- ``disc_cap.step``: a flat disc bounded by one closed edge (a cylinder's end cap);
+- ``tube_seam_slot.step``: the side of a tube with a slot across its seam (its outer
+  loop holds the seam twice, the slot's halves at both ends of its (u, v) rectangle).
 
 Deterministic: the same bytes on every run.
 
@@ -55,6 +57,16 @@ def _fuselage() -> cq.Face:
     return max(faces, key=lambda f: f.Area())
 
 
+def _tube_seam_slot() -> cq.Face:
+    # the side of a tube (radius 10, length 24) with a slot through it across its seam
+    # (OpenCASCADE's cylinders have their seam at +x): the slot's two halves lie at both
+    # ends of the face's (u, v) rectangle
+    solid = cq.Solid.makeCylinder(10.0, 24.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))
+    side = [f for f in solid.Faces() if f.geomType() == "CYLINDER"][0]
+    slot = cq.Workplane("YZ").center(0.0, 12.0).slot2D(12.0, 5.0, angle=90).extrude(20.0).val()
+    return max(side.cut(slot).Faces(), key=lambda f: f.Area())
+
+
 def _fillet_pentagon() -> cq.Face:
     # five boundary curves of a gently domed pentagon
     import math
@@ -81,6 +93,7 @@ def models() -> dict[str, cq.Face]:
         "u_outline.step": _plane_face([(0, 0), (60, 0), (60, 40), (40, 40), (40, 20), (20, 20), (20, 40), (0, 40)]),
         "fillet_pentagon.step": _fillet_pentagon(),
         "disc_cap.step": cq.Face.makeFromWires(cq.Wire.makeCircle(20.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))),
+        "tube_seam_slot.step": _tube_seam_slot(),
     }
 
 

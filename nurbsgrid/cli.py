@@ -21,7 +21,8 @@ from typing import Any
 
 from . import __version__
 from .options import (
-    DERIVATIVES, EDGE_MEASURES, INTERPOLATIONS, MAX_POINTS, SCALES, SIDE_NAMES, SPACES, GridOptions, Smoothing,
+    DERIVATIVES, EDGE_MEASURES, INTERPOLATIONS, MAX_POINTS, SCALES, SIDE_NAMES, SPACES, THREE_SIDED, GridOptions,
+    Smoothing,
 )  # fmt: skip
 
 __all__ = ["main", "run"]
@@ -171,6 +172,9 @@ def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31", *, conformal
                    help="put the points on the true CAD surface")  # fmt: skip
     g.add_argument("--max-points", type=_whole(4, "a number of points"), default=MAX_POINTS, metavar="N",
                    help=f"refuse requests of more grid and background points (default: {MAX_POINTS:,})")  # fmt: skip
+    g.add_argument("--three-sided", choices=THREE_SIDED, default="pole",
+                   help="a face of three real corners: one block with a pole, or split into three "
+                        "4-sided blocks from its centre (default: pole)")  # fmt: skip
     s = p.add_argument_group("elliptic smoothing")
     s.add_argument("--smooth", action="store_true",
                    help="smooth each grid by an elliptic solve in the parameter space, boundary "
@@ -197,6 +201,7 @@ def _grid_value(args: argparse.Namespace) -> GridOptions:
         exact=args.exact,
         smoothing=smoothing,
         max_points=args.max_points,
+        three_sided=args.three_sided,
     )
 
 

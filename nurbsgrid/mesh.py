@@ -252,7 +252,10 @@ def grid_shaped(
     block (:func:`grid_face`), and decomposed when that fails (its background folds
     in (u, v) or leaves the face, its seam does not split it, its grid folds). A face
     of more than four real corners gridded as one block is decomposed too, and the
-    blocks kept when their largest equiangle skewness is below the one block's.
+    blocks kept when their largest equiangle skewness is below the one block's. With
+    ``options.three_sided == "split"``, a face of three real corners and no hole
+    (:meth:`~nurbsgrid.occ.loops.FaceRecords.three_sided`) is three blocks of its
+    midpoint decomposition (``"polar"``) instead of one block with a pole.
 
     Blocks are named ``f"{name}.{b}"`` (a decomposition of one block, as a face of
     four corners whose one block folds may get, keeps ``name``); their counts follow
@@ -284,9 +287,12 @@ def grid_shaped(
         wires, edges = wire_counts(face)
     except GridError:
         wires, edges = 1, 4  # not a face the loops can read: the one block says why
-    records = records_of() if wires > 1 or edges <= 3 else None  # built only where needed
+    split = options.three_sided == "split"
+    records = records_of() if wires > 1 or edges <= 3 or split else None  # built only where needed
     if records is not None and (records.holes or _is_cap(records)):
         return grid_decomposed(records, name, options, shape)
+    if split and records is not None and records.three_sided():
+        return grid_decomposed(records, name, options, shape, method="polar")
     try:
         one = grid_face(face, name, options, shape=shape, background=background)
     except LimitError:
@@ -319,9 +325,11 @@ def grid_shaped(
     return one
 
 
-def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[int, int]) -> tuple[FaceGrid, ...]:
-    """The blocks of a face's decomposition for ``shape``, each by :func:`grid_face`
-    on its ready background, its sides the points shared with its neighbours.
+def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[int, int],
+                    method: str = "auto") -> tuple[FaceGrid, ...]:
+    """The blocks of a face's decomposition for ``shape`` (``method`` as for
+    :func:`nurbsgrid.decompose.decompose`), each by :func:`grid_face` on its ready
+    background, its sides the points shared with its neighbours.
 
     Where a face with holes gets a block that cannot be gridded (one that folds
     where the O-grid's joins meet a slender hole), its holes are ringed again without
@@ -331,7 +339,7 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
     first = None
     for ring in (0.35, None, 0.2) if records.holes else (0.35,):
         try:
-            return _grid_blocks(records, name, options, shape, ring)
+            return _grid_blocks(records, name, options, shape, ring, method)
         except LimitError:
             raise
         except GridError as exc:
@@ -340,10 +348,10 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
 
 
 def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int, int],
-                 ring: float | None) -> tuple[FaceGrid, ...]:
+                 ring: float | None, method: str) -> tuple[FaceGrid, ...]:
     from .occ.loops import block_backgrounds, plan_decomposition
 
-    dec = plan_decomposition(records, shape, ring=ring)
+    dec = plan_decomposition(records, shape, ring=ring, method=method)
     blocks = block_backgrounds(records, dec, name=name)
     out = []
     for b in blocks:

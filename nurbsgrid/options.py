@@ -27,6 +27,7 @@ __all__ = [
     "Scale",
     "Folds",
     "Control",
+    "ThreeSided",
     "SPACES",
     "EDGE_MEASURES",
     "INTERPOLATIONS",
@@ -34,6 +35,7 @@ __all__ = [
     "SCALES",
     "FOLDS",
     "CONTROLS",
+    "THREE_SIDED",
     "SIDE_NAMES",
     "MAX_POINTS",
     "GridOptions",
@@ -49,6 +51,7 @@ Derivatives = Literal["central", "cubic", "akima", "pchip"]
 Scale = Literal["average", "spline"]
 Folds = Literal["raise", "mark"]
 Control = Literal["none", "thomas-middlecoff"]
+ThreeSided = Literal["pole", "split"]
 
 SPACES: tuple[str, ...] = get_args(Space)
 EDGE_MEASURES: tuple[str, ...] = get_args(EdgeMeasure)
@@ -57,6 +60,7 @@ DERIVATIVES: tuple[str, ...] = get_args(Derivatives)
 SCALES: tuple[str, ...] = get_args(Scale)
 FOLDS: tuple[str, ...] = get_args(Folds)
 CONTROLS: tuple[str, ...] = get_args(Control)
+THREE_SIDED: tuple[str, ...] = get_args(ThreeSided)
 #: The four sides of a grid: ``imin`` is the line l = 0, ``imax`` l = nl - 1,
 #: ``jmin`` m = 0, ``jmax`` m = nm - 1.
 SIDE_NAMES: tuple[str, ...] = ("imin", "imax", "jmin", "jmax")
@@ -192,6 +196,13 @@ class GridOptions:
         The most points (grid and background together) one request may make;
         larger requests raise :class:`~nurbsgrid.errors.InputError` before any
         memory is allocated. Default :data:`MAX_POINTS`.
+    three_sided : {"pole", "split"}
+        Where CAD faces are gridded (:func:`nurbsgrid.mesh_cad` in shape mode, the
+        plugin, the command line; :func:`nurbsgrid.generate` has no face): a face of
+        three real corners and no hole is one block with a collapsed side at one
+        corner (``"pole"``), or three 4-sided blocks from its centre to the middle of
+        each side (``"split"``, midpoint decomposition). A face whose CAD edge is
+        itself collapsed keeps its pole either way.
     """
 
     space: Space = "arclength"
@@ -204,8 +215,10 @@ class GridOptions:
     smoothing: Smoothing | None = None
     folds: Folds = "raise"
     max_points: int = MAX_POINTS
+    three_sided: ThreeSided = "pole"
 
     def __post_init__(self) -> None:
+        check_choice("three_sided", self.three_sided, THREE_SIDED)
         check_choice("space", self.space, SPACES)
         check_choice("edge_measure", self.edge_measure, EDGE_MEASURES)
         check_choice("interpolation", self.interpolation, INTERPOLATIONS)

@@ -23,8 +23,10 @@ MODELS = REPO / "models"
 SHAPE = (21, 21)
 
 # file -> (method of its decomposition, least blocks, largest equiangle skewness allowed)
-# measured: 0.336 disc, 0.545 / 0.548 / 0.588 plates, 0.0 L and T, 0.049 U, 0.203
-# pentagon, 0.955 fuselage panel (the ring's join blocks at the elongated root's tips)
+# measured: 0.336 disc, 0.545 / 0.548 / 0.542 plates, 0.0 L and T, 0.049 U, 0.203
+# pentagon, 0.600 fuselage panel (0.955 with the ring's corners in the directions of the
+# block's corners: join blocks at the elongated root's tips), 0.841 the tube's slot
+# (a join block where the slot comes within 0.4 of its width of the tube's ends)
 CASES = {
     "disc_cap.step": ("butterfly", 5, 0.4),
     "plate_1_hole.step": ("submap+holes", 5, 0.6),
@@ -34,7 +36,8 @@ CASES = {
     "t_outline.step": ("submap", 3, 0.05),
     "u_outline.step": ("submap", 3, 0.1),
     "fillet_pentagon.step": ("polar", 5, 0.3),
-    "fuselage_wing_root.step": ("submap+holes", 5, 0.97),
+    "fuselage_wing_root.step": ("submap+holes", 9, 0.61),
+    "tube_seam_slot.step": ("submap+holes", 9, 0.85),
 }
 
 
@@ -165,10 +168,13 @@ def test_linkrods_faces_with_holes_are_gridded_as_blocks():
     gridded = sorted(set(result.indices))
     assert len(gridded) + len(result.skipped) == len(model) == 37
     # before: 31 gridded; the four annuli (a bolt hole in a round boss) are 4 ring
-    # sectors; the slotted cylinder (face 1) is ringed again without a ring of its own
-    # (with one, a join block folds at the slot's end); face 6 wraps around its seam
-    assert len(gridded) >= 36 and [k for k, _ in result.skipped] == [6]
-    assert len(result.blocks_of(1)) == 6
+    # sectors; the slotted cylinder (face 1) gets its ring (10 blocks; its corners on the
+    # slot nearest the block's corners: 0.592, against 0.868 without a ring before);
+    # face 6, whose slot crosses its seam, is cut along a new seam clear of the slot
+    assert len(gridded) == 37 and result.skipped == []
+    assert len(result.blocks_of(1)) == 10 and len(result.blocks_of(6)) >= 5
+    assert max(quality(g.points).skewness_max for g in result.blocks_of(1)) <= 0.6
+    assert shared_boundaries(result.blocks_of(6))[1] == 0
     for k in (2, 4, 7, 9):
         blocks = result.blocks_of(k)
         assert len(blocks) == 4, k
@@ -176,6 +182,33 @@ def test_linkrods_faces_with_holes_are_gridded_as_blocks():
         assert max(quality(g.points).skewness_max for g in blocks) <= 0.1
     for g in result.grids:
         assert g.folded is None and quality(g.points).folded == 0, g.name
+
+
+def test_a_slot_across_the_seam_is_a_hole_of_a_face_cut_along_a_new_seam():
+    """The tube's side holds its seam twice (the slot cuts it in two); its records are
+    the band cut along the iso-line opposite the slot (a vertex of both rims there):
+    one outer loop of six edges whose two straight sides are the new seam, the slot's
+    halves joined into one hole, and the blocks' points on the two sides of the seam
+    the same points (bitwise)."""
+    from nurbsgrid.occ.loops import face_records
+
+    face = read_cad(model("tube_seam_slot.step"))[0]
+    records = face_records(face)
+    outer, hole = records.loops.loops
+    assert records.seams == ((2, 5),) and len(outer.edges) == 6 and len(hole.edges) == 6
+    period = 2 * np.pi * records.scale[0]
+    x = [e.points[:, 0] for e in outer.edges]
+    assert np.ptp(x[2]) == 0 and np.ptp(x[5]) == 0 and x[2][0] - x[5][0] == pytest.approx(period, rel=1e-12)
+    slot = np.concatenate([e.points for e in hole.edges])
+    assert x[5][0] < slot[:, 0].min() < slot[:, 0].max() < x[2][0]
+    # the slot sits half a turn from the new seam
+    assert np.mean(slot[:, 0]) - x[5][0] == pytest.approx(0.5 * period, rel=1e-3)
+    blocks = mesh_cad(model("tube_seam_slot.step"), SHAPE, exact=True).blocks_of(0)
+    rings = [np.concatenate([g.points[:, 0], g.points[-1], g.points[:, -1], g.points[0]]) for g in blocks]
+    on_seam = [r[np.abs(np.abs(np.arctan2(r[:, 1], r[:, 0])) - np.pi) < 1e-9] for r in rings]
+    sides = [k for k, r in enumerate(on_seam) if len(r) > 2]
+    assert len(sides) >= 2  # blocks on both sides of the seam
+    assert shared_boundaries(blocks)[1] == 0  # and their points there bitwise the same
 
 
 @pytest.mark.parametrize(
@@ -246,3 +279,66 @@ def test_the_models_are_the_script_s_output_byte_for_byte(tmp_path):
     assert module.main(["-o", str(tmp_path)]) == 0
     for name in CASES:
         assert (tmp_path / name).read_bytes() == model(name).read_bytes(), name
+
+
+@pytest.fixture(scope="module")
+def triangle(tmp_path_factory):
+    """A curved triangle of three real edges (OpenCASCADE's filling surface through an
+    arc, a line and a spline)."""
+    import cadquery as cq
+
+    path = tmp_path_factory.mktemp("tri") / "triangle.step"
+    pts = [cq.Vector(30, 0, 0), cq.Vector(0, 30, 0), cq.Vector(0, 30, 40)]
+    edges = [cq.Edge.makeThreePointArc(pts[0], cq.Vector(30 * 0.7071067811865476, 30 * 0.7071067811865476, 0), pts[1]),
+             cq.Edge.makeLine(pts[1], pts[2]),
+             cq.Edge.makeSpline([pts[2], cq.Vector(30 * 0.7071067811865476, 30 * 0.7071067811865476, 20), pts[0]])]
+    face = cq.Face.makeNSidedSurface(edges, [])
+    face.exportStep(str(path))
+    return path
+
+
+def test_three_sided_faces_split_into_three_blocks_on_request(triangle):
+    from nurbsgrid.errors import OptionError
+
+    pole = mesh_cad(triangle, SHAPE, exact=True)
+    split = mesh_cad(triangle, SHAPE, exact=True, three_sided="split")
+    assert len(pole.grids) == 1 and pole.grids[0].shape == SHAPE
+    blocks = split.blocks_of(0)
+    assert len(blocks) == 3 and split.skipped == []
+    assert [g.name for g in blocks] == [f"{pole.grids[0].name}.{b}" for b in range(3)]
+    for g in blocks:
+        assert g.folded is None and quality(g.points).folded == 0
+    assert shared_boundaries(blocks)[1] == 0
+    # the pole's row of collapsed cells is gone: every cell has four sides of nonzero length
+    assert quality(pole.grids[0].points).degenerate > 0
+    for g in blocks:
+        p = g.points
+        assert quality(p).degenerate == 0
+        assert np.linalg.norm(np.diff(p, axis=0), axis=2).min() > 0
+        assert np.linalg.norm(np.diff(p, axis=1), axis=2).min() > 0
+    with pytest.raises(OptionError, match="three_sided='midpoint' is not one of 'pole', 'split'"):
+        mesh_cad(triangle, SHAPE, three_sided="midpoint")
+
+
+def test_a_triangle_whose_edge_is_collapsed_keeps_its_pole():
+    import cadquery as cq
+
+    # a sphere's octant: its loop has a collapsed edge at the pole
+    octant = [f for f in cq.Solid.makeSphere(10.0, angleDegrees1=0, angleDegrees2=90, angleDegrees3=90).Faces()
+              if f.geomType() == "SPHERE"][0]
+    from nurbsgrid.mesh import grid_shaped
+    from nurbsgrid.options import GridOptions
+
+    out = grid_shaped(octant, "octant", GridOptions(three_sided="split"), (9, 9), (21, 21))
+    assert not isinstance(out, tuple) and out.grid.shape == (9, 9)
+
+
+def test_the_command_line_splits_three_sided_faces(triangle, tmp_path, capsys):
+    from nurbsgrid import cli
+    from nurbsgrid.io import read_plot3d
+
+    out = tmp_path / "tri.x"
+    assert cli.main(["mesh", str(triangle), "-o", str(out), "--shape", "9x9", "--three-sided", "split"]) == 0
+    assert len(read_plot3d(out)) == 3
+    assert cli.main(["mesh", str(triangle), "-o", str(out), "--three-sided", "centre"]) == 2
+    assert "--three-sided" in capsys.readouterr().err

@@ -24,8 +24,10 @@ _REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for pol
 _TOPOLOGY_INTERVALS = 240
 # relative weights of the deviations from target counts: an edge's total (shared with
 # other faces, set by the user's spacing), a piece of an edge (1), a cut (most cut
-# counts follow from the edges'; the weight decides the free ones, across rings)
-_EDGE_WEIGHT, _CUT_WEIGHT = 4.0, 0.1  # the outer loop's provisional resolution for topological decisions
+# counts follow from the edges'; the weight decides the free ones, across rings: at 0.1
+# the short arcs at the ends of an elongated hole kept one interval, and the blocks
+# beside them too)
+_EDGE_WEIGHT, _CUT_WEIGHT = 4.0, 0.3
 
 
 def _targets(face: FaceLoops, spacing, targets) -> np.ndarray:

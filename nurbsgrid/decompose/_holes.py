@@ -7,8 +7,10 @@
 3. Around a hole that is small in its block, lines of the block's patch cut off the
    rest so that the hole sits in a block reaching 20% of its extent beyond it on every
    side (``isolate``; the H of an H-O topology). Near the boundary that cut is left out.
-4. The hole's block becomes an O-grid: four points on the hole, in the directions of
-   the block's corners from the hole's centre (or the hole's own four corners when it
+4. The hole's block becomes an O-grid: four points on the hole, the hole's points
+   nearest to the block's corners (so that the cuts from the corners meet the hole
+   square to it; in the directions of the corners from the hole's centre where the
+   nearest points do not keep the corners' order; the hole's own four corners when it
    has exactly four), an optional ring of four blocks at an offset ``ring`` times the
    clearance to the block's boundary (mitred at corners), and four blocks joining the
    ring (or the hole) to the block's sides by cuts from its corners (cubics leaving
@@ -140,7 +142,8 @@ def _isolate(g: Graph, b: int, hole: _Hole) -> int:
 
 
 def _hole_nodes(g: Graph, b: int, hole: _Hole, name: str) -> list[int]:
-    corners = [g.start(s[0]) for s in g.blocks[b]]
+    sides = g.blocks[b]
+    corners = [g.start(s[0]) for s in sides]
     dirs = np.array([g.position(c) - hole.centre for c in corners])
     theta_c = np.arctan2(dirs[:, 1], dirs[:, 0])
     run = g.loop_run(hole.oriented)
@@ -163,12 +166,27 @@ def _hole_nodes(g: Graph, b: int, hole: _Hole, name: str) -> list[int]:
     for c, fwd in run:
         vidx.append(acc)
         acc += g.chains[c].count
+    # node k: the hole's point nearest to corner k (the cut from the corner meets the
+    # hole square to it); by direction from the centre where that does not order them
+    dist = np.linalg.norm(pts[None] - np.array([g.position(c) for c in corners])[:, None], axis=2)
+    picks = [int(np.argmin(d)) for d in dist]
+    order = [(i - picks[0]) % total for i in picks]
+    if len(set(picks)) < 4 or not 0 < order[3] < order[2] < order[1]:
+        picks = [int(np.argmin(np.abs(np.angle(np.exp(1j * (th - theta_c[k])))))) for k in range(4)]
+    # vertices the nodes may snap to: the hole's real corners
+    firsts = {g.start((g.lines[e].chains[0], True)) if fwd else g.start((g.lines[e].chains[-1], False)): a
+              for (e, fwd), a in zip(hole.oriented, hole.angles)}
+    real = [v for v, (c, fwd) in zip(vidx, run)
+            if abs(firsts.get(g.start((c, fwd)), np.pi) - np.pi) > np.radians(20)]
     idx = []
     for k in range(4):
-        i = int(np.argmin(np.abs(np.angle(np.exp(1j * (th - theta_c[k]))))))
-        near = [v for v in vidx if min(abs(v - i), total - abs(v - i)) <= total / 20]
+        i = picks[k]
+        near = [v for v in real if min(abs(v - i), total - abs(v - i)) <= total / 20]
         if near:
-            i = min(near, key=lambda v: min(abs(v - i), total - abs(v - i)))
+            v = min(near, key=lambda v: min(abs(v - i), total - abs(v - i)))
+            # snapped to a vertex unless that merges two nodes
+            if all(v != p for p in picks[:k] + picks[k + 1:]) and v not in idx:
+                i = v
         idx.append(i)
     # walking the hole (clockwise) from point 0 meets 3, 2, 1
     fwd = [(i - idx[0]) % total for i in idx]

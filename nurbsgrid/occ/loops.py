@@ -111,6 +111,13 @@ class FaceRecords:
         """3-D length of the outer loop."""
         return float(sum(e.length for e in self.loops.loops[0].edges))
 
+    def three_sided(self) -> bool:
+        """Whether the face is a triangle for the ``three_sided`` option: no hole, no
+        seam, three vertices of its outer loop below 160 degrees and none above 200."""
+        a = self.loops.loops[0].angles
+        return not self.holes and not self.seams and int(np.sum(a < _REAL_CORNER)) == 3 and \
+            bool(np.all(a <= 2 * math.pi - _REAL_CORNER))
+
     def real_corners(self) -> int:
         """Vertices of the outer loop that are real corners (interior angle below 160
         or above 200 degrees)."""
@@ -181,6 +188,11 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
         raise FaceError(f"{label}: has no wire (its natural bounds are one block)")
     raw = [_wire_edges(w, topo, surface, label, k) for k, w in enumerate(wires)]
     raw[0] = _join(raw[0], surface, label, None)
+    seams = _seam_pairs(raw[0])
+    if seams:
+        moved = _reseam(raw[0], raw[1:], surface)
+        if moved is not None:
+            raw, seams = moved
     box = np.concatenate([e.uv for e in raw[0]])
     lo, hi = box.min(axis=0), box.max(axis=0)
     for k in range(1, len(raw)):
@@ -212,13 +224,18 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
             loops.append(dc.Loop(tuple(recs), angles))
         except GridError as exc:
             raise FaceError(f"{label}: wire {k}: {exc}") from None
-    seams = []
-    for a in range(len(raw[0])):
-        for b in range(a + 1, len(raw[0])):
-            ea, eb = edges[a], edges[b]
-            if ea.seam and eb.seam and ea.edge.IsSame(eb.edge):
-                seams.append((a, b))
     return FaceRecords(label, surface, dc.FaceLoops(tuple(loops), label), tuple(edges), origin, scale, tuple(seams))
+
+
+def _seam_pairs(loop: list[OccEdge]) -> list[tuple[int, int]]:
+    """Indices (a, b), a < b, of the two occurrences of each seam edge in a loop."""
+    out = []
+    for a in range(len(loop)):
+        for b in range(a + 1, len(loop)):
+            ea, eb = loop[a], loop[b]
+            if ea.seam and eb.seam and ea.edge is not None and eb.edge is not None and ea.edge.IsSame(eb.edge):
+                out.append((a, b))
+    return out
 
 
 def _increasing(param: np.ndarray) -> list[int]:
@@ -341,6 +358,191 @@ def _join(edges: list[OccEdge], surface: FaceSurface, label: str, box) -> list[O
     return out
 
 
+# A rim's vertex where the tangent turns by more than this is a corner the new seam keeps away from.
+_KINK = math.radians(20.0)
+
+
+def _reseam(outer: list[OccEdge], holes: list[list[OccEdge]], surface: FaceSurface):
+    """The loops of a face that wraps around a periodic direction, cut again along an
+    iso-line of it that only the face's two rims cross; None when the face is no such
+    band, or when its seam is one edge that nothing but the rims touches (it stays).
+
+    Dropping the seam's occurrences from the outer loop leaves runs of real edges.
+    Joined end to start modulo the period P, they close into loops on the surface: two
+    rims that wind around it (once each way) and any loops that do not (a slot or
+    notch across the old seam: holes now). The new seam is the iso-line x = c of the
+    periodic coordinate x in the widest stretch of x free of the holes and of the
+    rims' corners (at a vertex of the rims near its middle, else at its middle),
+    where each rim crosses it once; the rims are split there (between edges, or inside
+    one), and the outer loop becomes the rim that runs towards +x, the seam's side at
+    c + P, the other rim and the seam's side at c: a seam the decomposition can keep
+    alike on both sides, the old seam a line inside the face.
+
+    Returns
+    -------
+    (loops, seams) or None
+        The outer loop then the holes (the face's own and the new ones, not moved into
+        the outer loop's period yet), and [(a, b)]: the indices in the outer loop of
+        the new seam's two sides.
+    """
+    pairs = _seam_pairs(outer)
+    a, b = pairs[0]
+    gap = outer[a].uv.mean(axis=0) - outer[b].uv.mean(axis=0)
+    ax = int(np.argmax(np.abs(gap)))
+    period = surface.periods[ax]
+    if not period:
+        return None
+    seam = {i for pair in pairs for i in pair}
+    runs, cur = [], []
+    for k in range(1, len(outer) + 1):
+        i = (min(seam) + k) % len(outer)
+        if i in seam:
+            if cur:
+                runs.append(cur)
+            cur = []
+        else:
+            cur.append(outer[i])
+    span = max(float(np.ptp(np.concatenate([e.uv for e in outer]), axis=0).max()), 1e-300)
+
+    def whole_periods(d: np.ndarray) -> float | None:
+        """The multiple of P along x that d is (None when it is none)."""
+        k = round(float(d[ax]) / period)
+        if abs(d[1 - ax]) > 1e-4 * span or abs(d[ax] - k * period) > 1e-4 * span:
+            return None
+        return k * period
+
+    loops, left = [], list(range(len(runs)))
+    while left:
+        loop = list(runs[left.pop(0)])
+        while whole_periods(loop[-1].end - loop[0].start) is None:
+            nxt = [j for j in left if whole_periods(loop[-1].end - runs[j][0].start) is not None]
+            if not nxt:
+                return None
+            j = nxt[0]
+            shift = np.zeros(2)
+            shift[ax] = whole_periods(loop[-1].end - runs[j][0].start)
+            loop += [e.shifted(shift) for e in runs[j]]
+            left.remove(j)
+        loops.append((loop, round(float(loop[-1].end[ax] - loop[0].start[ax]) / period)))
+    rims = {w: lp for lp, w in loops if w != 0}
+    if len(loops) - len([1 for _, w in loops if w == 0]) != 2 or set(rims) != {-1, 1}:
+        return None
+    new_holes = [lp for lp, w in loops if w == 0]
+    features = [np.concatenate([e.uv[:, ax] for e in lp]) for lp in new_holes + list(holes)]
+    for rim in rims.values():
+        kinks = _turns(rim, surface) > _KINK
+        features.append(np.array([e.start[ax] for e, k in zip(rim, kinks) if k]))
+    xs = np.sort(np.concatenate(features + [np.zeros(0)]) % period)
+    if xs.size == 0:
+        return None
+    if len(pairs) == 1:
+        x_old = float(np.mean(outer[a].uv[:, ax])) % period
+        if np.abs((xs - x_old + 0.5 * period) % period - 0.5 * period).min() > 1e-6 * period:
+            return None  # only the rims touch the seam there: it stays
+    gaps = np.diff(np.concatenate([xs, [xs[0] + period]]))
+    for g in np.argsort(-gaps, kind="stable"):
+        lo, width = xs[g], gaps[g]
+        mid = lo + 0.5 * width
+        verts = [e.start[ax] for rim in rims.values() for e in rim]
+        near = sorted({float(lo + (v - lo) % period) for v in verts if abs((v - lo) % period - 0.5 * width) <= 0.25 * width},
+                      key=lambda v: (-sum(abs(((u - v + 0.5 * period) % period) - 0.5 * period) <= 1e-9 * period
+                                          for u in verts), abs(v - mid)))
+        for c in near + [mid] + [lo + f * width for f in (0.35, 0.65, 0.2, 0.8)]:
+            split = {w: _cut_rim(rim, ax, c, period, surface) for w, rim in rims.items()}
+            if any(r is None for r in split.values()):
+                continue
+            plus, minus = split[1], split[-1]
+            p0, p1 = plus[-1].end, minus[0].start
+            if np.linalg.norm(p1 - p0) <= 1e-6 * span:
+                continue
+            up = _line_edge(p0, p1, surface)
+            down = _line_edge(minus[-1].end, plus[0].start, surface)
+            new = plus + [up] + minus + [down]
+            return [new] + new_holes + list(holes), [(len(plus), len(new) - 1)]
+    return None
+
+
+def _turns(loop: list[OccEdge], surface: FaceSurface) -> np.ndarray:
+    """(n,) float: the angle between the 3-D tangents meeting at the start of each
+    edge (the previous edge's end tangent and this one's start tangent), radians."""
+    t_in, t_out = np.empty((len(loop), 3)), np.empty((len(loop), 3))
+    for k, e in enumerate(loop):
+        t0, t1 = e.t[0], e.t[-1]
+        h = 1e-5 * (t1 - t0)
+        p = surface.evaluate(e.curve(np.array([t0, t0 + h, t1 - h, t1])) + e.shift)
+        t_out[k], t_in[k] = p[1] - p[0], p[3] - p[2]
+    prev = np.roll(t_in, 1, axis=0)
+    cos = np.einsum("ij,ij->i", prev, t_out) / np.maximum(
+        np.linalg.norm(prev, axis=1) * np.linalg.norm(t_out, axis=1), 1e-300)
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def _cut_rim(rim: list[OccEdge], ax: int, c: float, period: float, surface: FaceSurface) -> list[OccEdge] | None:
+    """The rim opened where it crosses x = c (mod P), split there, and shifted to start
+    at x = c (running towards +x) or at c + P (towards -x); None unless it crosses
+    that line exactly once."""
+    x = np.concatenate([e.uv[:-1, ax] for e in rim] + [rim[-1].uv[-1:, ax]])
+    owner = np.concatenate([np.full(len(e.uv) - 1, k) for k, e in enumerate(rim)] + [[len(rim) - 1]])
+    local = np.concatenate([np.arange(len(e.uv) - 1) for e in rim] + [[len(rim[-1].uv) - 1]])
+    hits = []
+    for k in range(math.floor((x.min() - c) / period), math.ceil((x.max() - c) / period) + 1):
+        f = x - (c + k * period) >= 0
+        hits += [(i, k) for i in np.flatnonzero(f[1:] != f[:-1])]
+    if len(hits) != 1:
+        return None
+    i, k = hits[0]
+    line = c + k * period
+    e_at, j = int(owner[i]), int(local[i])
+    e = rim[e_at]
+    tol = 1e-9 * period
+    if abs(e.uv[j + 1, ax] - line) <= tol and j + 1 == len(e.uv) - 1:
+        first, pieces = e_at + 1, []  # at the vertex after edge e_at
+    elif abs(e.uv[j, ax] - line) <= tol and j == 0:
+        first, pieces = e_at, []  # at the vertex before it
+    else:
+        from scipy.optimize import brentq
+
+        g = lambda t: float(e.curve(np.array([t]))[0, ax] + e.shift[ax] - line)  # noqa: E731
+        ta, tb = float(e.t[j]), float(e.t[j + 1])
+        t_star = ta if g(ta) == 0.0 else (tb if g(tb) == 0.0 else brentq(g, ta, tb, xtol=1e-14 * abs(tb - ta) + 1e-300))
+        head = _arc_table(e.curve, float(e.t[0]), t_star, surface)
+        tail = _arc_table(e.curve, t_star, float(e.t[-1]), surface)
+        if head[2][-1] <= _ZERO * surface.size:
+            first, pieces = e_at, []
+        elif tail[2][-1] <= _ZERO * surface.size:
+            first, pieces = e_at + 1, []
+        else:
+            pieces = [OccEdge(e.edge, e.curve, t, uv + e.shift, s, e.shift, False, False) for t, uv, s in (head, tail)]
+            first = e_at
+    if pieces:
+        out = [pieces[1]] + rim[first + 1:] + rim[:first] + [pieces[0]]
+        wrap = first + 1
+    else:
+        out = rim[first:] + rim[:first]
+        wrap = first
+    # the edges that were before the cut come after it, one period on
+    winding = round(float(rim[-1].end[ax] - rim[0].start[ax]) / period)
+    shift = np.zeros(2)
+    shift[ax] = winding * period
+    n_after = len(rim) - wrap + (1 if pieces else 0)
+    out = out[:n_after] + [e.shifted(shift) for e in out[n_after:]]
+    start = np.zeros(2)
+    start[ax] = (c if winding > 0 else c + period) - out[0].start[ax]
+    start[ax] = period * round(start[ax] / period)
+    return [e.shifted(start) for e in out] if start[ax] else out
+
+
+def _line_edge(p0: np.ndarray, p1: np.ndarray, surface: FaceSurface) -> OccEdge:
+    """A straight line in (u, v) from p0 to p1 as a loop edge of no CAD edge (a seam's side)."""
+    p0, p1 = np.array(p0, dtype=np.float64), np.array(p1, dtype=np.float64)
+
+    def curve(t: np.ndarray) -> np.ndarray:
+        return p0 + np.asarray(t, dtype=np.float64)[:, None] * (p1 - p0)
+
+    t, uv, s = _arc_table(curve, 0.0, 1.0, surface)
+    return OccEdge(None, curve, t, uv, s, np.zeros(2), False, True)
+
+
 def _interior_angles(loop: list[OccEdge], surface: FaceSurface, *, outer: bool) -> np.ndarray:
     """Interior angle at the start of each edge, on the face's side, on the surface.
 
@@ -385,9 +587,10 @@ def spacing_for_shape(records: FaceRecords, shape: tuple[int, int]) -> float:
     return records.perimeter / (2.0 * ((nl - 1) + (nm - 1)))
 
 
-def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: float | None = 0.35) -> dc.Decomposition:
+def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: float | None = 0.35,
+                       method: str = "auto") -> dc.Decomposition:
     """The face's decomposition for a grid ``shape`` (see :func:`spacing_for_shape`);
-    ``ring`` as for :func:`nurbsgrid.decompose.decompose`.
+    ``ring`` and ``method`` as for :func:`nurbsgrid.decompose.decompose`.
 
     Raises
     ------
@@ -396,7 +599,7 @@ def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: fl
         points.
     """
     try:
-        dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape), ring=ring)
+        dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape), ring=ring, method=method)
     except FaceError as exc:
         why = " ".join(str(exc).split())  # one line (numpy prints arrays over several)
         prefix = f"face {records.loops.name!r}: "
