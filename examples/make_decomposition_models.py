@@ -12,6 +12,7 @@ Each file holds one face (millimetres), decomposed into 4-sided blocks by
 - ``fillet_pentagon.step``: a curved 5-sided patch (OpenCASCADE's N-sided filling
   surface through five boundary curves), as a fillet ends in at a corner;
 - ``disc_cap.step``: a flat disc bounded by one closed edge (a cylinder's end cap);
+- ``half_disc.step``: a flat half disc (an arc on its diameter: a cap of two corners);
 - ``tube_seam_slot.step``: the side of a tube with a slot across its seam (its outer
   loop holds the seam twice, the slot's halves at both ends of its (u, v) rectangle).
 
@@ -67,6 +68,13 @@ def _tube_seam_slot() -> cq.Face:
     return max(side.cut(slot).Faces(), key=lambda f: f.Area())
 
 
+def _half_disc() -> cq.Face:
+    # a half disc of radius 20: an arc on its diameter (two edges, two corners of 90 degrees)
+    arc = cq.Edge.makeThreePointArc(cq.Vector(20, 0, 0), cq.Vector(0, 20, 0), cq.Vector(-20, 0, 0))
+    diameter = cq.Edge.makeLine(cq.Vector(-20, 0, 0), cq.Vector(20, 0, 0))
+    return cq.Face.makeFromWires(cq.Wire.assembleEdges([arc, diameter]))
+
+
 def _fillet_pentagon() -> cq.Face:
     # five boundary curves of a gently domed pentagon
     import math
@@ -94,6 +102,7 @@ def models() -> dict[str, cq.Face]:
         "fillet_pentagon.step": _fillet_pentagon(),
         "disc_cap.step": cq.Face.makeFromWires(cq.Wire.makeCircle(20.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))),
         "tube_seam_slot.step": _tube_seam_slot(),
+        "half_disc.step": _half_disc(),
     }
 
 

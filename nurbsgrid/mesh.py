@@ -247,8 +247,8 @@ def grid_shaped(
     """Grid a face by ``shape``: one block, or the 4-sided blocks of its decomposition.
 
     Decided by the face's loops (:func:`nurbsgrid.occ.loops.face_records`): a face
-    with holes (inner wires) and a cap (an outer loop of at most three smooth edges,
-    no real corner) are decomposed at once; any other face is first gridded as one
+    with holes (inner wires) and a cap (an outer loop of at most three edges and at
+    most two real corners: a disc, a half disc) are decomposed at once; any other face is first gridded as one
     block (:func:`grid_face`), and decomposed when that fails (its background folds
     in (u, v) or leaves the face, its seam does not split it, its grid folds). A face
     of more than four real corners gridded as one block is decomposed too, and the
@@ -273,15 +273,18 @@ def grid_shaped(
         The face cannot be gridded either way: the one block's reason, and the
         decomposition's after it.
     """
-    from .occ.loops import face_records, wire_counts
+    from .occ.loops import cusp, face_records, surface_fold, wire_counts
+
+    unreadable: list[GridError] = []
 
     def records_of() -> Any:
         try:
             return face_records(face, name=name)
         except LimitError:
             raise
-        except GridError:
-            return None  # not decomposable: the one block says what is wrong
+        except GridError as exc:
+            unreadable.append(exc)  # not decomposable: said after the one block's reason
+            return None
 
     try:
         wires, edges = wire_counts(face)
@@ -290,7 +293,14 @@ def grid_shaped(
     split = options.three_sided == "split"
     records = records_of() if wires > 1 or edges <= 3 or split else None  # built only where needed
     if records is not None and (records.holes or _is_cap(records)):
-        return grid_decomposed(records, name, options, shape)
+        try:
+            return grid_decomposed(records, name, options, shape)
+        except LimitError:
+            raise
+        except GridError:
+            if records.holes or not records.real_corners():
+                raise
+            # a cap with corners (a half disc) its blocks cannot grid: one block, below
     if split and records is not None and records.three_sided():
         return grid_decomposed(records, name, options, shape, method="polar")
     try:
@@ -299,18 +309,23 @@ def grid_shaped(
         raise
     except GridError as exc:
         records = records or records_of()
+        # both reasons: the one block's first (its kind), then the blocks'
+        first = _label(name, _fold_reason(exc)) if isinstance(exc, FoldedGridError) else _label(name, str(exc))
         if records is None:
-            raise
+            if not unreadable:
+                raise
+            why = _unlabel(name, str(unreadable[-1]))
+            raise FaceError(f"{first}; as blocks: {why}", face=getattr(exc, "face", None), name=name) from None
         try:
             return grid_decomposed(records, name, options, shape)
         except LimitError:
             raise
         except GridError as why:
-            # both reasons: the one block's first (its kind), then the blocks'
-            first = _label(name, _fold_reason(exc)) if isinstance(exc, FoldedGridError) else _label(name, str(exc))
             blocks = _fold_reason(why) if isinstance(why, FoldedGridError) else str(why)
-            raise FaceError(f"{first}; as blocks: {_unlabel(name, blocks)}", face=getattr(exc, "face", None),
-                            name=name) from None
+            # what in the face's geometry stands in the way, where that can be said
+            notes = [n for n in (surface_fold(records), cusp(records)) if n]
+            blocks = "; ".join([_unlabel(name, blocks)] + notes)
+            raise FaceError(f"{first}; as blocks: {blocks}", face=getattr(exc, "face", None), name=name) from None
     if edges > 4:
         records = records or records_of()
     if records is not None and records.real_corners() > 4:
@@ -334,7 +349,8 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
     Where a face with holes gets a block that cannot be gridded (one that folds
     where the O-grid's joins meet a slender hole), its holes are ringed again without
     a ring of their own and then with a thinner one (``ring=None``, ``0.2``); the
-    first reason is the one raised when none works.
+    first reason is the one raised when none works. A face cut along a new seam
+    (``records.reseamed``) is tried on its own seam too when no ring gives blocks.
     """
     first = None
     for ring in (0.35, None, 0.2) if records.holes else (0.35,):
@@ -344,6 +360,17 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
             raise
         except GridError as exc:
             first = first or exc
+    if records.reseamed:
+        # the face's own seam, where the new one gives no blocks
+        from .occ.loops import face_records
+
+        try:
+            return grid_decomposed(face_records(records.surface.face, name=records.name, surface=records.surface,
+                                                reseam=False), name, options, shape, method)
+        except LimitError:
+            raise
+        except GridError:
+            pass
     raise first
 
 
@@ -364,7 +391,7 @@ def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int
 
 def _is_cap(records: Any) -> bool:
     outer = records.loops.loops[0]
-    return len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams
+    return len(outer.edges) <= 3 and records.real_corners() <= 2 and not records.seams
 
 
 def _unlabel(name: str, message: str) -> str:

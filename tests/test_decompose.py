@@ -55,7 +55,17 @@ OUTLINES = {
 }
 
 
+def half_disc_loop(r: float = 1.0, n: int = 64) -> Loop:
+    """An arc of radius r on its diameter: two edges, two corners of 90 degrees."""
+    th = np.linspace(0.0, np.pi, n + 1)
+    arc = LoopEdge("arc", np.pi * r, np.column_stack([r * np.cos(th), r * np.sin(th)]))
+    diameter = LoopEdge("diameter", 2 * r, np.column_stack([np.linspace(-r, r, 9), np.zeros(9)]))
+    return Loop((diameter, arc), np.full(2, np.pi / 2))
+
+
 def _face(name: str) -> FaceLoops:
+    if name == "half disc":
+        return FaceLoops((half_disc_loop(),), name)
     if name == "washer":
         return FaceLoops((circle_loop((0, 0), 1.0, "c"), circle_loop((0, 0), 0.4, "h", hole=True)), name)
     if name == "washer of two edges, hole off centre":
@@ -97,6 +107,7 @@ CASES = {
     "triangle": ("polar", 3, 0.4),
     "disc": ("butterfly", 5, 0.4),
     "disc of two edges": ("butterfly", 5, 0.4),
+    "half disc": ("half", 4, 0.55),  # 135 degrees where three blocks meet: 0.51
     "1 hole": ("submap+holes", None, 0.6),
     "2 holes": ("submap+holes", None, 0.6),
     "5 holes": ("submap+holes", None, 0.6),

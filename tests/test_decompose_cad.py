@@ -26,7 +26,8 @@ SHAPE = (21, 21)
 # measured: 0.336 disc, 0.545 / 0.548 / 0.542 plates, 0.0 L and T, 0.049 U, 0.203
 # pentagon, 0.600 fuselage panel (0.955 with the ring's corners in the directions of the
 # block's corners: join blocks at the elongated root's tips), 0.841 the tube's slot
-# (a join block where the slot comes within 0.4 of its width of the tube's ends)
+# (a join block where the slot comes within 0.4 of its width of the tube's ends), 0.510
+# the half disc (its one block had two corners of 180 degrees on the arc)
 CASES = {
     "disc_cap.step": ("butterfly", 5, 0.4),
     "plate_1_hole.step": ("submap+holes", 5, 0.6),
@@ -38,6 +39,7 @@ CASES = {
     "fillet_pentagon.step": ("polar", 5, 0.3),
     "fuselage_wing_root.step": ("submap+holes", 9, 0.61),
     "tube_seam_slot.step": ("submap+holes", 9, 0.85),
+    "half_disc.step": ("half", 4, 0.55),
 }
 
 

@@ -8,7 +8,8 @@ and whose neighbours share their points on every cut:
   outlines, reflex corners): cuts along lattice lines from each reflex vertex;
 - n-sided faces (a triangle, a regular pentagon): a centre joined to the middle of
   each side;
-- caps: a butterfly (O-H), a central block and four around it;
+- caps: a butterfly (O-H), a central block and four around it; a half disc (two
+  corners): a central block on its diameter and three around it;
 - holes: each in a block of its own, with an O-grid ring around it;
 - an annulus (a smooth outer loop around one smooth hole: a washer, a flange around a
   bolt hole): four ring sectors.
@@ -19,7 +20,7 @@ Nothing here imports OpenCASCADE: ``nurbsgrid.occ.topology`` builds the records 
 
 from ._classify import CLASS_NAMES, classify_vertices
 from ._decompose import assign_intervals, decompose
-from ._geometry import coons
+from ._geometry import coons, inside_face
 from ._records import Block, Cut, Decomposition, FaceLoops, Loop, LoopEdge, Piece
 
 __all__ = [
@@ -35,4 +36,5 @@ __all__ = [
     "classify_vertices",
     "coons",
     "decompose",
+    "inside_face",
 ]

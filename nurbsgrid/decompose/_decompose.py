@@ -14,12 +14,12 @@ from ._counts import solve_counts
 from ._graph import Graph
 from ._annulus import annulus
 from ._holes import _Hole, ring_holes
-from ._polar import butterfly, polar
+from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, Cut, Decomposition, FaceLoops, Piece
 from ._submap import submap
 
-Method = Literal["auto", "submap", "polar", "butterfly", "annulus"]
-_METHODS = ("auto", "submap", "polar", "butterfly", "annulus")
+Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus"]
+_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus")
 _REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for polar / butterfly
 _TOPOLOGY_INTERVALS = 240
 # relative weights of the deviations from target counts: an edge's total (shared with
@@ -148,15 +148,17 @@ def decompose(
         Target counts per edge instead of ``spacing``.
     fixed : mapping edge id -> int, optional
         Counts that must be kept exactly (edges shared with faces already counted).
-    method : {"auto", "submap", "polar", "butterfly"}
-        How the outer loop is cut. ``"annulus"``: a face of one hole whose loops
+    method : {"auto", "submap", "polar", "butterfly", "half", "annulus"}
+        How the outer loop is cut (``"half"``: a cap of two real corners, a half disc,
+        in four blocks standing on its shorter side). ``"annulus"``: a face of one hole whose loops
         have no real corner (all vertices within 20 degrees of straight), cut into
         four ring sectors (the first thing ``"auto"`` tries on such a face).
         ``"auto"``: submapping when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160
         degrees) and none reflex (when submapping closes too, the one of the two whose
-        blocks' Coons patches are the less skewed); else the butterfly of a cap.
+        blocks' Coons patches are the less skewed); else, with two real corners and
+        none reflex, the half disc; else the butterfly of a cap.
     ring : float or None
         Each hole gets a ring of blocks at this fraction of its clearance to the
         surrounding block's boundary; None: the joining blocks reach the hole itself.
@@ -224,7 +226,9 @@ def decompose(
                 if not tries:
                     raise why[0]
                 return min(tries, key=_skewness)
-        elif len(corners) <= 2 and convex:
+        elif len(corners) == 2 and convex:
+            method = "half"
+        elif len(corners) <= 1 and convex:
             method = "butterfly"
         else:
             raise FaceError(f"face {name!r}: its outer loop (angles {np.round(np.degrees(angles), 1)} degrees) "
@@ -241,7 +245,7 @@ def _build(face, method, *, t, fixed, ids, ring, classes, angles, corners, conve
     prov = prov.copy()
     if method == "submap" and classes is None:
         raise FaceError(f"face {name!r}: the outer loop's vertex angles cannot close a submap lattice")
-    if method in ("polar", "butterfly") and not convex:
+    if method in ("polar", "butterfly", "half") and not convex:
         raise FaceError(f"face {name!r}: the {method} split needs an outer loop without reflex vertices "
                         f"(angles {np.round(np.degrees(angles), 1)} degrees)")
 
@@ -262,6 +266,11 @@ def _build(face, method, *, t, fixed, ids, ring, classes, angles, corners, conve
         if len(corners) < 3:
             raise FaceError(f"face {name!r}: the polar split needs 3 or more corners, the loop has {len(corners)}")
         polar(g, outer, corners, density * scale, name)
+        used = tuple("end" if k in corners else "side" for k in range(len(angles)))
+    elif method == "half":
+        if len(corners) != 2:
+            raise FaceError(f"face {name!r}: the half-disc split needs 2 corners, the loop has {len(corners)}")
+        half_butterfly(g, outer, corners, density * scale, name)
         used = tuple("end" if k in corners else "side" for k in range(len(angles)))
     else:
         butterfly(g, outer, angles, density * scale, name)

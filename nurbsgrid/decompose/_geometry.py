@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["coons", "skewness", "resample", "signed_area", "centroid", "inside", "segment_crosses", "offset_normals"]
+__all__ = ["coons", "skewness", "resample", "signed_area", "centroid", "inside", "inside_face", "segment_crosses",
+           "offset_normals"]
 
 
 def coons(imin: np.ndarray, imax: np.ndarray, jmin: np.ndarray, jmax: np.ndarray) -> np.ndarray:
@@ -75,6 +76,16 @@ def inside(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         x = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
     return (np.count_nonzero(straddle & (px < x), axis=1) % 2) == 1
+
+
+def inside_face(face, pts: np.ndarray) -> np.ndarray:
+    """(m,) bool: whether each point (m, 2) lies on a face (a FaceLoops): inside its
+    outer loop and outside its holes."""
+    pts = np.atleast_2d(np.asarray(pts, dtype=np.float64))
+    ok = inside(face.loops[0].polyline(), pts)
+    for hole in face.loops[1:]:
+        ok &= ~inside(hole.polyline(), pts)
+    return ok
 
 
 def segment_crosses(p: np.ndarray, q: np.ndarray, poly: np.ndarray, *, closed: bool, margin: float = 1e-6) -> bool:

@@ -204,7 +204,8 @@ class Decomposition:
     ----------
     method : str
         How the outer loop was cut: ``"submap"``, ``"polar"`` (an n-sided face from
-        its centre to the middle of each side), ``"butterfly"`` (a cap) or
+        its centre to the middle of each side), ``"butterfly"`` (a cap), ``"half"`` (a
+        cap of two corners: a half disc) or
         ``"annulus"`` (a smooth loop around one smooth hole, four ring sectors); ``"+holes"``
         is appended when holes were ringed.
     blocks : tuple of Block

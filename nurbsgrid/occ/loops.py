@@ -52,7 +52,7 @@ from .topology import LoopEdge as OccEdge
 from .topology import pcurve_values
 
 __all__ = ["FaceRecords", "BlockBackground", "face_records", "wire_counts", "block_backgrounds", "plan_decomposition",
-           "describe_decomposition", "spacing_for_shape"]
+           "describe_decomposition", "spacing_for_shape", "surface_fold", "cusp"]
 
 # Dense samples per edge for its arc-length table (refined once by arc length).
 _TABLE = 65
@@ -86,6 +86,8 @@ class FaceRecords:
         The plane: ``p = (uv - origin) * scale``.
     seams : tuple of (int, int)
         Edge ids of the two occurrences of each seam edge of the outer loop.
+    reseamed : bool
+        Whether the seam is a new one (the face's own crossed a slot or notch).
     """
 
     name: str
@@ -95,6 +97,7 @@ class FaceRecords:
     origin: np.ndarray
     scale: np.ndarray
     seams: tuple[tuple[int, int], ...]
+    reseamed: bool = False
 
     def to_plane(self, uv: np.ndarray) -> np.ndarray:
         return (np.asarray(uv, dtype=np.float64) - self.origin) * self.scale
@@ -146,7 +149,8 @@ def wire_counts(face: Any) -> tuple[int, int]:
     return wires, edges
 
 
-def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | None = None) -> FaceRecords:
+def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | None = None,
+                 reseam: bool = True) -> FaceRecords:
     """The loops of a face (outer wire and holes) as decomposition records.
 
     Parameters
@@ -155,6 +159,10 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
     name : str, optional
         The face's name, for messages (default ``"face"``).
     surface : FaceSurface, optional
+    reseam : bool
+        A face whose seam more than its rims touch (a slot across it) is cut along a
+        new seam clear of them (see ``_reseam``; ``FaceRecords.reseamed`` says whether
+        it was); False keeps the face's own seam.
 
     Returns
     -------
@@ -189,10 +197,9 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
     raw = [_wire_edges(w, topo, surface, label, k) for k, w in enumerate(wires)]
     raw[0] = _join(raw[0], surface, label, None)
     seams = _seam_pairs(raw[0])
-    if seams:
-        moved = _reseam(raw[0], raw[1:], surface)
-        if moved is not None:
-            raw, seams = moved
+    moved = _reseam(raw[0], raw[1:], surface) if seams and reseam else None
+    if moved is not None:
+        raw, seams = moved
     box = np.concatenate([e.uv for e in raw[0]])
     lo, hi = box.min(axis=0), box.max(axis=0)
     for k in range(1, len(raw)):
@@ -224,7 +231,8 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
             loops.append(dc.Loop(tuple(recs), angles))
         except GridError as exc:
             raise FaceError(f"{label}: wire {k}: {exc}") from None
-    return FaceRecords(label, surface, dc.FaceLoops(tuple(loops), label), tuple(edges), origin, scale, tuple(seams))
+    return FaceRecords(label, surface, dc.FaceLoops(tuple(loops), label), tuple(edges), origin, scale, tuple(seams),
+                       moved is not None)
 
 
 def _seam_pairs(loop: list[OccEdge]) -> list[tuple[int, int]]:
@@ -293,7 +301,22 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
     kept = [e for e in out if not (e.degenerate and np.ptp(e.uv, axis=0).max() <= _SLIVER * span)]
     if any(e.degenerate for e in kept):
         raise FaceError(f"{label}: wire {index} has a collapsed (degenerate) edge; decomposition needs real edges")
+    for k, e in enumerate(kept):
+        if _doubles_back(e, surface):
+            raise FaceError(f"{label}: edge {k} of wire {index} runs along a line and back onto itself (a "
+                            "section collapsed to its chord: the surface closes on itself there, and no block "
+                            "can have that edge for a side)")
     return kept
+
+
+def _doubles_back(e: OccEdge, surface: FaceSurface) -> bool:
+    """Whether an edge returns along its own way: its point at arc length s is the one
+    at length - s, within 1e-4 of its length (a closed edge that is no loop)."""
+    if e.length <= 0.0:
+        return False
+    s = np.linspace(0.0, e.length, 33)
+    a, b = surface.evaluate(e.at(s)), surface.evaluate(e.at(e.length - s))
+    return float(np.linalg.norm(a - b, axis=1).max()) <= 1e-4 * e.length
 
 
 def _curve(c2d):
@@ -607,9 +630,62 @@ def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: fl
         raise FaceError(f"{records.name}: cannot be decomposed: {why}") from None
     for a, b in records.seams:
         pa, pb = dec.edge_params[a], dec.edge_params[b]
-        if len(pa) != len(pb) or np.abs(pa - (1.0 - pb[::-1])).max() > 1e-9:
-            raise FaceError(f"{records.name}: its decomposition puts different points on the two sides of its seam")
+        if len(pa) != len(pb):
+            raise FaceError(f"{records.name}: its decomposition ({dec.method}) gives the two sides of its seam "
+                            f"{len(pa) - 1} and {len(pb) - 1} intervals: going round the surface, the steps of its "
+                            "boundary (a thread's run-out) do not cancel, so no block lattice closes around it")
+        if np.abs(pa - (1.0 - pb[::-1])).max() > 1e-9:
+            raise FaceError(f"{records.name}: its decomposition ({dec.method}) puts different points on the two "
+                            "sides of its seam")
     return dec
+
+
+def cusp(records: FaceRecords, below: float = math.radians(10.0)) -> str | None:
+    """The sharpest vertex of a face's outer loop, said in a few words, when its
+    interior angle is below ``below`` (a thread's run-out tapering to a point: no
+    4-sided block's corner fits it); None otherwise."""
+    a = records.loops.loops[0].angles
+    k = int(np.argmin(a))
+    if a[k] >= below:
+        return None
+    return f"its outer loop narrows to a cusp of {math.degrees(a[k]):.1f} degrees at vertex {k}"
+
+
+def surface_fold(records: FaceRecords, samples: int = 81) -> str | None:
+    """Where a face's surface turns over on itself, said in a few words; None if it
+    does not.
+
+    The surface's unit normal S_u x S_v is sampled on a ``samples`` x ``samples``
+    lattice of the face's (u, v) box; two neighbouring samples inside the face whose
+    normals point more than 120 degrees apart straddle a fold of the surface itself
+    (it runs back over itself there), which no grid on it can avoid.
+    """
+    outer = records.to_uv(records.loops.loops[0].polyline())
+    lo, hi = outer.min(axis=0), outer.max(axis=0)
+    u, v = np.meshgrid(np.linspace(lo[0], hi[0], samples), np.linspace(lo[1], hi[1], samples), indexing="ij")
+    uv = np.stack([u, v], axis=-1).reshape(-1, 2)
+    inside = dc.inside_face(records.loops, records.to_plane(uv)).reshape(samples, samples)
+    d = records.surface.derivatives(uv, order=1)
+    n = np.cross(d[:, 1, 0], d[:, 0, 1])
+    size = np.linalg.norm(n, axis=1)
+    # near a pole (S_u x S_v about 0) the normal's direction is not the surface's
+    inside &= (size > 1e-2 * np.median(size[inside.reshape(-1)] if inside.any() else size)).reshape(samples, samples)
+    n = (n / np.maximum(size[:, None], 1e-300)).reshape(samples, samples, 3)
+    turned = np.zeros((samples, samples), dtype=bool)
+    for axis in (0, 1):
+        a = [slice(None)] * 2
+        b = [slice(None)] * 2
+        a[axis], b[axis] = slice(1, None), slice(None, -1)
+        dot = np.einsum("ijk,ijk->ij", n[tuple(a)], n[tuple(b)])
+        both = inside[tuple(a)] & inside[tuple(b)]
+        hit = both & (dot < -0.5)
+        turned[tuple(a)] |= hit
+        turned[tuple(b)] |= hit
+    if not turned.any():
+        return None
+    where = uv.reshape(samples, samples, 2)[turned]
+    return (f"its surface turns over on itself inside the face (its normal reverses across a fold near "
+            f"(u, v) = ({where[:, 0].mean():.4g}, {where[:, 1].mean():.4g})): no grid on it can be unfolded")
 
 
 @dataclass(frozen=True, eq=False)
@@ -814,7 +890,7 @@ def describe_decomposition(face: Any, shape: tuple[int, int] = (41, 41), *, name
     outer = records.loops.loops[0]
     if holes:
         when = f"decomposed ({holes} hole{'s' if holes > 1 else ''})"
-    elif len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams:
+    elif len(outer.edges) <= 3 and records.real_corners() <= 2 and not records.seams:
         when = "decomposed (a cap)"
     elif records.real_corners() > 4:
         when = "one block, or if less skewed (or it fails)"
