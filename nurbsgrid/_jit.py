@@ -9,11 +9,12 @@ compiles it with numba (loading it from numba's on-disk cache: 10-25 ms a kernel
 0.3-0.8 s to import numba and set up its compiler the first time) and every later call
 runs compiled. So a small job never imports numba, and a big one pays at most about
 twice what the better of the two modes would have cost (the rule of renting skis until
-the rent would pay for them). Uncompiled, a kernel is 10-100 times slower than
-compiled, so the crossover comes early: about 100 located grid points, or 2000
-points of a B-spline background (``benchmarks/bench_core.py --jit`` measures it). The two modes run the same
-operations in the same order on IEEE doubles (numba is not allowed ``fastmath``), so
-they give bitwise equal results; ``tests/test_jit.py`` checks it kernel by kernel.
+the rent would pay for them). Uncompiled, a kernel is 300 to 600 times slower than
+compiled, so the crossover comes early: about 100 located grid points, or 500 points
+of a bicubic B-spline surface (``benchmarks/bench_core.py --jit`` measures it): a
+101 x 101 background is a big job. The two modes run the same operations in the same
+order on IEEE doubles (numba is not allowed ``fastmath``), so they give bitwise equal
+results; ``tests/test_jit.py`` checks it kernel by kernel.
 
 ``NURBSGRID_JIT`` (read once, at import) forces a mode: ``python`` never compiles,
 ``numba`` always does; ``auto`` (the default) is the rule above.

@@ -247,12 +247,14 @@ def grid_shaped(
     """Grid a face by ``shape``: one block, or the 4-sided blocks of its decomposition.
 
     Decided by the face's loops (:func:`nurbsgrid.occ.loops.face_records`): a face
-    with holes (inner wires) and a cap (an outer loop of at most three edges and at
-    most two real corners: a disc, a half disc) are decomposed at once; any other face is first gridded as one
+    with holes (inner wires) and a cap (an outer loop of at most three smooth edges,
+    no real corner) are decomposed at once; any other face is first gridded as one
     block (:func:`grid_face`), and decomposed when that fails (its background folds
     in (u, v) or leaves the face, its seam does not split it, its grid folds). A face
-    of more than four real corners gridded as one block is decomposed too, and the
-    blocks kept when their largest equiangle skewness is below the one block's. With
+    of more than four real corners, or of at most three edges and two real corners (a
+    half disc), gridded as one block is decomposed too, and the blocks kept
+    when their largest equiangle skewness is below the one block's (a block with a
+    pole, collapsed cells, counting as 1). With
     ``options.three_sided == "split"``, a face of three real corners and no hole
     (:meth:`~nurbsgrid.occ.loops.FaceRecords.three_sided`) is three blocks of its
     midpoint decomposition (``"polar"``) instead of one block with a pole.
@@ -293,14 +295,7 @@ def grid_shaped(
     split = options.three_sided == "split"
     records = records_of() if wires > 1 or edges <= 3 or split else None  # built only where needed
     if records is not None and (records.holes or _is_cap(records)):
-        try:
-            return grid_decomposed(records, name, options, shape)
-        except LimitError:
-            raise
-        except GridError:
-            if records.holes or not records.real_corners():
-                raise
-            # a cap with corners (a half disc) its blocks cannot grid: one block, below
+        return grid_decomposed(records, name, options, shape)
     if split and records is not None and records.three_sided():
         return grid_decomposed(records, name, options, shape, method="polar")
     try:
@@ -328,14 +323,18 @@ def grid_shaped(
             raise FaceError(f"{first}; as blocks: {blocks}", face=getattr(exc, "face", None), name=name) from None
     if edges > 4:
         records = records or records_of()
-    if records is not None and records.real_corners() > 4:
+    if records is not None and (records.real_corners() > 4 or _is_corner_cap(records)):
         try:
             blocks = grid_decomposed(records, name, options, shape)
         except GridError:
             return one
         from .metrics import quality
 
-        if max(quality(b.grid.points).skewness_max for b in blocks) < quality(one.grid.points).skewness_max:
+        def worst(points: np.ndarray) -> float:
+            q = quality(points)
+            return 1.0 if q.degenerate else q.skewness_max  # a pole's cells are triangles
+
+        if max(worst(b.grid.points) for b in blocks) < worst(one.grid.points):
             return blocks
     return one
 
@@ -391,7 +390,12 @@ def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int
 
 def _is_cap(records: Any) -> bool:
     outer = records.loops.loops[0]
-    return len(outer.edges) <= 3 and records.real_corners() <= 2 and not records.seams
+    return len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams
+
+
+def _is_corner_cap(records: Any) -> bool:
+    outer = records.loops.loops[0]
+    return len(outer.edges) <= 3 and records.real_corners() == 2 and not records.seams
 
 
 def _unlabel(name: str, message: str) -> str:
