@@ -878,7 +878,8 @@ def describe_decomposition(face: Any, shape: tuple[int, int] = (41, 41), *, name
 
     Faces with holes and caps are decomposed at once; other faces are gridded as one
     block first and decomposed as said when that fails (or, with more than four real
-    corners, when the blocks are less skewed). E.g. ``"decomposed (2 holes): submap+holes,
+    corners or as a cap of two corners, when the blocks are less skewed). E.g.
+    ``"decomposed (2 holes): submap+holes,
     22 blocks (7x33, 13x14, ...), 37 cuts"``, ``"one block; else submap, 2 blocks
     (41x21, 21x21), 1 cut"``, or ``"one block; not decomposable: <reason>"``.
     """
@@ -890,9 +891,10 @@ def describe_decomposition(face: Any, shape: tuple[int, int] = (41, 41), *, name
     outer = records.loops.loops[0]
     if holes:
         when = f"decomposed ({holes} hole{'s' if holes > 1 else ''})"
-    elif len(outer.edges) <= 3 and records.real_corners() <= 2 and not records.seams:
+    elif len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams:
         when = "decomposed (a cap)"
-    elif records.real_corners() > 4:
+    elif records.real_corners() > 4 or (len(outer.edges) <= 3 and records.real_corners() == 2
+                                        and not records.seams):
         when = "one block, or if less skewed (or it fails)"
     else:
         when = "one block; else"
