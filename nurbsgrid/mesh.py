@@ -253,8 +253,8 @@ def grid_shaped(
     in (u, v) or leaves the face, its seam does not split it, its grid folds). A face
     of more than four real corners, or of at most three edges and two real corners (a
     half disc), gridded as one block is decomposed too, and the blocks kept
-    when their largest equiangle skewness is below the one block's (a block with a
-    pole, collapsed cells, counting as 1). With
+    when their largest equiangle skewness is below the one block's, or at most 0.6
+    where the one block has a pole (collapsed cells, which its skewness leaves out). With
     ``options.three_sided == "split"``, a face of three real corners and no hole
     (:meth:`~nurbsgrid.occ.loops.FaceRecords.three_sided`) is three blocks of its
     midpoint decomposition (``"polar"``) instead of one block with a pole.
@@ -330,11 +330,11 @@ def grid_shaped(
             return one
         from .metrics import quality
 
-        def worst(points: np.ndarray) -> float:
-            q = quality(points)
-            return 1.0 if q.degenerate else q.skewness_max  # a pole's cells are triangles
-
-        if max(worst(b.grid.points) for b in blocks) < worst(one.grid.points):
+        # a one block with a pole (collapsed cells, left out of its skewness) gives way
+        # to blocks within the skewness wanted of caps
+        single = quality(one.grid.points)
+        worst = max(quality(b.grid.points).skewness_max for b in blocks)
+        if worst < single.skewness_max or (single.degenerate and worst <= _CAP_SKEWNESS):
             return blocks
     return one
 
@@ -391,6 +391,10 @@ def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int
 def _is_cap(records: Any) -> bool:
     outer = records.loops.loops[0]
     return len(outer.edges) <= 3 and records.real_corners() == 0 and not records.seams
+
+
+# Blocks of at most this equiangle skewness replace a one-block grid that has a pole.
+_CAP_SKEWNESS = 0.6
 
 
 def _is_corner_cap(records: Any) -> bool:
