@@ -339,11 +339,16 @@ def grid_shaped(
     return one
 
 
-def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[int, int],
-                    method: str = "auto") -> tuple[FaceGrid, ...]:
-    """The blocks of a face's decomposition for ``shape`` (``method`` as for
+def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[int, int] | None,
+                    method: str = "auto", *, shell: ShellFace | None = None) -> tuple[FaceGrid, ...]:
+    """The blocks of a face's decomposition (``method`` as for
     :func:`nurbsgrid.decompose.decompose`), each by :func:`grid_face` on its ready
     background, its sides the points shared with its neighbours.
+
+    The counts follow from ``shape`` (see :func:`nurbsgrid.occ.loops.spacing_for_shape`),
+    or, for a face of a conformal shell, from ``shell``: the face's edges keep the
+    shell's counts and points, and the blocks' sides say which shell edges they run
+    over.
 
     Where a face with holes gets a block that cannot be gridded (one that folds
     where the O-grid's joins meet a slender hole), its holes are ringed again without
@@ -354,7 +359,7 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
     first = None
     for ring in (0.35, None, 0.2) if records.holes else (0.35,):
         try:
-            return _grid_blocks(records, name, options, shape, ring, method)
+            return _grid_blocks(records, name, options, shape, ring, method, shell)
         except LimitError:
             raise
         except GridError as exc:
@@ -373,19 +378,51 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
     raise first
 
 
-def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int, int],
-                 ring: float | None, method: str) -> tuple[FaceGrid, ...]:
+@dataclass(frozen=True, eq=False)
+class ShellFace:
+    """What a conformal shell fixes of a decomposed face: the spacing, and per record
+    edge id its count, its shared points and their fractions of the edge's length (in
+    loop direction), and its shell edge with whether the loop runs along it."""
+
+    spacing: float
+    counts: Mapping[int, int]
+    points: Mapping[int, tuple[np.ndarray, np.ndarray]]
+    edges: Mapping[int, tuple[int, bool]]
+
+
+def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int, int] | None,
+                 ring: float | None, method: str, shell: ShellFace | None) -> tuple[FaceGrid, ...]:
     from .occ.loops import block_backgrounds, plan_decomposition
 
-    dec = plan_decomposition(records, shape, ring=ring, method=method)
-    blocks = block_backgrounds(records, dec, name=name)
+    if shell is None:
+        dec = plan_decomposition(records, shape, ring=ring, method=method)
+        blocks = block_backgrounds(records, dec, name=name)
+    else:
+        dec = plan_decomposition(records, None, ring=ring, method=method, spacing=shell.spacing,
+                                 fixed=shell.counts)
+        blocks = block_backgrounds(records, dec, name=name, shared=shell.points)
     out = []
     for b in blocks:
-        sides = BlockSides(b.lines, b.positions, ([], [], [], []))
+        runs = ([], [], [], []) if shell is None else tuple(_piece_runs(side, shell.edges, dec) for side in b.pieces)
+        sides = BlockSides(b.lines, b.positions, runs)
         label = b.background.name if len(blocks) > 1 else name  # one block keeps the face's name
         bg = b.background if len(blocks) > 1 else replace(b.background, name=name)
         out.append(grid_face(None, label, options, sides=sides, background_grid=bg))
     return tuple(out)
+
+
+def _piece_runs(pieces: Any, edges: Mapping[int, tuple[int, bool]], dec: Any) -> list[SideRun]:
+    """The shell-edge stretches of a decomposed block's side (its cuts, and lines the
+    decomposition added inside the face, are no edges of the shell)."""
+    runs, index = [], 0
+    for p in pieces:
+        if p.kind == "edge" and p.id in edges:
+            g, forward = edges[p.id]
+            n = dec.edge_counts[p.id]
+            a, b = (p.start, p.stop) if forward else (n - p.start, n - p.stop)
+            runs.append(SideRun(g, b >= a, index, index + p.count, a, b))
+        index += p.count
+    return runs
 
 
 def _is_cap(records: Any) -> bool:
@@ -795,6 +832,7 @@ def grid_shell(
     InputError
         A bad spacing, cluster or option, or more points than ``max_points``.
     """
+    from .occ.loops import plan_decomposition
     from .occ.shell import edge_points, faces_of, shell_topology
 
     if not (isinstance(spacing, (int, float)) and not isinstance(spacing, bool)
@@ -819,15 +857,48 @@ def grid_shell(
         path = None
         source_index = list(range(len(faces)))
     topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
-    skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
     plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
+    lattice_of = {b for d in topo.decomposed for b in d.blocks}
+    conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in lattice_of]
+    if conflicts:
+        # faces whose one block's counts conflict with their neighbours': as blocks
+        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=conflicts)
+        plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
+    skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
+    lattice_of = {b: d for d in topo.decomposed for b in d.blocks}
     for b, reason in plan.dropped:
-        skipped.append(FaceError(reason, face=topo.faces[b], name=topo.blocks[b].name))
+        n = topo.faces[b]
+        if b in lattice_of and any(e.face == n for e in skipped):
+            continue  # its other lattice row said it
+        if b in lattice_of:
+            reason = (f"{names[n]}: the counts the faces around it force on its edges do not close its block "
+                      "lattice (its +i and -i edges, or +j and -j, cannot get equal sums)")  # fmt: skip
+        skipped.append(FaceError(reason, face=n, name=names[n]))
     welded = weld(topo.edges, plan.counts, len(topo.vertices))
-    points, arcs = edge_points(topo, plan.counts, welded, cluster)
+
+    # decomposed faces are planned with their edges' counts fixed; the points of an
+    # edge go where the first of them to reach it put its nodes
+    planned: dict[int, Any] = {}
+    fractions: dict[int, np.ndarray] = {}
+    for d in topo.decomposed:
+        if any(b in {b for b, _ in plan.dropped} for b in d.blocks):
+            continue
+        counts = {rid: int(sum(plan.counts[g])) for rid, (g, _) in d.edges.items()}
+        dec = attempt(d.face, names[d.face], lambda: plan_decomposition(d.records, None, spacing=float(spacing),
+                                                                          fixed=counts))  # fmt: skip
+        if isinstance(dec, FaceError):
+            skipped.append(dec)
+            continue
+        planned[d.face] = counts
+        for rid, (g, forward) in d.edges.items():
+            if g not in fractions:
+                t = np.asarray(dec.edge_params[rid], dtype=np.float64)
+                fractions[g] = t if forward else 1.0 - t[::-1]
+    points, arcs = edge_points(topo, plan.counts, welded, cluster, fractions)
 
     dropped = {b for b, _ in plan.dropped}
-    todo = [b for b in range(len(topo.blocks)) if b not in dropped]
+    lattice = {b for d in topo.decomposed for b in d.blocks}
+    todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in lattice]
     items, plans = [], {}
     for b in todo:
         block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
@@ -847,33 +918,71 @@ def grid_shell(
              for c in _chunks(items, executor, jobs)]  # fmt: skip
     results = _run(tasks, faces, executor, jobs, progress, plans)
 
+    # decomposed faces: cut with their edges' counts and points fixed (here, serially)
+    made: dict[int, list[FaceGrid] | FaceError] = {}
+    for d in topo.decomposed:
+        if d.face not in planned:
+            continue  # skipped above
+        fixed = ShellFace(
+            float(spacing),
+            planned[d.face],
+            {rid: _shared(points[g], arcs[g], forward) for rid, (g, forward) in d.edges.items()},
+            d.edges,
+        )
+        made[d.face] = attempt(d.face, names[d.face],
+                               lambda: list(grid_decomposed(d.records, names[d.face], opts, None, shell=fixed)))
+    for n, out in made.items():
+        results[n] = out
+
     grids, all_sides, indices = [], [], []
     shift = 0.0
     edge_faces: list[list[int]] = [[] for _ in topo.edges]
-    for b in todo:
-        n = topo.faces[b]
+    by_face = {topo.faces[b]: b for b in todo}
+    by_face.update({d.face: None for d in topo.decomposed if d.face in made})
+    for n in sorted(by_face):
         if n not in results:
             continue  # its sides could not be made: skipped above
         out = results[n]
         if isinstance(out, FaceError):
             skipped.append(out)
             continue
-        for side in topo.blocks[b].layouts[plan.choice[b]].sides:
-            # once per loop edge: a seam's face twice, a cap's split edge four times
-            previous = None
-            for r in side:
-                if r.edge != previous:
-                    edge_faces[r.edge].append(len(grids))
-                previous = r.edge
-        grids.append(out.grid)
-        all_sides.append(out.sides)
-        indices.append(n)
-        shift = max(shift, out.shift)
+        b = by_face[n]
+        if b is None:
+            # once per occurrence of the edge in the face's loops, the first block on it
+            d = next(d for d in topo.decomposed if d.face == n)
+            first: dict[int, int] = {}
+            for k, fg in enumerate(out):
+                for runs in fg.sides.values():
+                    for r in runs:
+                        first.setdefault(r.edge, len(grids) + k)
+            for g, _ in d.edges.values():
+                edge_faces[g].append(first[g])
+            blocks = out
+        else:
+            for side in topo.blocks[b].layouts[plan.choice[b]].sides:
+                # once per loop edge: a seam's face twice, a cap's split edge four times
+                previous = None
+                for r in side:
+                    if r.edge != previous:
+                        edge_faces[r.edge].append(len(grids))
+                    previous = r.edge
+            blocks = [out]
+        for fg in blocks:
+            grids.append(fg.grid)
+            all_sides.append(fg.sides)
+            indices.append(n)
+            shift = max(shift, fg.shift)
     reasons = sorted((e.face, str(e)) for e in skipped)
     if reasons and not skip:
         n, reason = reasons[0]
         raise FaceError(reason, face=n, name=names[n])
     return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
+
+
+def _shared(points: np.ndarray, arcs: np.ndarray, forward: bool) -> tuple[np.ndarray, np.ndarray]:
+    """An edge's shared points and their fractions of its length, in a loop's direction."""
+    t = arcs / arcs[-1] if arcs[-1] > 0 else np.linspace(0.0, 1.0, len(arcs))
+    return (points, t) if forward else (points[::-1], 1.0 - t[::-1])
 
 
 def _block_sides(layout, counts, points, arcs, name: str, spacing: float) -> BlockSides:

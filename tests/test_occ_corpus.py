@@ -129,6 +129,12 @@ GRIDDED = {
     "tmr/ucrm_final_surface.igs": 11,
 }
 GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\); ")
+# conformal mode: a face cut into blocks with the counts its neighbours give its edges
+SHELL_REASONS = dict(
+    GRID_REASONS,
+    decomposition=r"cannot be decomposed: ",
+    lattice=r"the counts the faces around it force on its edges do not close its block lattice",
+)
 
 
 @pytest.mark.parametrize("key", FILES or [None])
@@ -169,7 +175,7 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
 
 def _kind(body: str) -> str:
     """The kind of a skip reason (its patterns above, numbers aside)."""
-    kinds = [k for k, pattern in GRID_REASONS.items() if re.match(pattern, body)]
+    kinds = [k for k, pattern in SHELL_REASONS.items() if re.match(pattern, body)]
     assert kinds, f"unexpected reason {body!r}"
     return kinds[0]
 
@@ -182,9 +188,11 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
     skipped for a reason of its own (holes, zero area, a point, a seam, a background
     folding in (u, v)) in shape mode is skipped for that reason in conformal mode too.
     Only folds of the grid depend on its resolution, and so may differ between the
-    modes; and shape mode decomposes faces into blocks (holes, backgrounds that fold),
-    which conformal mode does not yet: those it skips for their own reason, and shape
-    mode grids them."""
+    modes; and both modes decompose faces into blocks (holes, caps, many corners,
+    backgrounds that fold), conformal mode with the counts the neighbours give the
+    face's edges, which may leave no decomposition where shape mode, free to choose
+    its counts, finds one: those it skips for their own reason, and shape mode grids
+    them."""
     from nurbsgrid.mesh import mesh_cad
     from nurbsgrid.metrics import quality
     from nurbsgrid.occ.read import read_cad
@@ -213,9 +221,10 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
     assert all(kinds[1].get(k) == kind for k, kind in kinds[0].items())
     folded = {k for k, reason in shape.skipped if _kind(reason[len(model.names[k]) + 2:]) == "grid_folds"}
     for k in set(kinds[1]) - set(kinds[0]):
-        if k in folded:
-            # shape mode took the holed face to blocks, which fold at this resolution
-            assert kinds[1][k] == "holes", (k, kinds[1][k])
+        if kinds[1][k] in ("decomposition", "lattice"):
+            # its blocks depend on the counts its neighbours give its edges; shape
+            # mode, choosing them, grids it (its grid may fold at this resolution)
+            assert k in shape.indices or k in folded, (k, kinds[1][k])
             continue
         assert k in shape.indices, (k, kinds[1][k])  # shape mode grids it, decomposed
         assert len(shape.blocks_of(k)) > 1 or shape.blocks_of(k)[0].shape != (21, 21), k

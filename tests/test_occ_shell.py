@@ -109,7 +109,7 @@ def test_solid_is_gridded_watertight_with_its_volume(name, tmp_path):
     make, spacing = SOLIDS[name]
     solid = make()
     shell = grid_shell(solid, spacing=spacing)
-    assert len(shell.grids) == len(solid.Faces())  # no face skipped
+    assert sorted(set(shell.indices)) == list(range(len(solid.Faces())))  # no face skipped
     assert edge_mismatch(shell) == 0.0
     assert _shared_edges_agree(shell) <= 1e-12
     _check_watertight(shell, solid, tmp_path)
@@ -143,13 +143,24 @@ def test_opposite_sides_of_every_block_have_equal_counts():
         assert sides["imin"][-1].stop == sides["imax"][-1].stop == nm - 1
 
 
-def test_cylinder_caps_are_split_in_four_and_the_seam_closes():
+def test_cylinder_caps_are_butterflies_and_the_seam_closes():
+    """A cap (one closed edge) is a butterfly of five blocks, not one block with four
+    corners at 180 degrees; its edge gets an even count, the side closes its seam."""
+    from nurbsgrid.metrics import quality
+
     shell = grid_shell(_cylinder(), spacing=0.1)
-    edges = [{name: tuple(r.edge for r in runs) for name, runs in s.items()} for s in shell.sides]
-    caps = [e for e in edges if len({x for v in e.values() for x in v}) == 1]
-    assert len(caps) == 2 and all(len(v) == 1 for e in caps for v in e.values())
-    (side,) = [g for g, e in zip(shell.grids, edges) if e not in caps]
+    faces = _cylinder().Faces()
+    caps = [k for k, f in enumerate(faces) if f.geomType() == "PLANE"]
+    assert len(caps) == 2
+    for k in caps:
+        blocks = [g for g, n in zip(shell.grids, shell.indices) if n == k]
+        assert len(blocks) == 5
+        assert max(quality(b.points).skewness_max for b in blocks) < 0.6
+    (side,) = [g for g, n in zip(shell.grids, shell.indices) if n not in caps]
     assert np.array_equal(side.points[0], side.points[-1])
+    for p in shell.edge_points:
+        if np.array_equal(p[0], p[-1]) and np.ptp(p[:, 2]) == 0.0:
+            assert (len(p) - 1) % 2 == 0
 
 
 def test_spacing_sets_the_counts():
@@ -211,9 +222,10 @@ def test_777_components_are_watertight(k, tmp_path):
 
 def test_mesh_cad_spacing_gives_the_conformal_shell():
     result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.1)
-    assert not result.skipped and len(result.grids) == 3
+    # the wing's one block, and a butterfly of five blocks on each cap
+    assert not result.skipped and [len(result.blocks_of(k)) for k in range(3)] == [1, 5, 5]
     assert result.shell is not None and edge_mismatch(result.shell) == 0.0
-    assert result.indices == [0, 1, 2]
+    assert result.indices == [0] + [1] * 5 + [2] * 5
 
 
 def test_a_spacing_too_coarse_for_the_leading_edge_skips_that_face_and_keeps_the_rest_conformal():
@@ -223,7 +235,7 @@ def test_a_spacing_too_coarse_for_the_leading_edge_skips_that_face_and_keeps_the
     result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.25)
     assert [k for k, _ in result.skipped] == [0]
     assert "grid folds" in result.skipped[0][1] and result.skipped[0][1].startswith("wing: ")
-    assert result.indices == [1, 2] and edge_mismatch(result.shell) == 0.0
+    assert sorted(set(result.indices)) == [1, 2] and edge_mismatch(result.shell) == 0.0
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
 
 
@@ -249,8 +261,9 @@ def test_cgns_one_to_one_interfaces(tmp_path):
     path = tmp_path / "cylinder.cgns"
     ng.write(path, shell.grids, connectivity=True)
     interfaces = one_to_one([g.points for g in shell.grids])
-    # the seam twice, 4 quarter arcs of each circle on each side
-    assert len(interfaces) == 2 + 2 * 8
+    # both ways: the seam; per cap, its butterfly's 8 cuts and its 4 petals' arcs on
+    # the side block
+    assert len(interfaces) == 2 + 2 * (2 * 8 + 2 * 4)
     found = 0
     with h5py.File(path, "r") as f:
         base = f["Base"]
@@ -318,15 +331,21 @@ def test_cluster_that_cannot_fit_names_the_edge():
 
 
 def test_edge_points_lie_on_the_true_curve_evenly_in_arc_length():
+    """On the cylinder's circles (where the caps' butterflies put the nodes, evenly
+    between them) and on a filleted box's arcs (evenly along each edge)."""
     shell = grid_shell(_cylinder(), spacing=0.1)
     circles = [p for p in shell.edge_points if np.ptp(p[:, 2]) == 0.0]
     assert len(circles) == 2
     for p in circles:
         assert np.abs(np.linalg.norm(p[:, :2], axis=1) - 0.5).max() < 1e-12
-        angles = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
-        steps = np.abs(np.diff(angles))
-        assert np.ptp(steps) < 1e-6 * steps.mean()
         assert np.array_equal(p[0], p[-1])  # a closed edge ends where it starts
+        steps = np.abs(np.diff(np.unwrap(np.arctan2(p[:, 1], p[:, 0]))))
+        assert np.ptp(steps) < 0.5 * steps.mean()  # between nodes, even steps
+    shell = grid_shell(_filleted_box(), spacing=0.08)
+    for p in shell.edge_points:
+        steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        if len(steps) > 1 and steps.max() > 0:
+            assert np.ptp(steps) < 1e-3 * steps.mean()  # chords of equal arcs
 
 
 def test_wing_body_with_pole_sides_is_one_watertight_mesh(tmp_path):

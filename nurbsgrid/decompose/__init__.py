@@ -19,7 +19,7 @@ Nothing here imports OpenCASCADE: ``nurbsgrid.occ.topology`` builds the records 
 """
 
 from ._classify import CLASS_NAMES, classify_vertices
-from ._decompose import assign_intervals, decompose
+from ._decompose import assign_intervals, balance_rows, decompose
 from ._geometry import coons, inside_face
 from ._records import Block, Cut, Decomposition, FaceLoops, Loop, LoopEdge, Piece
 
@@ -35,6 +35,7 @@ __all__ = [
     "assign_intervals",
     "classify_vertices",
     "coons",
+    "balance_rows",
     "decompose",
     "inside_face",
 ]

@@ -11,6 +11,8 @@ nodes (each stretch between them gets its share of the sector's count by length)
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping
+
 import numpy as np
 
 from ..errors import FaceError
@@ -114,7 +116,8 @@ def _nodes(run: _Run, splits: list[float], count: int, name: str) -> tuple[list[
     return fractions, split_set
 
 
-def annulus(face: FaceLoops, oriented_loops, t: np.ndarray, density: float, name: str) -> Decomposition:
+def annulus(face: FaceLoops, oriented_loops, t: np.ndarray, density: float, name: str,
+            fixed: Mapping[Hashable, int] | None = None) -> Decomposition:
     """The four ring sectors of a face with one hole (see the module's notes).
 
     Parameters
@@ -125,6 +128,11 @@ def annulus(face: FaceLoops, oriented_loops, t: np.ndarray, density: float, name
         Target counts of the face's edges (flat order).
     density : float
         Intervals per unit plane length, for the cuts.
+    fixed : mapping of edge id to int, optional
+        Counts of every edge, kept (a face of a conformal shell): the nodes are then
+        equally spaced along each edge, the loops need equal totals, and the sectors
+        start at the outer nodes nearest to the quarters, their counts (the same on
+        the hole) the nodes between.
     """
     (outer_o, _), (hole_o, _) = oriented_loops
     outer, hole = _Run(face, outer_o), _Run(face, hole_o)
@@ -142,12 +150,16 @@ def annulus(face: FaceLoops, oriented_loops, t: np.ndarray, density: float, name
         if not np.isfinite(s):
             raise FaceError(f"face {name!r}: no point of the hole faces the outer loop's point {p}")
         q_sig.append(s)
-    # the hole runs the other way round: its sectors in its own order are reversed
-    p_sig = _snap(outer, p_sig)
-    q_sig = _snap(hole, q_sig)
-    o_frac, o_split = _nodes(outer, p_sig, count, name)
-    order = np.argsort(q_sig)
-    h_frac, h_split = _nodes(hole, [q_sig[k] for k in order], count, name)
+    if fixed is not None and all(e.id in fixed for e in face.edges):
+        o_frac, h_frac, p_sig, q_sig, sector = _fixed_nodes(outer, hole, fixed, centre, name)
+    else:
+        # the hole runs the other way round: its sectors in its own order are reversed
+        p_sig = _snap(outer, p_sig)
+        q_sig = _snap(hole, q_sig)
+        o_frac, o_split = _nodes(outer, p_sig, count, name)
+        order = np.argsort(q_sig)
+        h_frac, h_split = _nodes(hole, [q_sig[k] for k in order], count, name)
+        sector = [count] * 4
 
     edges = face.edges
     counts, points, params = {}, {}, {}
@@ -186,6 +198,7 @@ def annulus(face: FaceLoops, oriented_loops, t: np.ndarray, density: float, name
             x = end
         return tuple(out)
 
+    p_pts = [outer.point(x) for x in p_sig]
     m = max(2, int(round(density * float(np.mean([np.linalg.norm(p_pts[k] - hole.point(q_sig[k])) for k in range(4)])))))
     cuts = []
     for k in range(4):
@@ -210,11 +223,50 @@ def annulus(face: FaceLoops, oriented_loops, t: np.ndarray, density: float, name
         side3 = (Piece("cut", k, m, 0),)
         blk = Block((side0, side1, side2, side3), "ring sector")
         n0, n2 = sum(p.count for p in side0), sum(p.count for p in side2)
-        if n0 != count or n2 != count:
-            raise FaceError(f"face {name!r}: internal error, ring sector {k} has {n0} and {n2} intervals, not {count}")
+        if n0 != sector[k] or n2 != sector[k]:
+            raise FaceError(f"face {name!r}: internal error, ring sector {k} has {n0} and {n2} intervals, "
+                            f"not {sector[k]}")
         blocks.append(blk)
     return Decomposition("annulus", tuple(blocks), tuple(cuts), counts,
                          {k: _frozen(v) for k, v in points.items()}, {k: _frozen(v) for k, v in params.items()}, ())
+
+
+def _fixed_nodes(outer: _Run, hole: _Run, fixed: Mapping[Hashable, int], centre: np.ndarray, name: str):
+    """Nodes equally spaced along each edge with its fixed count; the four sectors'
+    splits on both loops (sigmas) and their counts."""
+    def nodes(run: _Run) -> tuple[list[np.ndarray], np.ndarray]:
+        fracs, sig = [], []
+        for e, s0 in zip(run.edges, run.starts):
+            f = np.linspace(0.0, 1.0, int(fixed[e.id]) + 1)
+            fracs.append(f)
+            sig.append(s0 + f[:-1] * e.length)
+        return fracs, np.concatenate(sig)
+
+    o_frac, so = nodes(outer)
+    h_frac, sh = nodes(hole)
+    n = len(so)
+    if len(sh) != n or n < 4:
+        raise FaceError(f"face {name!r}: its ring sectors need as many intervals on the hole as on the outer loop "
+                        f"(and at least 4): {len(sh)} and {n}")  # fmt: skip
+    L = outer.length
+    index = [0]
+    for q in range(1, 4):
+        d = np.abs(so - q * L / 4.0)
+        k = int(np.argmin(d))
+        k = min(max(k, index[-1] + 1), n - (4 - q))
+        index.append(k)
+    sector = [index[k + 1] - index[k] for k in range(3)] + [n - index[3]]
+    p_sig = [float(so[k]) for k in index]
+    d = outer.point(p_sig[0]) - centre
+    hit = _ray_hit(hole, centre, d / max(np.linalg.norm(d), 1e-300))
+    if not np.isfinite(hit):
+        raise FaceError(f"face {name!r}: no point of the hole faces the outer loop's first vertex")
+    gap = np.abs(sh - hit)
+    j = [int(np.argmin(np.minimum(gap, hole.length - gap)))]
+    for k in range(3):
+        j.append((j[-1] - sector[k]) % n)
+    q_sig = [float(sh[x]) for x in j]
+    return o_frac, h_frac, p_sig, q_sig, sector
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

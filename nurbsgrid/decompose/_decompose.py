@@ -79,6 +79,48 @@ def _loop_terms(oriented, classes, nvar_of_edge):
     return rows
 
 
+def balance_rows(face: FaceLoops) -> list[tuple[tuple[tuple[Hashable, ...], tuple[Hashable, ...]], ...]]:
+    """The equal-sum conditions a face's decomposition puts on its edge counts.
+
+    For every loop whose vertices close the block lattice (see
+    :func:`assign_intervals`), the counts of its edges running along +i sum to those
+    along -i, and likewise for j; for an annulus (a smooth outer loop around one
+    smooth hole, see :func:`decompose`), the outer loop's count equals the hole's. A
+    shell that counts the face's edges with the faces around it
+    (:func:`nurbsgrid.mesh.grid_shell`) takes these as constraints, so that the face
+    can then be decomposed with those counts fixed.
+
+    Returns
+    -------
+    list of tuple of (plus, minus)
+        Per condition group (a loop's i and j rows; an annulus's one row): edge ids
+        whose counts must have equal sums; an edge on both sides of a row cancels
+        out and is left off.
+    """
+    edges = face.edges
+    loops = _oriented(face)
+    out = []
+    if _smooth_annulus(loops):
+        (outer, _), ((hole, _),) = loops[0], loops[1:]
+        return [((tuple(edges[k].id for k, _ in outer), tuple(edges[k].id for k, _ in hole)),)]
+    for i, (ori, ang) in enumerate(loops):
+        cls = closed_classes(ang, 4 if i == 0 else -4)
+        if cls is None:
+            continue
+        rows = []
+        for row in _loop_terms(ori, cls, list(range(len(edges)))):
+            plus = tuple(edges[k].id for k, c in row.items() if c > 0 for _ in range(int(round(c))))
+            minus = tuple(edges[k].id for k, c in row.items() if c < 0 for _ in range(int(round(-c))))
+            rows.append((plus, minus))
+        out.append(tuple(rows))
+    return out
+
+
+def _smooth_annulus(loops) -> bool:
+    """One hole, and no vertex of either loop a real corner: the annulus's case."""
+    return len(loops) == 2 and all(np.all(np.abs(a - np.pi) < np.pi - _REAL_CORNER) for _, a in loops)
+
+
 def assign_intervals(
     face: FaceLoops,
     targets: Mapping[Hashable, float],
@@ -200,12 +242,12 @@ def decompose(
     job = dict(t=t, fixed=fixed, ids=ids, ring=ring, classes=classes, angles=angles, corners=corners,
                convex=convex, outer=outer, holes=holes, density=density, scale=scale, prov=prov)
     submappable = classes is not None and not np.any(classes == 4)
-    smooth = len(holes) == 1 and all(np.all(np.abs(a - np.pi) < np.pi - _REAL_CORNER) for a in (angles, holes[0][1]))
+    smooth = _smooth_annulus(loops)
     if method == "annulus" or (method == "auto" and smooth):
         if len(holes) != 1:
             raise FaceError(f"face {name!r}: the annulus needs exactly one hole, the face has {len(holes)}")
         try:
-            return annulus(face, loops, t, density, name)
+            return _keeping(annulus(face, loops, t, density, name, fixed), fixed, name)
         except FaceError:
             if method == "annulus":
                 raise
@@ -225,7 +267,7 @@ def decompose(
                         why.append(err)
                 if not tries:
                     raise why[0]
-                return min(tries, key=_skewness)
+                return _keeping(min(tries, key=_skewness), fixed, name)
         elif len(corners) == 2 and convex:
             method = "half"
         elif len(corners) <= 1 and convex:
@@ -233,7 +275,18 @@ def decompose(
         else:
             raise FaceError(f"face {name!r}: its outer loop (angles {np.round(np.degrees(angles), 1)} degrees) "
                             "is neither submappable, nor convex with three or more corners, nor a cap")
-    return _build(face, method, **job)
+    return _keeping(_build(face, method, **job), fixed, name)
+
+
+def _keeping(dec: Decomposition, fixed: Mapping[Hashable, int], name: str) -> Decomposition:
+    """The decomposition, if it kept the fixed counts (an annulus cannot: its ring
+    sectors take the hole's count from the outer loop's)."""
+    wrong = {e: (n, dec.edge_counts[e]) for e, n in fixed.items() if dec.edge_counts[e] != n}
+    if wrong:
+        e, (want, got) = next(iter(wrong.items()))
+        raise FaceError(f"face {name!r}: its {dec.method} cannot keep the fixed counts "
+                        f"(edge {e}: {got} intervals, fixed {want})")
+    return dec
 
 
 def _skewness(dec: Decomposition) -> float:

@@ -32,7 +32,7 @@ evaluated on the face's exact surface.
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -610,10 +610,13 @@ def spacing_for_shape(records: FaceRecords, shape: tuple[int, int]) -> float:
     return records.perimeter / (2.0 * ((nl - 1) + (nm - 1)))
 
 
-def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: float | None = 0.35,
-                       method: str = "auto") -> dc.Decomposition:
-    """The face's decomposition for a grid ``shape`` (see :func:`spacing_for_shape`);
-    ``ring`` and ``method`` as for :func:`nurbsgrid.decompose.decompose`.
+def plan_decomposition(records: FaceRecords, shape: tuple[int, int] | None, *, ring: float | None = 0.35,
+                       method: str = "auto", spacing: float | None = None,
+                       fixed: Mapping[int, int] | None = None) -> dc.Decomposition:
+    """The face's decomposition for a grid ``shape`` (see :func:`spacing_for_shape`),
+    or for a ``spacing`` with the counts of some edges ``fixed`` (a face of a
+    conformal shell: its edges' counts are the shell's); ``ring`` and ``method`` as
+    for :func:`nurbsgrid.decompose.decompose`.
 
     Raises
     ------
@@ -622,7 +625,9 @@ def plan_decomposition(records: FaceRecords, shape: tuple[int, int], *, ring: fl
         points.
     """
     try:
-        dec = dc.decompose(records.loops, spacing=spacing_for_shape(records, shape), ring=ring, method=method)
+        if spacing is None:
+            spacing = spacing_for_shape(records, shape)
+        dec = dc.decompose(records.loops, spacing=spacing, ring=ring, method=method, fixed=fixed)
     except FaceError as exc:
         why = " ".join(str(exc).split())  # one line (numpy prints arrays over several)
         prefix = f"face {records.loops.name!r}: "
@@ -696,16 +701,19 @@ class BlockBackground:
     background's boundary do: ``lines[0]`` along j = 0 (i increasing), ``lines[1]``
     along i = ni - 1 (j increasing), ``lines[2]`` back along j = nj - 1, ``lines[3]``
     back along i = 0; ``positions`` their normalized arc-length positions along the
-    background's boundary lines.
+    background's boundary lines; ``pieces`` the decomposition's pieces (edges and
+    cuts) each line runs over, in the line's direction.
     """
 
     background: BackgroundGrid
     lines: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     positions: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    pieces: tuple[tuple[dc.Piece, ...], ...] = ()
 
 
 def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str | None = None,
-                      samples: int = 33) -> list[BlockBackground]:
+                      samples: int = 33,
+                      shared: Mapping[int, tuple[np.ndarray, np.ndarray]] | None = None) -> list[BlockBackground]:
     """The background and shared side points of each block of ``dec``.
 
     Parameters
@@ -718,6 +726,11 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     samples : int
         A block's background has at least this many samples a direction (each grid
         interval split alike, at least in two).
+    shared : mapping of edge id to ((count + 1, 3) float, (count + 1,) float), optional
+        Points of edges, in loop direction, and their fractions of the edge's 3-D arc
+        length, taken instead of the decomposition's (the points a conformal shell
+        shares with the faces beside them). The cuts that end on those edges are
+        moved with their feet, by a shift that fades linearly along the cut.
 
     Returns
     -------
@@ -728,12 +741,18 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     label = name or records.name
     surface = records.surface
     # every point computed once: (uv, xyz) per edge and per cut
+    params = dict(dec.edge_params)
+    cut_points = {cut.id: cut.points for cut in dec.cuts}
+    if shared:
+        params, cut_points = _move_to_shared(records, dec, shared, label)
     uv_of: dict[tuple[str, Hashable], np.ndarray] = {}
-    for e_id, par in dec.edge_params.items():
+    for e_id, par in params.items():
         uv_of[("edge", e_id)] = _edge_uv(records.edges[e_id], par)
     for cut in dec.cuts:
-        uv_of[("cut", cut.id)] = records.to_uv(cut.points)
+        uv_of[("cut", cut.id)] = records.to_uv(cut_points[cut.id])
     xyz_of = {key: surface.evaluate(uv) for key, uv in uv_of.items()}
+    for e_id, (xyz, _) in (shared or {}).items():
+        xyz_of[("edge", e_id)] = np.array(xyz, dtype=np.float64)
     for a, b in records.seams:
         xyz_of[("edge", b)] = xyz_of[("edge", a)][::-1].copy()
     _unify_ends(records, uv_of, xyz_of)
@@ -751,7 +770,7 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
             for p in side:
                 uvs.append(_piece(uv_of, p))
                 xyzs.append(_piece(xyz_of, p))
-                fines.append(_fine_piece(records, dec, p, uv_of, r))
+                fines.append(_fine_piece(records, params, p, uv_of, r))
             runs_uv.append(_concat(uvs))
             runs_xyz.append(_concat(xyzs))
             fine.append(_concat(fines))
@@ -760,6 +779,7 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
         uv = dc.coons(left, right, bottom, top)
         points = surface.evaluate(uv)
         lines = list(runs_xyz)
+        pieces = [tuple(side) for side in blk.sides]
         # the background's boundary at the grid points is the shared points themselves
         rs = (ri, rj, ri, rj)
         views = (points[:, 0], points[-1, :], points[::-1, -1], points[0, ::-1])
@@ -769,6 +789,8 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
             # the face's outward normal is -(S_u x S_v): reverse j
             uv, points = uv[:, ::-1].copy(), points[:, ::-1].copy()
             lines = [lines[2][::-1], lines[1][::-1], lines[0][::-1], lines[3][::-1]]
+            back = [tuple(dc.Piece(p.kind, p.id, p.stop, p.start) for p in reversed(side)) for side in pieces]
+            pieces = [back[2], back[1], back[0], back[3]]
             rs = (ri, rj, ri, rj)
         bg = BackgroundGrid(points, uv, surface, name=f"{label}.{k}")
         positions = []
@@ -781,8 +803,43 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
                 t = arc[:: rs[s]] / arc[-1]
                 t[0], t[-1] = 0.0, 1.0
                 positions.append(t)
-        out.append(BlockBackground(bg, tuple(lines), tuple(positions)))
+        out.append(BlockBackground(bg, tuple(lines), tuple(positions), tuple(pieces)))
     return out
+
+
+def _move_to_shared(records: FaceRecords, dec: dc.Decomposition, shared, label: str):
+    """The edge parameters of the shared points, and the cuts with their feet moved
+    from the decomposition's nodes to those points (the shift fading linearly along
+    the cut, by chord length, so the cut's other end stays)."""
+    params = dict(dec.edge_params)
+    moves = []  # (old node, new node) in the plane
+    for e_id, (xyz, fractions) in shared.items():
+        old = dec.edge_params[e_id]
+        if len(fractions) != len(old):
+            raise FaceError(f"{label}: edge {e_id} has {len(fractions)} shared points, its decomposition {len(old)}")
+        new = np.asarray(fractions, dtype=np.float64)
+        params[e_id] = new
+        plane_old = records.to_plane(_edge_uv(records.edges[e_id], old))
+        plane_new = records.to_plane(_edge_uv(records.edges[e_id], new))
+        moves.append((plane_old, plane_new))
+    old_nodes = np.concatenate([m[0] for m in moves]) if moves else np.empty((0, 2))
+    new_nodes = np.concatenate([m[1] for m in moves]) if moves else np.empty((0, 2))
+    extent = max(float(np.ptp(np.concatenate([e.points for e in records.loops.edges]), axis=0).max()), 1e-300)
+    cut_points = {}
+    for cut in dec.cuts:
+        pts = np.array(cut.points, dtype=np.float64)
+        chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        total = chord[-1] if chord[-1] > 0 else 1.0
+        shift = np.zeros_like(pts)
+        for end, weight in ((0, 1.0 - chord / total), (-1, chord / total)):
+            if len(old_nodes) == 0:
+                break
+            d = np.linalg.norm(old_nodes - pts[end], axis=1)
+            k = int(np.argmin(d))
+            if d[k] <= _NODE * extent:
+                shift += weight[:, None] * (new_nodes[k] - old_nodes[k])[None]
+        cut_points[cut.id] = pts + shift
+    return params, cut_points
 
 
 def _edge_uv(e: OccEdge, fractions: np.ndarray) -> np.ndarray:
@@ -805,7 +862,7 @@ def _piece(arrays, p: dc.Piece) -> np.ndarray:
     return pts[p.stop : p.start + 1][::-1]
 
 
-def _fine_piece(records: FaceRecords, dec: dc.Decomposition, p: dc.Piece, uv_of, r: int) -> np.ndarray:
+def _fine_piece(records: FaceRecords, params: Mapping[Hashable, np.ndarray], p: dc.Piece, uv_of, r: int) -> np.ndarray:
     """(count * r + 1, 2): the piece's (u, v) with each interval split in r, along the
     pcurve (equal steps of arc length) for an edge, straight in (u, v) for a cut; the
     grid points themselves are every r-th sample, the shared (u, v) exactly."""
@@ -813,7 +870,7 @@ def _fine_piece(records: FaceRecords, dec: dc.Decomposition, p: dc.Piece, uv_of,
     f = np.arange(1, r) / r
     if p.kind == "edge":
         e = records.edges[p.id]
-        par = dec.edge_params[p.id]
+        par = params[p.id]
         par = par[p.start : p.stop + 1] if p.stop >= p.start else par[p.stop : p.start + 1][::-1]
         mid = par[:-1, None] + f[None] * np.diff(par)[:, None]
         inner = _edge_uv(e, mid.reshape(-1)).reshape(len(par) - 1, r - 1, 2)

@@ -22,8 +22,8 @@ when the counts are known. :func:`nurbsgrid.mesh.grid_shell` drives the job.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Collection, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,10 +41,12 @@ from ..distribution import Tanh, Uniform
 from ..errors import FaceError, GridError, InputError
 from .sample import sample_layout
 from .surface import as_topods_face
+from .. import decompose as dc
+from .loops import face_records, plan_decomposition, wire_counts
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
 __all__ = [
-    "ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "faces_of",
+    "DecomposedFace", "ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "faces_of",
     "solid_groups",
 ]
 
@@ -69,6 +71,33 @@ class _Curve:
 
 
 @dataclass(frozen=True, eq=False)
+class DecomposedFace:
+    """A face of the shell that is cut into 4-sided blocks once its edges are counted
+    (holes, more than four real corners, or a loop no one block can take).
+
+    Attributes
+    ----------
+    face : int
+        Its position in the input.
+    records : FaceRecords
+        Its loops (:func:`nurbsgrid.occ.loops.face_records`).
+    edges : dict of int to (int, bool)
+        Per record edge id, the shell edge and whether the loop runs along it (none for
+        the lines a decomposition adds inside the face, such as a new seam).
+    blocks : tuple of int
+        Its lattice constraints among ``ShellTopology.blocks`` (no grids of their own):
+        per loop that closes the submap lattice, the counts along +i equal those
+        along -i, and likewise for j, or an annulus's outer count is its hole's
+        (:func:`nurbsgrid.decompose.balance_rows`).
+    """
+
+    face: int
+    records: Any
+    edges: dict[int, tuple[int, bool]]
+    blocks: tuple[int, ...]
+
+
+@dataclass(frozen=True, eq=False)
 class ShellTopology:
     """The faces of a shell as records, with what OpenCASCADE gave for them.
 
@@ -77,12 +106,14 @@ class ShellTopology:
     edges : list of conformal.Edge
         The shell's edges (``TopExp.MapShapes`` order over the faces).
     blocks : list of conformal.Block
-        One per face kept, its layouts best first.
+        One per face kept as one block, its layouts best first; then the lattice
+        constraints of the decomposed faces.
     faces : list of int
         The face (position in the input) of each block.
-    loops : list of FaceLoop
-        The loop of each block (caps split in four).
-    layouts : list of list of GridLayout
+    loops : list of FaceLoop or None
+        The loop of each block (caps split in four); None for a decomposed face's
+        constraints.
+    layouts : list of list of GridLayout or None
         Per block, the GridLayout of each of its layouts.
     vertices : (nv, 3) float
         The shell's vertices.
@@ -90,6 +121,8 @@ class ShellTopology:
         Faces whose loop or layout could not be made, with the reason.
     curves : list
         Per edge, its OCP handle and arc-length table (internal).
+    decomposed : list of DecomposedFace
+        The faces cut into blocks once the counts are known.
     """
 
     edges: list[Edge]
@@ -100,10 +133,12 @@ class ShellTopology:
     vertices: np.ndarray
     skipped: list[tuple[int, str]]
     curves: list[_Curve]
+    decomposed: list[DecomposedFace] = field(default_factory=list)
 
 
 def shell_topology(
-    faces: Sequence[Any], names: Sequence[str], *, spacing: float, skip: bool = True
+    faces: Sequence[Any], names: Sequence[str], *, spacing: float, skip: bool = True,
+    decompose: Collection[int] = (),
 ) -> ShellTopology:
     """The edges and blocks of a set of faces, shared edges found with ``IsSame``.
 
@@ -119,6 +154,9 @@ def shell_topology(
     skip : bool
         Leave out faces whose loop or layout cannot be made (in ``skipped``) instead
         of raising.
+    decompose : collection of int
+        Faces to cut into blocks even where one block could take them (faces whose
+        one block's opposite sides cannot get equal counts with their neighbours).
 
     Returns
     -------
@@ -147,22 +185,31 @@ def shell_topology(
         for e, c in zip(edges, curves)
     ]
 
-    # loops; caps split in four
+    # loops; caps (decomposed) split in two
     loops, own, kept, skipped = [], [], [], []
     split: dict[int, int] = {}
+    later: list[tuple[int, str | None]] = []  # faces to decompose, with the one block's reason
     for n, (f, name) in enumerate(zip(topo, names, strict=True)):
+        wires, outer = wire_counts(f)
+        if wires > 1 or n in decompose:
+            later.append((n, None))
+            continue
+        if outer > 4 and _decomposable(f, name, spacing):
+            later.append((n, None))  # more than four real corners, and blocks that fit them
+            continue
         try:
             loop, cap = block_loop(f, name)
         except GridError as exc:
             if not skip:
                 raise
-            skipped.append((n, str(exc)))
+            later.append((n, str(exc)))
             continue
         mine: set[int] = set()
         if cap is not None:
-            g = emap.FindIndex(cap) - 1
-            split[g] = 4
-            mine = {g}
+            # a cap is a butterfly: its edge in two halves of equal counts (an even total)
+            split[emap.FindIndex(cap) - 1] = 2
+            later.append((n, None))
+            continue
         kept.append(n)
         loops.append(loop)
         own.append(mine)
@@ -178,13 +225,88 @@ def shell_topology(
         except GridError as exc:
             if not skip:
                 raise
-            skipped.append((n, str(exc)))
+            later.append((n, str(exc)))
             continue
         blocks.append(Block(loop.name, records))
         faces_kept.append(n)
         loops_kept.append(loop)
         layouts.append(grid_layouts)
-    return ShellTopology(edges, blocks, faces_kept, loops_kept, layouts, vertices, sorted(skipped), curves)
+
+    # faces cut into blocks: their lattice conditions join the counts
+    decomposed = []
+    for n, why in sorted(later):
+        try:
+            d = _decomposed_face(n, topo[n], names[n], emap, curves, edges, len(blocks))
+        except GridError as exc:
+            if not skip:
+                raise
+            first = why if why is not None else None
+            reason = str(exc) if first is None else f"{first}; as blocks: {_unlabel(names[n], str(exc))}"
+            skipped.append((n, reason))
+            continue
+        for b, (plus_i, plus_j, minus_i, minus_j) in enumerate(d[1]):
+            blocks.append(Block(f"{names[n]} (lattice {b})", (Layout((plus_i, plus_j, minus_i, minus_j)),)))
+            faces_kept.append(n)
+            loops_kept.append(None)
+            layouts.append(None)
+        decomposed.append(d[0])
+    return ShellTopology(edges, blocks, faces_kept, loops_kept, layouts, vertices, sorted(skipped), curves,
+                         decomposed)
+
+
+def _unlabel(name: str, message: str) -> str:
+    return message[len(name) + 2:] if message.startswith(f"{name}: ") else message
+
+
+def _decomposable(face: Any, name: str, spacing: float) -> bool:
+    """A face of more than four real corners that can be cut into blocks (with counts
+    of its own choosing); others are one block (their corners chosen among the real
+    ones)."""
+    try:
+        records = face_records(face, name=name)
+        if records.real_corners() <= 4:
+            return False
+        plan_decomposition(records, None, spacing=spacing)
+    except GridError:
+        return False
+    return True
+
+
+def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], edges: list[Edge],
+                     first_block: int) -> tuple[DecomposedFace, list[tuple[tuple[Run, ...], ...]]]:
+    """A face to decompose: its records, its record edges on the shell's edges, and
+    the sides of its lattice constraints (a conformal Layout each)."""
+    records = face_records(face, name=name)
+    surface = records.surface
+    on: dict[int, tuple[int, bool]] = {}
+    for rid, e in enumerate(records.edges):
+        if e.edge is None:
+            continue  # a line the decomposition added inside the face (a new seam): a cut of its own
+        g = emap.FindIndex(e.edge) - 1
+        if g < 0:
+            raise FaceError(f"{name}: its edge {rid} is not one of the shell's", name=name)
+        c = curves[g]
+        if c.curve is None:
+            raise FaceError(f"{name}: its edge {rid} is collapsed; a decomposed face cannot take it", name=name)
+        # the loop's direction along the edge, on the 3-D points a quarter of the way in
+        # from each end (a closed edge's ends are one vertex)
+        quarter = surface.evaluate(e.at(np.array([0.25 * e.length])))[0]
+        ahead, behind = c.curve(np.interp(np.array([0.25, 0.75]) * c.arcs[-1], c.arcs, c.params))
+        forward = bool(np.linalg.norm(quarter - ahead) <= np.linalg.norm(quarter - behind))
+        on[rid] = (g, forward)
+    sides = []
+    for rows in dc.balance_rows(records.loops):
+        if any(r not in on for row in rows for side in row for r in side):
+            continue  # a line inside the face takes part: its count is the decomposition's own
+        as_runs = lambda ids: tuple(  # noqa: E731
+            Run(on[r][0], p, on[r][1]) for r in ids for p in range(edges[on[r][0]].segments))
+        (pi, mi), (pj, mj) = rows[0], rows[1] if len(rows) > 1 else ((), ())
+        sides.append((as_runs(pi), as_runs(pj), as_runs(mi), as_runs(mj)))
+    for g in sorted({g for g, _ in on.values() if edges[g].segments == 2}):
+        # a cap's edge: its two halves of equal counts
+        sides.append(((Run(g, 0, True),), (), (Run(g, 1, True),), ()))
+    count = len(sides)
+    return DecomposedFace(n, records, on, tuple(range(first_block, first_block + count))), sides
 
 
 def block_loop(face: Any, name: str) -> tuple[FaceLoop, Any]:
@@ -338,6 +460,7 @@ def edge_points(
     counts: Counts,
     welded: Sequence[int],
     cluster: Mapping[int, float] | None = None,
+    fractions: Mapping[int, np.ndarray] | None = None,
 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Each edge's shared points and their arc-length positions, computed once.
 
@@ -351,6 +474,10 @@ def edge_points(
     cluster : mapping of int to float, optional
         Edge index -> first spacing: the edges meeting that edge's vertices are
         clustered toward them (tanh).
+    fractions : mapping of int to (n_e,) float, optional
+        Edge index -> where its points go, as increasing fractions (0 to 1) of its
+        arc length in its direction, one per point (a decomposed face's nodes and
+        steps), instead of the counts' uniform or clustered steps.
 
     Returns
     -------
@@ -370,6 +497,13 @@ def edge_points(
             raise InputError(f"cluster edge {g!r} (spacing {h!r}): edges are 0 to {len(shell.edges) - 1}")
     points, arcs = [], []
     for g, (e, c) in enumerate(zip(shell.edges, shell.curves)):
+        if fractions and g in fractions and not e.zero:
+            s = np.asarray(fractions[g], dtype=np.float64) * e.length
+            x = c.curve(np.interp(s, c.arcs, c.params))
+            x[0], x[-1] = shell.vertices[welded[e.first]], shell.vertices[welded[e.last]]
+            points.append(x)
+            arcs.append(s)
+            continue
         pts, pos = [], []
         for p in range(e.segments):
             dist = _cluster_dist(g, p, shell, counts, cluster)

@@ -1,0 +1,99 @@
+"""Decomposed faces in conformal shells: holes, many-cornered outlines, annuli and caps
+are cut into 4-sided blocks whose counts the shell solves with every other face."""
+
+from __future__ import annotations
+
+import cadquery as cq
+import numpy as np
+import pytest
+import trimesh
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+
+import nurbsgrid as ng
+from nurbsgrid.conformal import edge_mismatch
+from nurbsgrid.io._base import as_blocks
+from nurbsgrid.io.connectivity import one_to_one
+from nurbsgrid.io.mesh import merged_triangles
+from nurbsgrid.metrics import quality
+
+SOLIDS = {
+    # name: (solid, spacing, faces decomposed, largest equiangle skewness)
+    "through hole": (lambda: cq.Workplane().box(4, 3, 1).faces(">Z").workplane().hole(1.0).val(), 0.1, 2, 0.6),
+    "two through holes": (lambda: cq.Workplane().box(6, 3, 1).faces(">Z").workplane()
+                          .pushPoints([(-1.5, 0), (1.5, 0)]).hole(1.0).val(), 0.1, 2, 0.6),
+    "L extrusion": (lambda: cq.Workplane().polyline([(0, 0), (3, 0), (3, 1), (1, 1), (1, 2.5), (0, 2.5)])
+                    .close().extrude(1.0).val(), 0.1, 2, 0.05),
+    "T extrusion": (lambda: cq.Workplane().polyline([(0, 0), (3, 0), (3, 1), (2, 1), (2, 2.5), (1, 2.5), (1, 1),
+                                                     (0, 1)]).close().extrude(0.5).val(), 0.1, 2, 0.05),
+    "tube": (lambda: cq.Workplane().circle(1.0).circle(0.4).extrude(1.0).val(), 0.1, 2, 0.1),
+    "cylinder": (lambda: cq.Workplane().cylinder(1.0, 0.5).val(), 0.05, 2, 0.4),
+}  # fmt: skip
+
+
+def _volume(solid) -> float:
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(solid.wrapped, props)
+    return props.Mass()
+
+
+@pytest.mark.parametrize("name", list(SOLIDS))
+def test_a_solid_with_decomposed_faces_is_one_watertight_conformal_shell(name):
+    make, spacing, decomposed, worst = SOLIDS[name]
+    solid = make()
+    shell = ng.grid_shell(solid, spacing=spacing)
+    faces = solid.Faces()
+    assert sorted(set(shell.indices)) == list(range(len(faces))) and not shell.skipped
+    per_face = [shell.indices.count(k) for k in range(len(faces))]
+    assert sum(n > 1 for n in per_face) == decomposed
+    assert edge_mismatch(shell) == 0.0 and shell.open_edges == [] and shell.nonmanifold_edges == []
+    points, tris = merged_triangles(as_blocks(shell.grids))
+    mesh = trimesh.Trimesh(points, tris, process=False)
+    assert mesh.is_watertight
+    # flat faces exactly; curved ones as polygons of the spacing
+    assert abs(mesh.volume) == pytest.approx(_volume(solid), rel=1e-9 if name.endswith("extrusion") else 5e-3)
+    assert max(quality(g.points).skewness_max for g in shell.grids) <= worst
+    assert all(quality(g.points).folded == 0 for g in shell.grids)
+
+
+def test_cuts_are_one_to_one_interfaces_like_edges(tmp_path):
+    """The cuts inside a holed face join its blocks point for point, as its edges join
+    it to the walls: every block side of some length is an interface (the box's outer
+    faces have no free side), and the CGNS file records them all."""
+    import h5py
+
+    solid = SOLIDS["through hole"][0]()
+    shell = ng.grid_shell(solid, spacing=0.1)
+    interfaces = one_to_one([g.points for g in shell.grids])
+    covered = {}
+    for itf in interfaces:
+        (i0, j0), (i1, j1) = itf.point_range
+        side = ("i", i0) if i0 == i1 else ("j", j0)
+        covered.setdefault((itf.block, side), 0)
+        covered[(itf.block, side)] += max(abs(i1 - i0), abs(j1 - j0))
+    for b, g in enumerate(shell.grids):
+        ni, nj = g.points.shape[:2]
+        for side, n in ((("i", 1), nj - 1), (("i", ni), nj - 1), (("j", 1), ni - 1), (("j", nj), ni - 1)):
+            assert covered.get((b, side), 0) == n, (g.name, side)
+    path = tmp_path / "plate.cgns"
+    ng.write(path, shell.grids, connectivity=True)
+    with h5py.File(path, "r") as f:
+        links = sum(len([k for k, v in z["ZoneGridConnectivity"].items() if isinstance(v, h5py.Group)])
+                    for z in f["Base"].values() if isinstance(z, h5py.Group) and "ZoneGridConnectivity" in z)
+    assert links == len(interfaces)
+
+
+def test_the_outer_skin_of_boxes_touching_on_part_of_a_wall_is_watertight(tmp_path):
+    """Two unit boxes offset so that they share half a wall: the skin's faces there are
+    L-shaped (six corners) and a wall with a rectangular notch; they are decomposed in
+    the shell, which is watertight with the union's volume."""
+    a = cq.Workplane().box(1.0, 1.0, 1.0).val()
+    b = cq.Workplane().box(1.0, 1.0, 1.0).translate((1.0, 0.5, 0.0)).val()
+    path = tmp_path / "step.step"
+    cq.Compound.makeCompound([a, b]).exportStep(str(path))
+    skin = ng.mesh_cad(path, spacing=0.125, solids="skin")
+    assert not skin.skipped
+    points, tris = merged_triangles(as_blocks(skin.grids))
+    mesh = trimesh.Trimesh(points, tris, process=False)
+    assert mesh.is_watertight and abs(mesh.volume) == pytest.approx(2.0, rel=1e-9)
+    assert len(skin.grids) > len(set(skin.indices))  # some skin faces are several blocks
