@@ -362,14 +362,22 @@ def _mesh(args: argparse.Namespace) -> int:
         if shell.sewing is not None:
             print(f"{head}: {shell.sewing}")
         opened = shell.open_edges
-        where = f": edges {', '.join(map(str, opened[:12]))}{', ...' if len(opened) > 12 else ''}" if opened else ""
+        where = f": edges {_edges_at(shell, opened)}" if opened else ""
         print(f"{head}: the merged grid is open along {len(opened)} edge{'s' if len(opened) != 1 else ''}{where}")
         shared = shell.nonmanifold_edges
         if shared:
-            where = f"{', '.join(map(str, shared[:12]))}{', ...' if len(shared) > 12 else ''}"
             print(f"{head}: the merged grid is non-manifold along {len(shared)} edge{'s' if len(shared) != 1 else ''} "
-                  f"(shared by more than two faces, or two copies of one curve): {where}")  # fmt: skip
+                  f"(shared by more than two faces, or two copies of one curve): {_edges_at(shell, shared)}")  # fmt: skip
     return EXIT_OK
+
+
+def _edges_at(shell: Any, edges: list[int], most: int = 8) -> str:
+    """Edge numbers with the point halfway along each (the first ``most``)."""
+    out = []
+    for g in edges[:most]:
+        p = shell.edge_points[g][len(shell.edge_points[g]) // 2]
+        out.append(f"{g} at ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})")
+    return ", ".join(out) + (f", ... ({len(edges) - most} more)" if len(edges) > most else "")
 
 
 def _info(args: argparse.Namespace) -> int:

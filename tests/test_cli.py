@@ -545,6 +545,11 @@ def test_spacing_reports_sewing_and_open_edges_and_writes_one_mesh_per_solid(tmp
     code, stdout, err = run(["mesh", str(path), "-o", str(out), "--spacing", "0.25"], capsys)
     assert code == 0, err
     assert "non-manifold along 8 edges (shared by more than two faces, or two copies of one curve)" in stdout
+    # each named with the point halfway along it: the wall's edges lie in x = 0.5
+    import re
+
+    where = re.findall(r"\d+ at \(([^,]+), [^,]+, [^)]+\)", stdout.split("non-manifold along")[1])
+    assert len(where) == 8 and all(float(x) == pytest.approx(0.5) for x in where)
     code, _, err = run(["mesh", str(path), "-o", str(out), "--solids", "each"], capsys)
     assert_one_line_error(code, err, "need --spacing")
 
