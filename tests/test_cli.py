@@ -511,14 +511,24 @@ def test_an_output_path_that_is_a_directory_says_so(tmp_path, capsys):
 
 
 def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
-    """SIGINT while the command still loads numpy and cadquery (the first second)."""
+    """SIGINT while the command still loads its libraries: sent as soon as numpy's
+    extension is mapped into the process (whatever the machine's load), long before
+    OCP, numba and the job."""
     import signal
 
     proc = subprocess.Popen(
         [sys.executable, "-m", "nurbsgrid", "mesh", str(ROOT / "models" / "wing.step"), "-o", str(tmp_path / "w.x")],
         stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(0.4)
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + 60.0
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            if "_multiarray_umath" in maps.read_text():
+                break
+        except OSError:
+            pass
+        time.sleep(0.005)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
