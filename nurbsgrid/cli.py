@@ -570,12 +570,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         build_parser().print_help(sys.stderr)
         return EXIT_BAD_INPUT
+    import signal
+
+    interrupts: list[int] = []
+
+    def on_interrupt(signum: int, frame: Any) -> None:
+        interrupts.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.getsignal(signal.SIGINT)
+    ours = previous is signal.default_int_handler and _main_thread()
+    if ours:
+        signal.signal(signal.SIGINT, on_interrupt)
     try:
         return args.handler(args)
     except KeyboardInterrupt:
         return _interrupted()
     except Exception as exc:  # noqa: BLE001 - every failure is one line
         from nurbsgrid.errors import GridError
+
+        if interrupts:
+            # an interrupt that a library turned into an error of its own (numpy's
+            # import turns one into an ImportError)
+            return _interrupted()
 
         if isinstance(exc, (GridError, OSError)):
             print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
@@ -591,6 +608,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)} "
               "(a bug: NURBSGRID_DEBUG=1 shows the traceback)", file=sys.stderr)  # fmt: skip
         return EXIT_INTERNAL
+    finally:
+        if ours and signal.getsignal(signal.SIGINT) is on_interrupt:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _main_thread() -> bool:
+    """This is the main thread (the only one that may set signal handlers)."""
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def _interrupted() -> int:
