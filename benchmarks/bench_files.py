@@ -15,10 +15,13 @@ In one run, on every corpus file ($NURBSGRID_CORPUS, default ../shared/corpus):
 
 With ``--against DIR`` (another checkout of nurbsgrid, e.g. ``git worktree add /tmp/old
 HEAD~3``) it prints instead, in the same run, the whole-file times of both (each in its
-own worker process, warmed up on models/wing.step, the two taking turns on each file)
-and the command's times (runs alternating) and top imports of both.
+own worker process, warmed up on models/wing.step, the two taking turns on each file;
+wall and CPU time), whether their grids and skips are bitwise equal, and the command's
+times (runs alternating) and top imports of both. ``--only NAME ...`` keeps the corpus
+files of those names.
 
     python benchmarks/bench_files.py [--repeat 3] [--skip-gmsh] [--skip-dask] [--against DIR]
+                                     [--only supersonic.stp ...]
 """
 
 from __future__ import annotations
@@ -84,17 +87,25 @@ def command(repeat: int) -> tuple[float, list[tuple[float, str]]]:
 
 
 _WORKER = r"""
-import sys, time
+import hashlib, sys, time
 sys.path.insert(0, sys.argv[1])
 import nurbsgrid as ng
 assert ng.__file__.startswith(sys.argv[1]), ng.__file__
 ng.mesh_cad(sys.argv[2], (21, 21))
 print("ready", flush=True)
 for line in sys.stdin:
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     result = ng.mesh_cad(line.strip(), (21, 21))
+    seconds, cpu = time.perf_counter() - t, time.process_time() - c
     faces = len(set(result.indices)) + len(result.skipped)
-    print(time.perf_counter() - t, faces, len(result.grids), flush=True)
+    # the results, bit for bit: every grid's name, points, parameter-space and native uv
+    # and folded cells, the indices, and the skip reasons
+    h = hashlib.sha1(repr((result.indices, result.skipped)).encode())
+    for g in result.grids:
+        h.update(g.name.encode())
+        for a in (g.points, g.uv, g.native_uv, g.folded):
+            h.update(b"-" if a is None else repr((a.shape, a.dtype.str)).encode() + a.tobytes())
+    print(seconds, cpu, faces, len(result.grids), h.hexdigest(), flush=True)
 """
 
 
@@ -111,30 +122,46 @@ def against(files: list[Path], other: Path, repeat: int) -> None:
         assert workers[name].stdout.readline().strip() == "ready"
     print(f"## Whole files, mesh_cad(shape={SHAPE[0]}x{SHAPE[1]}): this checkout against {other}; "
           f"median of {repeat}, runs alternating\n")  # fmt: skip
-    print("| file | faces | ms/face other | ms/face this | s other | s this | other / this |")
-    print("|---|---|---|---|---|---|---|")
+    print("| file | faces | ms/face other | ms/face this | s other | s this | other / this | "
+          "CPU ms/face other | CPU ms/face this | results |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
     totals = {"this": 0.0, "other": 0.0}
+    cpu_totals = {"this": 0.0, "other": 0.0}
     all_faces = 0
+    differ = []
     for path in files:
         times = {"this": [], "other": []}
+        cpus = {"this": [], "other": []}
+        digests = {"this": set(), "other": set()}
         for _ in range(repeat):
             for name in ("other", "this"):
                 workers[name].stdin.write(f"{path}\n")
                 workers[name].stdin.flush()
-                seconds, faces, _ = workers[name].stdout.readline().split()
+                seconds, cpu, faces, _, digest = workers[name].stdout.readline().split()
                 times[name].append(float(seconds))
+                cpus[name].append(float(cpu))
+                digests[name].add(digest)
+        same = digests["this"] == digests["other"] and len(digests["this"]) == 1
+        if not same:
+            differ.append(path.name)
         m = {name: statistics.median(t) for name, t in times.items()}
+        c = {name: statistics.median(t) for name, t in cpus.items()}
         faces = int(faces)
         all_faces += faces
         for name in totals:
             totals[name] += m[name]
+            cpu_totals[name] += c[name]
         print(f"| {path.name} | {faces} | {1e3 * m['other'] / faces:.1f} | {1e3 * m['this'] / faces:.1f} | "
-              f"{m['other']:.2f} | {m['this']:.2f} | {m['other'] / m['this']:.2f} |", flush=True)  # fmt: skip
+              f"{m['other']:.2f} | {m['this']:.2f} | {m['other'] / m['this']:.2f} | "
+              f"{1e3 * c['other'] / faces:.1f} | {1e3 * c['this'] / faces:.1f} | "
+              f"{'bitwise equal' if same else 'DIFFER'} |", flush=True)  # fmt: skip
     for w in workers.values():
         w.stdin.close()
         w.wait()
     print(f"\nAll files, {all_faces} faces: other {1e3 * totals['other'] / all_faces:.1f} ms a face, "
-          f"this {1e3 * totals['this'] / all_faces:.1f} ms a face\n")  # fmt: skip
+          f"this {1e3 * totals['this'] / all_faces:.1f} ms a face (CPU: other "
+          f"{1e3 * cpu_totals['other'] / all_faces:.1f}, this {1e3 * cpu_totals['this'] / all_faces:.1f}); grids and skips "
+          f"{'bitwise equal on every file' if not differ else 'DIFFER on ' + ', '.join(differ)}\n")  # fmt: skip
     out = Path(tempfile.mkdtemp()) / "w.x"
     runs = {"this": [], "other": []}
     for _ in range(repeat):
@@ -176,13 +203,16 @@ def main() -> None:
     parser.add_argument("--skip-dask", action="store_true")
     parser.add_argument("--gmsh-timeout", type=float, default=300.0)
     parser.add_argument("--against", type=Path, help="another checkout to time side by side")
+    parser.add_argument("--only", nargs="+", metavar="NAME", help="only the corpus files of these names")
     args = parser.parse_args()
 
     import nurbsgrid as ng
 
     files = sorted(p for p in CORPUS.rglob("*") if p.suffix.lower() in (".stp", ".step", ".igs", ".iges"))
+    if args.only:
+        files = [p for p in files if p.name in args.only]
     if not files:
-        sys.exit(f"no corpus at {CORPUS}: set NURBSGRID_CORPUS")
+        sys.exit(f"no corpus files at {CORPUS}: set NURBSGRID_CORPUS (or check --only)")
     if args.against is not None:
         against(files, args.against, args.repeat)
         return

@@ -64,21 +64,33 @@ def hermite_data(
         ``[..., 3, :]`` d2F/didj.
     """
     field = np.asarray(field, dtype=np.float64)
+    # written in place, each derivative into its slot of the result
+    data = np.empty(field.shape[:2] + (4,) + field.shape[2:])
+    data[:, :, 0] = field
     # the arc lengths along j serve fj and the twist alike
     arc_i, arc_j = (None, None) if derivatives == "central" else (_arc(points, 0), _arc(points, 1))
-    fi = _index_derivative(field, arc_i, 0, derivatives, scale, periodic)
-    fj = _index_derivative(field, arc_j, 1, derivatives, scale, False)
-    fij = _index_derivative(fi, arc_j, 1, derivatives, scale, False)
-    return np.ascontiguousarray(np.stack([field, fi, fj, fij], axis=2))
+    _index_derivative(field, arc_i, 0, derivatives, scale, periodic, out=data[:, :, 1])
+    _index_derivative(field, arc_j, 1, derivatives, scale, False, out=data[:, :, 2])
+    _index_derivative(data[:, :, 1], arc_j, 1, derivatives, scale, False, out=data[:, :, 3])
+    return data
 
 
 def _arc(points: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Along ``axis``: the lengths of the intervals (n-1, m), which lines strictly
     advance (m,), and what each line is splined against (n, m): its arc length, or
     its index where it does not advance."""
-    p = np.moveaxis(points, axis, 0)
-    e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, m)
-    index = np.arange(p.shape[0], dtype=np.float64)
+    # |dp| a component at a time: np.linalg.norm of the (..., 3) differences, bit for bit
+    # (the sum of squares in the same order), without its loops over 3 numbers
+    e = None
+    for c in range(points.shape[-1]):
+        q = np.ascontiguousarray(points[..., c])
+        d = q[1:] - q[:-1] if axis == 0 else q[:, 1:] - q[:, :-1]
+        e = d * d if e is None else e + d * d
+    e = np.sqrt(e)
+    if axis == 1:
+        e = e.T  # (n-1, m) along j
+    n = points.shape[axis]
+    index = np.arange(n, dtype=np.float64)
     advancing = np.all(e > 0, axis=0)  # lines splined against arc length
     x = np.where(advancing, np.concatenate([np.zeros((1, e.shape[1])), np.cumsum(e, axis=0)]), index[:, None])
     return e, advancing, x
@@ -86,55 +98,53 @@ def _arc(points: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def _index_derivative(
     field: np.ndarray, arc: tuple[np.ndarray, np.ndarray, np.ndarray] | None, axis: int, method: str,
-    scale: str, periodic: bool,
+    scale: str, periodic: bool, out: np.ndarray | None = None,
 ) -> np.ndarray:
-    """dF/d(index) along ``axis`` of every line (``arc``: :func:`_arc` of the points)."""
+    """dF/d(index) along ``axis`` of every line (``arc``: :func:`_arc` of the points),
+    written into ``out`` (the field's shape) if given; returned."""
     f = np.moveaxis(field, axis, 0)
+    result = np.empty_like(field) if out is None else out
+    o = np.moveaxis(result, axis, 0)
     n = f.shape[0]
     closed = np.zeros(f.shape[1], bool)
     if periodic and n >= 4:
         closed = np.all(np.abs(f[-1] - f[0]) <= 1e-12 * (1.0 + np.abs(f[0])), axis=-1)
     if method == "central" or n < 3:
-        out = np.empty_like(f)
         if n >= 3:
-            out[1:-1] = 0.5 * (f[2:] - f[:-2])
-            out[0] = -1.5 * f[0] + 2.0 * f[1] - 0.5 * f[2]
-            out[-1] = 1.5 * f[-1] - 2.0 * f[-2] + 0.5 * f[-3]
-            out[0, closed] = out[-1, closed] = 0.5 * (f[1, closed] - f[-2, closed])
+            o[1:-1] = 0.5 * (f[2:] - f[:-2])
+            o[0] = -1.5 * f[0] + 2.0 * f[1] - 0.5 * f[2]
+            o[-1] = 1.5 * f[-1] - 2.0 * f[-2] + 0.5 * f[-3]
+            o[0, closed] = o[-1, closed] = 0.5 * (f[1, closed] - f[-2, closed])
         else:
-            out[:] = f[1] - f[0]
-        return np.moveaxis(out, 0, axis)
+            o[:] = f[1] - f[0]
+        return result
     e, advancing, x = arc
     index = np.arange(n, dtype=np.float64)
+    dedi = np.empty_like(x)
     if scale == "average":
-        dedi = np.empty_like(x)
         dedi[1:-1] = 0.5 * (e[:-1] + e[1:])
         seam = 0.5 * (e[0] + e[-1])
         dedi[0] = np.where(closed, seam, e[0])
         dedi[-1] = np.where(closed, seam, e[-1])
-    else:
-        dedi = np.empty_like(x)
-    out = np.empty_like(f)
     simple = advancing & ~closed & (method == "cubic") & (scale == "average")
     if simple.any():
-        # not-a-knot cubic splines of every line at once (the equations of scipy's
-        # CubicSpline, solved line by line in compiled code; tests compare the two)
-        slopes = np.empty_like(f[:, simple])
-        _not_a_knot_slopes(np.ascontiguousarray(x[:, simple]), np.ascontiguousarray(f[:, simple]), slopes)
-        out[:, simple] = slopes * dedi[:, simple, None]
+        # not-a-knot cubic splines of the simple lines (the equations of scipy's
+        # CubicSpline, solved line by line in compiled code; tests compare the two),
+        # their slopes times dE/di written into the result in place
+        _not_a_knot_slopes(x, f, dedi, simple, o)
     if method == "pchip":
         simple = advancing & ~closed & (scale == "average")
-        out[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
+        o[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
     rest = np.flatnonzero(~simple)
     if not rest.size:
-        return np.moveaxis(out, 0, axis)
+        return result
     # here: scipy.interpolate costs about 1 s to import, and most backgrounds never need it
     from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
     spline = {"cubic": CubicSpline, "akima": Akima1DInterpolator, "pchip": PchipInterpolator}[method]
     for line in rest:
         if not advancing[line]:
-            out[:, line] = spline(index, f[:, line], axis=0)(index, 1)
+            o[:, line] = spline(index, f[:, line], axis=0)(index, 1)
             continue
         E = x[:, line]
         if closed[line] and method == "cubic":
@@ -144,8 +154,8 @@ def _index_derivative(
         else:
             dfde = spline(E, f[:, line], axis=0)(E, 1)
         scale_line = dedi[:, line] if scale == "average" else spline(index, E)(index, 1)
-        out[:, line] = dfde * scale_line[:, None]
-    return np.moveaxis(out, 0, axis)
+        o[:, line] = dfde * scale_line[:, None]
+    return result
 
 
 def evaluate(
@@ -330,70 +340,77 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return d
 
 
-@jit(work=lambda x, y, out: 8 * y.size)
-def _not_a_knot_slopes(x, y, out):
-    """dy/dx at the knots of not-a-knot cubic splines, one per line.
+@jit(work=lambda x, y, scale, lines, out: 8 * y.size)
+def _not_a_knot_slopes(x, y, scale, lines, out):
+    """dy/dx at the knots of not-a-knot cubic splines, one per line, times ``scale``.
 
-    x : (n, L) strictly increasing along axis 0; y, out : (n, L, k).
+    x, scale : (n, L), x strictly increasing along axis 0 on the lines used; y, out :
+    (n, L, k); lines : (L,) bool, the lines to do (the others of ``out`` are left as
+    they are). ``out[i, line] = scale[i, line] * dy/dx``.
     """
     n, nlines, k = y.shape
     lower = np.empty(n)
     diag = np.empty(n)
     upper = np.empty(n)
     rhs = np.empty((n, k))
+    slope = np.empty((n, k))
     for line in range(nlines):
+        if not lines[line]:
+            continue
         if n == 2:
             for q in range(k):
                 d0 = (y[1, line, q] - y[0, line, q]) / (x[1, line] - x[0, line])
-                out[0, line, q] = out[1, line, q] = d0
-            continue
-        if n == 3:  # both conditions coincide: the parabola through the points
+                slope[0, q] = slope[1, q] = d0
+        elif n == 3:  # both conditions coincide: the parabola through the points
             h0 = x[1, line] - x[0, line]
             h1 = x[2, line] - x[1, line]
             for q in range(k):
                 d0 = (y[1, line, q] - y[0, line, q]) / h0
                 d1 = (y[2, line, q] - y[1, line, q]) / h1
                 c = (d1 - d0) / (h0 + h1)  # half the second derivative
-                out[0, line, q] = d0 - c * h0
-                out[1, line, q] = d0 + c * h0
-                out[2, line, q] = d1 + c * h1
-            continue
-        for i in range(1, n - 1):
-            h0 = x[i, line] - x[i - 1, line]
-            h1 = x[i + 1, line] - x[i, line]
-            lower[i] = h1
-            diag[i] = 2.0 * (h0 + h1)
-            upper[i] = h0
+                slope[0, q] = d0 - c * h0
+                slope[1, q] = d0 + c * h0
+                slope[2, q] = d1 + c * h1
+        else:
+            for i in range(1, n - 1):
+                h0 = x[i, line] - x[i - 1, line]
+                h1 = x[i + 1, line] - x[i, line]
+                lower[i] = h1
+                diag[i] = 2.0 * (h0 + h1)
+                upper[i] = h0
+                for q in range(k):
+                    d0 = (y[i, line, q] - y[i - 1, line, q]) / h0
+                    d1 = (y[i + 1, line, q] - y[i, line, q]) / h1
+                    rhs[i, q] = 3.0 * (h1 * d0 + h0 * d1)
+            h0 = x[1, line] - x[0, line]
+            h1 = x[2, line] - x[1, line]
+            d = x[2, line] - x[0, line]
+            diag[0] = h1
+            upper[0] = d
             for q in range(k):
-                d0 = (y[i, line, q] - y[i - 1, line, q]) / h0
-                d1 = (y[i + 1, line, q] - y[i, line, q]) / h1
-                rhs[i, q] = 3.0 * (h1 * d0 + h0 * d1)
-        h0 = x[1, line] - x[0, line]
-        h1 = x[2, line] - x[1, line]
-        d = x[2, line] - x[0, line]
-        diag[0] = h1
-        upper[0] = d
-        for q in range(k):
-            d0 = (y[1, line, q] - y[0, line, q]) / h0
-            d1 = (y[2, line, q] - y[1, line, q]) / h1
-            rhs[0, q] = ((h0 + 2.0 * d) * h1 * d0 + h0 * h0 * d1) / d
-        h0 = x[n - 2, line] - x[n - 3, line]
-        h1 = x[n - 1, line] - x[n - 2, line]
-        d = x[n - 1, line] - x[n - 3, line]
-        diag[n - 1] = h0
-        lower[n - 1] = d
-        for q in range(k):
-            d0 = (y[n - 2, line, q] - y[n - 3, line, q]) / h0
-            d1 = (y[n - 1, line, q] - y[n - 2, line, q]) / h1
-            rhs[n - 1, q] = (h1 * h1 * d0 + (2.0 * d + h1) * h0 * d1) / d
-        # Thomas algorithm
-        for i in range(1, n):
-            wgt = lower[i] / diag[i - 1]
-            diag[i] -= wgt * upper[i - 1]
+                d0 = (y[1, line, q] - y[0, line, q]) / h0
+                d1 = (y[2, line, q] - y[1, line, q]) / h1
+                rhs[0, q] = ((h0 + 2.0 * d) * h1 * d0 + h0 * h0 * d1) / d
+            h0 = x[n - 2, line] - x[n - 3, line]
+            h1 = x[n - 1, line] - x[n - 2, line]
+            d = x[n - 1, line] - x[n - 3, line]
+            diag[n - 1] = h0
+            lower[n - 1] = d
             for q in range(k):
-                rhs[i, q] -= wgt * rhs[i - 1, q]
-        for q in range(k):
-            out[n - 1, line, q] = rhs[n - 1, q] / diag[n - 1]
-        for i in range(n - 2, -1, -1):
+                d0 = (y[n - 2, line, q] - y[n - 3, line, q]) / h0
+                d1 = (y[n - 1, line, q] - y[n - 2, line, q]) / h1
+                rhs[n - 1, q] = (h1 * h1 * d0 + (2.0 * d + h1) * h0 * d1) / d
+            # Thomas algorithm
+            for i in range(1, n):
+                wgt = lower[i] / diag[i - 1]
+                diag[i] -= wgt * upper[i - 1]
+                for q in range(k):
+                    rhs[i, q] -= wgt * rhs[i - 1, q]
             for q in range(k):
-                out[i, line, q] = (rhs[i, q] - upper[i] * out[i + 1, line, q]) / diag[i]
+                slope[n - 1, q] = rhs[n - 1, q] / diag[n - 1]
+            for i in range(n - 2, -1, -1):
+                for q in range(k):
+                    slope[i, q] = (rhs[i, q] - upper[i] * slope[i + 1, q]) / diag[i]
+        for i in range(n):
+            for q in range(k):
+                out[i, line, q] = slope[i, q] * scale[i, line]

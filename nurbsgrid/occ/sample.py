@@ -151,7 +151,8 @@ def _sample_oriented(
         sides[s - 1][-1] = sides[s][0]
     bottom, right, top, left = sides[0], sides[1], sides[2][::-1], sides[3][::-1]
     uv = _coons(bottom, right, top, left)
-    _check_folds(uv, loop.name, layout)
+    area = _signed_area(uv)
+    _check_folds(uv, loop.name, layout, area)
     _check_inside(uv, loop, layout)
     surface = loop.surface
     with np.errstate(all="ignore"):  # checked just below
@@ -162,8 +163,13 @@ def _sample_oriented(
             f"{loop.name}: {bad} of {uv.shape[0] * uv.shape[1]} background samples are non-finite or "
             f"beyond {ABSURD:g} on its surface: corrupt geometry"
         )
-    cells = np.cross(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
-    if 0.5 * np.linalg.norm(cells, axis=-1).sum() <= 1e-9 * surface.size**2:
+    # |a x b| of the cells' diagonals, a component at a time (np.cross and np.linalg.norm
+    # of (..., 3) arrays, bit for bit, without their loops over 3 numbers)
+    x, y, z = (np.ascontiguousarray(points[..., c]) for c in range(3))
+    a = [q[1:, 1:] - q[:-1, :-1] for q in (x, y, z)]
+    b = [q[:-1, 1:] - q[1:, :-1] for q in (x, y, z)]
+    cx, cy, cz = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+    if 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz).sum() <= 1e-9 * surface.size**2:
         raise FaceError(f"{loop.name}: has zero area (its surface collapses to a curve)")
     lines = ((slice(None), 0), (-1, slice(None)), (slice(None), -1), (0, slice(None)))
     for line, collapsed in zip(lines, layout.collapsed):
@@ -172,7 +178,7 @@ def _sample_oriented(
     if layout.periodic:
         points[-1] = points[0]
     outward = -1.0 if surface.face.Orientation() == TopAbs_REVERSED else 1.0
-    if _signed_area(uv) * outward < 0:
+    if area * outward < 0:
         # The wire runs clockwise about the outward normal: reverse j.
         uv, points = uv[:, ::-1], points[:, ::-1]
         flipped = True
@@ -252,14 +258,17 @@ def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndar
         The patch; its boundary lines are exactly the four curves.
     """
     ni, nj = len(bottom), len(left)
-    s = np.linspace(0.0, 1.0, ni)[:, None, None]
-    t = np.linspace(0.0, 1.0, nj)[None, :, None]
-    c00, c10, c01, c11 = bottom[0], bottom[-1], top[0], top[-1]
-    grid = (
-        (1 - t) * bottom[:, None] + t * top[:, None]
-        + (1 - s) * left[None] + s * right[None]
-        - ((1 - s) * (1 - t) * c00 + s * (1 - t) * c10 + (1 - s) * t * c01 + s * t * c11)
-    )
+    s = np.linspace(0.0, 1.0, ni)[:, None]
+    t = np.linspace(0.0, 1.0, nj)[None, :]
+    grid = np.empty((ni, nj, bottom.shape[1]))
+    # a component at a time: (ni, nj) arrays, not (ni, nj, d) ones broadcast over d
+    for c in range(bottom.shape[1]):
+        c00, c10, c01, c11 = bottom[0, c], bottom[-1, c], top[0, c], top[-1, c]
+        grid[..., c] = (
+            (1 - t) * bottom[:, None, c] + t * top[:, None, c]
+            + (1 - s) * left[None, :, c] + s * right[None, :, c]
+            - ((1 - s) * (1 - t) * c00 + s * (1 - t) * c10 + (1 - s) * t * c01 + s * t * c11)
+        )  # fmt: skip
     grid[:, 0] = bottom
     grid[:, -1] = top
     grid[0, :] = left
@@ -274,33 +283,37 @@ def _signed_area(uv: np.ndarray) -> float:
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
-def _corner_sines(uv: np.ndarray) -> np.ndarray:
-    """Sine of the angle at each corner of each cell, (ni-1, nj-1, 4), NaN where a side is 0."""
-    # each cell side once (a side and its reverse have the same length, bit for bit)
-    di = uv[1:] - uv[:-1]  # (ni-1, nj, 2), a -> b along i
-    dj = uv[:, 1:] - uv[:, :-1]  # (ni, nj-1, 2), a -> d along j
-    li = np.sqrt(di[..., 0] * di[..., 0] + di[..., 1] * di[..., 1])
-    lj = np.sqrt(dj[..., 0] * dj[..., 0] + dj[..., 1] * dj[..., 1])
-    ab, dc, ad, bc = di[:, :-1], di[:, 1:], dj[:-1], dj[1:]
+def _folded_cells(uv: np.ndarray, sign: float) -> np.ndarray:
+    """(ni-1, nj-1) bool: the cells with a corner whose sine, ``sign`` times the sine of
+    the angle there (the grid's orientation), is below ``_FOLD``; a corner with a side of
+    length 0 has no angle and does not fold."""
+    # each cell side once (a side and its reverse have the same length, bit for bit), a
+    # component at a time
+    u, v = np.ascontiguousarray(uv[..., 0]), np.ascontiguousarray(uv[..., 1])
+    diu, div = u[1:] - u[:-1], v[1:] - v[:-1]  # (ni-1, nj): a -> b along i
+    dju, djv = u[:, 1:] - u[:, :-1], v[:, 1:] - v[:, :-1]  # (ni, nj-1): a -> d along j
+    li = np.sqrt(diu * diu + div * div)
+    lj = np.sqrt(dju * dju + djv * djv)
+    ab, dc = (diu[:, :-1], div[:, :-1]), (diu[:, 1:], div[:, 1:])
+    ad, bc = (dju[:-1], djv[:-1]), (dju[1:], djv[1:])
     lab, ldc, lad, lbc = li[:, :-1], li[:, 1:], lj[:-1], lj[1:]
-    out = np.empty(ab.shape[:2] + (4,))
+    bad = np.zeros(lab.shape, dtype=bool)
     # corners a, b, c, d: (e1, e2, |e1| |e2|) with e1 = q - p, e2 = r - p as (a, b, d), (b, c, a), ...
-    for m, (e1, s1, e2, s2, norm) in enumerate((
+    for e1, s1, e2, s2, norm in (
         (ab, 1.0, ad, 1.0, lab * lad), (bc, 1.0, ab, -1.0, lbc * lab),
         (dc, -1.0, bc, -1.0, ldc * lbc), (ad, -1.0, dc, 1.0, lad * ldc),
-    )):  # fmt: skip
-        cross = (s1 * s2) * (e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0])
+    ):  # fmt: skip
+        cross = (s1 * s2) * (e1[0] * e2[1] - e1[1] * e2[0])
         with np.errstate(invalid="ignore", divide="ignore"):
-            out[..., m] = np.where(norm > 0, cross / norm, np.nan)
-    return out
+            bad |= (norm > 0) & (sign * (cross / norm) < _FOLD)
+    return bad
 
 
-def _check_folds(uv: np.ndarray, label: str, layout: GridLayout) -> None:
-    sign = 1.0 if _signed_area(uv) >= 0 else -1.0
-    sines = sign * _corner_sines(uv)
-    bad = np.nan_to_num(sines, nan=1.0) < _FOLD
+def _check_folds(uv: np.ndarray, label: str, layout: GridLayout, area: float) -> None:
+    """Raise FaceError if a cell of the (u, v) grid folds (``area``: its signed area)."""
+    bad = _folded_cells(uv, 1.0 if area >= 0 else -1.0)
     if bad.any():
-        cells = np.argwhere(bad.any(axis=-1))
+        cells = np.argwhere(bad)
         i, j = cells[0]
         raise FaceError(
             f"{label}: the background folds in (u, v) ({len(cells)} of {bad.shape[0] * bad.shape[1]} "
