@@ -21,7 +21,7 @@ from . import _validate
 from .errors import FoldedParameterSpaceError
 from .options import SPACES, Space
 
-__all__ = ["SPACES", "parameterize", "line_parameter", "check_unfolded"]
+__all__ = ["SPACES", "parameterize", "line_parameter", "segment_lengths", "check_unfolded"]
 
 
 def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.ndarray, np.ndarray]:
@@ -65,7 +65,7 @@ def line_parameter(points: np.ndarray, method: Space, axis: int = 0) -> np.ndarr
     """
     p = np.moveaxis(np.asarray(points, dtype=np.float64), axis, 0)
     n = p.shape[0]
-    e = np.linalg.norm(np.diff(p, axis=0), axis=-1)  # (n-1, ...) segment lengths
+    e = segment_lengths(p)  # (n-1, ...)
     if method == "uniform":
         d = np.ones_like(e)
     elif method == "arclength":
@@ -85,6 +85,28 @@ def line_parameter(points: np.ndarray, method: Space, axis: int = 0) -> np.ndarr
         t = np.where(pole, uniform, t / np.where(pole, 1.0, total))
     t[-1] = 1.0  # exactly, whatever the rounding of the sum
     return np.moveaxis(t, 0, axis)
+
+
+def segment_lengths(p: np.ndarray) -> np.ndarray:
+    """Lengths of the segments along axis 0 of a point array.
+
+    Parameters
+    ----------
+    p : (n, ..., d) float
+
+    Returns
+    -------
+    (n - 1, ...) float64
+        ``np.linalg.norm(np.diff(p, axis=0), axis=-1)``, bit for bit (the squares summed
+        in the same order), a coordinate at a time: without the loops over d numbers
+        that take most of numpy's time on such arrays.
+    """
+    e = None
+    for c in range(p.shape[-1]):
+        q = p[..., c]
+        d = q[1:] - q[:-1]
+        e = d * d if e is None else e + d * d
+    return np.sqrt(e)
 
 
 def _foley_increments(p: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -147,7 +169,11 @@ def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
     # own vectors, bit for bit)
     eu = [ru[(k + 1) % 4] - ru[k] for k in range(4)]
     ev = [rv[(k + 1) % 4] - rv[k] for k in range(4)]
-    length = [np.hypot(eu[k], ev[k]) for k in range(4)]
+    # each side's length once: sides 2 and 3 of a patch are sides 0 and 1 of its
+    # neighbours, reversed (hypot of the negated vector is the same, bit for bit)
+    along_i = np.hypot(U[1:] - U[:-1], V[1:] - V[:-1])  # (ni-1, nj)
+    along_j = np.hypot(U[:, 1:] - U[:, :-1], V[:, 1:] - V[:, :-1])  # (ni, nj-1)
+    length = [along_i[:, :-1], along_j[1:], along_i[:, 1:], along_j[:-1]]
     reflex = []
     for k in range(4):
         cross = ev[k] * eu[k - 1] - eu[k] * ev[k - 1]

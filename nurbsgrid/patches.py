@@ -31,6 +31,7 @@ import numpy as np
 
 from ._jit import jit
 from .options import DERIVATIVES, INTERPOLATIONS, SCALES, Derivatives, Interpolation, Scale
+from .parameter_space import segment_lengths
 
 __all__ = ["INTERPOLATIONS", "DERIVATIVES", "SCALES", "hermite_data", "evaluate", "evaluate_derivatives"]
 
@@ -79,16 +80,7 @@ def _arc(points: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     """Along ``axis``: the lengths of the intervals (n-1, m), which lines strictly
     advance (m,), and what each line is splined against (n, m): its arc length, or
     its index where it does not advance."""
-    # |dp| a component at a time: np.linalg.norm of the (..., 3) differences, bit for bit
-    # (the sum of squares in the same order), without its loops over 3 numbers
-    e = None
-    for c in range(points.shape[-1]):
-        q = np.ascontiguousarray(points[..., c])
-        d = q[1:] - q[:-1] if axis == 0 else q[:, 1:] - q[:, :-1]
-        e = d * d if e is None else e + d * d
-    e = np.sqrt(e)
-    if axis == 1:
-        e = e.T  # (n-1, m) along j
+    e = segment_lengths(np.moveaxis(points, axis, 0))  # (n-1, m)
     n = points.shape[axis]
     index = np.arange(n, dtype=np.float64)
     advancing = np.all(e > 0, axis=0)  # lines splined against arc length

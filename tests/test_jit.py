@@ -110,6 +110,31 @@ def test_bspline_points_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch
     _same(*_modes(monkeypatch, lambda: surface.evaluate(uv)))
 
 
+def test_bspline_derivatives_are_ndbsplines_bit_for_bit_uncompiled_and_compiled(monkeypatch):
+    from scipy.interpolate import NdBSpline
+
+    from nurbsgrid.occ.read import read_cad
+    from nurbsgrid.occ.surface import FaceSurface
+
+    surface = FaceSurface(read_cad(REPO / "models" / "wing.step").occ_faces[0])
+    spline = surface._eval
+    umin, umax, vmin, vmax = surface.bounds
+    rng = np.random.default_rng(6)
+    uv = np.stack([rng.uniform(umin - 0.1, umax + 0.1, 300), rng.uniform(vmin - 0.1, vmax + 0.1, 300)], -1)
+    knots = np.stack(np.meshgrid(np.unique(spline.knots[0]), np.unique(spline.knots[1]), indexing="ij"), -1)
+    uv = np.concatenate([uv, knots.reshape(-1, 2), [(np.nan, vmin), (umin, np.nan)]])
+    reference = NdBSpline(spline.knots, spline.coef, spline.degrees, extrapolate=True)
+    for order in (1, 2):
+        d = _modes(monkeypatch, lambda: surface.derivatives(uv, order))
+        _same(*d)
+        expected = np.zeros_like(d[0])
+        for k in range(order + 1):
+            for l in range(order + 1):
+                if k <= spline.degrees[0] and l <= spline.degrees[1]:
+                    expected[:, k, l] = reference(uv, nu=(k, l))
+        _same(d[0], expected)  # the same operations as scipy's, in its order
+
+
 def test_a_small_job_runs_uncompiled_without_numba_with_the_compiled_result(tmp_path):
     auto = run(SMALL, environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)
     compiled = run(SMALL, environment(NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)

@@ -15,8 +15,10 @@ its radius at the same (u, v). This module therefore keeps each surface type in 
 own parameterization:
 
 - B-spline (and Bezier) surfaces: homogeneous control points ``(w x, w y, w z, w)``
-  evaluated with :class:`scipy.interpolate.NdBSpline` (points alone with a compiled
-  de Boor loop, twice as fast; tests compare the two), then divided by the weight
+  evaluated by compiled de Boor loops (points alone with Piegl & Tiller's basis, twice
+  as fast; derivatives with the operations of :class:`scipy.interpolate.NdBSpline`, in
+  its order, so with its bits, without importing scipy.interpolate: tests compare them),
+  then divided by the weight
   (rational surfaces keep their weights); periodic surfaces are unrolled to their
   non-periodic form over one period and parameters are wrapped into it;
 - planes, cylinders, cones, spheres and tori: closed-form formulas;
@@ -558,6 +560,86 @@ def _de_boor(tu, tv, pu, pv, coef, uv, out):
             out[n, 3] = h
 
 
+@jit(inline="always")
+def _interval(t, p, x):
+    """scipy's ``_find_interval`` as NdBSpline calls it (extrapolating, the search from
+    span p): the last span l in [p, n - 1] with t[l] <= x, p below the first; -1 for NaN."""
+    if x != x:
+        return -1
+    last = t.size - p - 1
+    k = p + 1
+    while x >= t[k] and k != last:
+        k += 1
+    return k - 1
+
+
+@jit(inline="always")
+def _basis_d(t, p, ell, x, m, h, hh):
+    """The p + 1 non-zero B-spline basis functions' m-th derivatives at x in span ell:
+    scipy's ``_deBoor_D``, operation for operation (NdBSpline's bits)."""
+    h[0] = 1.0
+    for j in range(1, p - m + 1):
+        for q in range(j):
+            hh[q] = h[q]
+        h[0] = 0.0
+        for n in range(1, j + 1):
+            xb = t[ell + n]
+            xa = t[ell + n - j]
+            if xb == xa:
+                h[n] = 0.0
+                continue
+            w = hh[n - 1] / (xb - xa)
+            h[n - 1] += w * (xb - x)
+            h[n] = w * (x - xa)
+    for j in range(p - m + 1, p + 1):
+        for q in range(j):
+            hh[q] = h[q]
+        h[0] = 0.0
+        for n in range(1, j + 1):
+            xb = t[ell + n]
+            xa = t[ell + n - j]
+            if xb == xa:
+                h[m] = 0.0  # sic: scipy's
+                continue
+            w = j * hh[n - 1] / (xb - xa)
+            h[n - 1] -= w
+            h[n] = w
+
+
+@jit(work=lambda tu, tv, pu, pv, coef, uv, order, out: 10 * (order + 1) ** 2 * (pu + 1) * (pv + 1) * uv.shape[0])
+def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
+    """Tensor-product B-spline derivatives, as scipy's NdBSpline evaluates them (the same
+    operations in the same order: its bits): coef (nu, nv, d), uv (n, 2) -> out
+    (n, order + 1, order + 1, d), ``out[:, k, l]`` = d^(k+l) / du^k dv^l (zero where k
+    or l is above the degree)."""
+    bu = np.empty(2 * pu + 2)
+    bv = np.empty(2 * pv + 2)
+    d = coef.shape[2]
+    for n in range(uv.shape[0]):
+        x, y = uv[n, 0], uv[n, 1]
+        ku = _interval(tu, pu, x)
+        kv = _interval(tv, pv, y)
+        for k in range(order + 1):
+            for l in range(order + 1):
+                for c in range(d):
+                    out[n, k, l, c] = 0.0
+                if k > pu or l > pv:
+                    continue
+                if ku < 0 or kv < 0:
+                    for c in range(d):
+                        out[n, k, l, c] = np.nan
+                    continue
+                _basis_d(tu, pu, ku, x, k, bu[: pu + 1], bu[pu + 1 :])
+                _basis_d(tv, pv, kv, y, l, bv[: pv + 1], bv[pv + 1 :])
+                for a in range(pu + 1):
+                    row = coef[ku - pu + a]
+                    for b in range(pv + 1):
+                        factor = bu[a] * bv[b]
+                        cc = row[kv - pv + b]
+                        for c in range(d):
+                            out[n, k, l, c] += cc[c] * factor
+
+
 def _check_spline(knots: tuple[np.ndarray, ...], coef: np.ndarray, degrees: tuple[int, ...]) -> None:
     """Raise ValueError where scipy's NdBSpline would refuse the spline, before it is
     made (its checks: too few knots, decreasing or non-finite knots, a single internal
@@ -576,7 +658,7 @@ def _check_spline(knots: tuple[np.ndarray, ...], coef: np.ndarray, degrees: tupl
 
 class _BSplineSurface:
     """Homogeneous control points: points by a compiled de Boor loop, derivatives by
-    scipy's NdBSpline."""
+    a compiled loop of scipy's NdBSpline's operations."""
 
     def __init__(self, geom: Geom_BSplineSurface) -> None:
         geom = geom.Copy()
@@ -608,17 +690,6 @@ class _BSplineSurface:
         self.knots = (tu, tv)
         self.coef = np.ascontiguousarray(coef, dtype=np.float64)
         _check_spline(self.knots, self.coef, self.degrees)
-        self._spline = None
-
-    @property
-    def spline(self):
-        """The surface as a scipy NdBSpline (for derivatives), made at first use:
-        importing scipy.interpolate costs about 1 s, and points alone do not need it."""
-        if self._spline is None:
-            from scipy.interpolate import NdBSpline
-
-            self._spline = NdBSpline(self.knots, self.coef, self.degrees, extrapolate=True)
-        return self._spline
 
     def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
         if self.periods[0] is not None or self.periods[1] is not None:
@@ -636,12 +707,9 @@ class _BSplineSurface:
             if self.rational:
                 out = out[:, :3] / out[:, 3:]
             return out[:, None, None, :]
-        h = np.zeros((n, order + 1, order + 1, self.coef.shape[-1]))
-        for k in range(order + 1):
-            for l in range(order + 1):
-                if k > self.degrees[0] or l > self.degrees[1]:
-                    continue  # identically zero
-                h[:, k, l] = self.spline(x, nu=(k, l))
+        h = np.empty((n, order + 1, order + 1, self.coef.shape[-1]))
+        tu, tv = self.knots
+        _de_boor_derivatives(tu, tv, self.degrees[0], self.degrees[1], self.coef, np.ascontiguousarray(x), order, h)
         if not self.rational:
             return h
         # Leibniz on A = w S (Piegl & Tiller, algorithm A4.4).
