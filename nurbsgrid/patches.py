@@ -339,70 +339,90 @@ def _not_a_knot_slopes(x, y, scale, lines, out):
     x, scale : (n, L), x strictly increasing along axis 0 on the lines used; y, out :
     (n, L, k); lines : (L,) bool, the lines to do (the others of ``out`` are left as
     they are). ``out[i, line] = scale[i, line] * dy/dx``.
+
+    Each line's equations are solved by the Thomas algorithm, the lines side by side
+    (the inner loops run across lines, whose chains of divisions do not wait on each
+    other); each line sees the same operations in the same order as alone.
     """
     n, nlines, k = y.shape
-    lower = np.empty(n)
-    diag = np.empty(n)
-    upper = np.empty(n)
-    rhs = np.empty((n, k))
-    slope = np.empty((n, k))
+    use = np.empty(nlines, np.int64)
+    m = 0
     for line in range(nlines):
-        if not lines[line]:
-            continue
-        if n == 2:
+        if lines[line]:
+            use[m] = line
+            m += 1
+    slope = np.empty((n, m, k))
+    if n == 2:
+        for r in range(m):
+            line = use[r]
             for q in range(k):
                 d0 = (y[1, line, q] - y[0, line, q]) / (x[1, line] - x[0, line])
-                slope[0, q] = slope[1, q] = d0
-        elif n == 3:  # both conditions coincide: the parabola through the points
+                slope[0, r, q] = slope[1, r, q] = d0
+    elif n == 3:  # both conditions coincide: the parabola through the points
+        for r in range(m):
+            line = use[r]
             h0 = x[1, line] - x[0, line]
             h1 = x[2, line] - x[1, line]
             for q in range(k):
                 d0 = (y[1, line, q] - y[0, line, q]) / h0
                 d1 = (y[2, line, q] - y[1, line, q]) / h1
                 c = (d1 - d0) / (h0 + h1)  # half the second derivative
-                slope[0, q] = d0 - c * h0
-                slope[1, q] = d0 + c * h0
-                slope[2, q] = d1 + c * h1
-        else:
-            for i in range(1, n - 1):
+                slope[0, r, q] = d0 - c * h0
+                slope[1, r, q] = d0 + c * h0
+                slope[2, r, q] = d1 + c * h1
+    elif m > 0:
+        lower = np.empty((n, m))
+        diag = np.empty((n, m))
+        upper = np.empty((n, m))
+        rhs = np.empty((n, m, k))
+        for i in range(1, n - 1):
+            for r in range(m):
+                line = use[r]
                 h0 = x[i, line] - x[i - 1, line]
                 h1 = x[i + 1, line] - x[i, line]
-                lower[i] = h1
-                diag[i] = 2.0 * (h0 + h1)
-                upper[i] = h0
+                lower[i, r] = h1
+                diag[i, r] = 2.0 * (h0 + h1)
+                upper[i, r] = h0
                 for q in range(k):
                     d0 = (y[i, line, q] - y[i - 1, line, q]) / h0
                     d1 = (y[i + 1, line, q] - y[i, line, q]) / h1
-                    rhs[i, q] = 3.0 * (h1 * d0 + h0 * d1)
+                    rhs[i, r, q] = 3.0 * (h1 * d0 + h0 * d1)
+        for r in range(m):
+            line = use[r]
             h0 = x[1, line] - x[0, line]
             h1 = x[2, line] - x[1, line]
             d = x[2, line] - x[0, line]
-            diag[0] = h1
-            upper[0] = d
+            diag[0, r] = h1
+            upper[0, r] = d
             for q in range(k):
                 d0 = (y[1, line, q] - y[0, line, q]) / h0
                 d1 = (y[2, line, q] - y[1, line, q]) / h1
-                rhs[0, q] = ((h0 + 2.0 * d) * h1 * d0 + h0 * h0 * d1) / d
+                rhs[0, r, q] = ((h0 + 2.0 * d) * h1 * d0 + h0 * h0 * d1) / d
             h0 = x[n - 2, line] - x[n - 3, line]
             h1 = x[n - 1, line] - x[n - 2, line]
             d = x[n - 1, line] - x[n - 3, line]
-            diag[n - 1] = h0
-            lower[n - 1] = d
+            diag[n - 1, r] = h0
+            lower[n - 1, r] = d
             for q in range(k):
                 d0 = (y[n - 2, line, q] - y[n - 3, line, q]) / h0
                 d1 = (y[n - 1, line, q] - y[n - 2, line, q]) / h1
-                rhs[n - 1, q] = (h1 * h1 * d0 + (2.0 * d + h1) * h0 * d1) / d
-            # Thomas algorithm
-            for i in range(1, n):
-                wgt = lower[i] / diag[i - 1]
-                diag[i] -= wgt * upper[i - 1]
+                rhs[n - 1, r, q] = (h1 * h1 * d0 + (2.0 * d + h1) * h0 * d1) / d
+        # Thomas algorithm
+        for i in range(1, n):
+            for r in range(m):
+                wgt = lower[i, r] / diag[i - 1, r]
+                diag[i, r] -= wgt * upper[i - 1, r]
                 for q in range(k):
-                    rhs[i, q] -= wgt * rhs[i - 1, q]
+                    rhs[i, r, q] -= wgt * rhs[i - 1, r, q]
+        for r in range(m):
             for q in range(k):
-                slope[n - 1, q] = rhs[n - 1, q] / diag[n - 1]
-            for i in range(n - 2, -1, -1):
+                slope[n - 1, r, q] = rhs[n - 1, r, q] / diag[n - 1, r]
+        for i in range(n - 2, -1, -1):
+            for r in range(m):
                 for q in range(k):
-                    slope[i, q] = (rhs[i, q] - upper[i] * slope[i + 1, q]) / diag[i]
-        for i in range(n):
+                    slope[i, r, q] = (rhs[i, r, q] - upper[i, r] * slope[i + 1, r, q]) / diag[i, r]
+    for i in range(n):
+        for r in range(m):
+            line = use[r]
             for q in range(k):
-                out[i, line, q] = slope[i, q] * scale[i, line]
+                out[i, line, q] = slope[i, r, q] * scale[i, line]

@@ -612,13 +612,19 @@ def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
     operations in the same order: its bits): coef (nu, nv, d), uv (n, 2) -> out
     (n, order + 1, order + 1, d), ``out[:, k, l]`` = d^(k+l) / du^k dv^l (zero where k
     or l is above the degree)."""
-    bu = np.empty(2 * pu + 2)
-    bv = np.empty(2 * pv + 2)
+    # each derivative's basis once per point (NdBSpline makes them again for each (k, l))
+    bu = np.empty((order + 1, 2 * pu + 2))
+    bv = np.empty((order + 1, 2 * pv + 2))
     d = coef.shape[2]
     for n in range(uv.shape[0]):
         x, y = uv[n, 0], uv[n, 1]
         ku = _interval(tu, pu, x)
         kv = _interval(tv, pv, y)
+        if ku >= 0 and kv >= 0:
+            for m in range(min(order, pu) + 1):
+                _basis_d(tu, pu, ku, x, m, bu[m, : pu + 1], bu[m, pu + 1 :])
+            for m in range(min(order, pv) + 1):
+                _basis_d(tv, pv, kv, y, m, bv[m, : pv + 1], bv[m, pv + 1 :])
         for k in range(order + 1):
             for l in range(order + 1):
                 for c in range(d):
@@ -629,12 +635,10 @@ def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
                     for c in range(d):
                         out[n, k, l, c] = np.nan
                     continue
-                _basis_d(tu, pu, ku, x, k, bu[: pu + 1], bu[pu + 1 :])
-                _basis_d(tv, pv, kv, y, l, bv[: pv + 1], bv[pv + 1 :])
                 for a in range(pu + 1):
                     row = coef[ku - pu + a]
                     for b in range(pv + 1):
-                        factor = bu[a] * bv[b]
+                        factor = bu[k, a] * bv[l, b]
                         cc = row[kv - pv + b]
                         for c in range(d):
                             out[n, k, l, c] += cc[c] * factor

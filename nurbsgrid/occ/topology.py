@@ -580,12 +580,19 @@ def _turning(edges: Sequence[LoopEdge], surface: FaceSurface, orientation: int):
             turned.append((k, chords))
     starts = np.array([e.start for e in edges])
     with np.errstate(invalid="ignore"):
-        nrm = np.split(normals(np.concatenate(mids + [starts])), np.cumsum([len(x) for x in mids]))
-    for (k, chords), at in zip(turned, nrm):
-        edge_turning[k] = np.sum(_signed_angle(chords[:-1], chords[1:], at))
+        nrm = normals(np.concatenate(mids + [starts]))
+    n_mid = len(nrm) - len(starts)
+    if turned:
+        # every edge's chord angles in one call (each angle is its own three vectors'),
+        # summed edge by edge
+        angles = _signed_angle(
+            np.concatenate([c[:-1] for _, c in turned]), np.concatenate([c[1:] for _, c in turned]), nrm[:n_mid]
+        )
+        for (k, _), a in zip(turned, np.split(angles, np.cumsum([len(x) for x in mids])[:-1])):
+            edge_turning[k] = np.sum(a)
     prev = np.roll(tangents_in, 1, axis=0)
     with np.errstate(invalid="ignore"):
-        turning = _signed_angle(prev, tangents_out, nrm[-1])
+        turning = _signed_angle(prev, tangents_out, nrm[n_mid:])
     turning[np.isnan(prev).any(axis=1) | np.isnan(tangents_out).any(axis=1)] = np.nan
     return turning, edge_turning
 
