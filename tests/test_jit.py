@@ -135,6 +135,21 @@ def test_bspline_derivatives_are_ndbsplines_bit_for_bit_uncompiled_and_compiled(
         _same(d[0], expected)  # the same operations as scipy's, in its order
 
 
+def test_background_sampling_is_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.occ.read import read_cad
+    from nurbsgrid.occ.sample import _inside_polygon, sample_face
+
+    face = read_cad(REPO / "models" / "wing.step").occ_faces[0]
+    # the Coons patch, its fold scan and the polygon test, then the surface's points
+    _same(*_modes(monkeypatch, lambda: tuple((lambda g: (g.uv, g.points))(sample_face(face, (23, 19))))))
+    rng = np.random.default_rng(8)
+    angle = np.sort(rng.uniform(0, 2 * np.pi, 40))
+    polygon = np.stack([np.cos(angle), np.sin(angle)], -1) * rng.uniform(0.3, 1.0, (40, 1))
+    points = rng.uniform(-1, 1, (500, 2))
+    points[:40] = polygon  # on its vertices
+    _same(*_modes(monkeypatch, lambda: _inside_polygon(polygon, points)))
+
+
 def test_a_small_job_runs_uncompiled_without_numba_with_the_compiled_result(tmp_path):
     auto = run(SMALL, environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)
     compiled = run(SMALL, environment(NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)

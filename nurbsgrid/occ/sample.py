@@ -49,6 +49,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from .. import _validate
+from .._jit import jit
 from ..errors import FaceError, GridError
 from ..grid import BackgroundGrid
 from .surface import ABSURD, as_topods_face
@@ -258,22 +259,32 @@ def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndar
         The patch; its boundary lines are exactly the four curves.
     """
     ni, nj = len(bottom), len(left)
-    s = np.linspace(0.0, 1.0, ni)[:, None]
-    t = np.linspace(0.0, 1.0, nj)[None, :]
     grid = np.empty((ni, nj, bottom.shape[1]))
-    # a component at a time: (ni, nj) arrays, not (ni, nj, d) ones broadcast over d
-    for c in range(bottom.shape[1]):
-        c00, c10, c01, c11 = bottom[0, c], bottom[-1, c], top[0, c], top[-1, c]
-        grid[..., c] = (
-            (1 - t) * bottom[:, None, c] + t * top[:, None, c]
-            + (1 - s) * left[None, :, c] + s * right[None, :, c]
-            - ((1 - s) * (1 - t) * c00 + s * (1 - t) * c10 + (1 - s) * t * c01 + s * t * c11)
-        )  # fmt: skip
+    _coons_fill(np.linspace(0.0, 1.0, ni), np.linspace(0.0, 1.0, nj), bottom, right, top, left, grid)
     grid[:, 0] = bottom
     grid[:, -1] = top
     grid[0, :] = left
     grid[-1, :] = right
     return grid
+
+
+@jit(work=lambda s, t, bottom, right, top, left, grid: 2 * grid.size)
+def _coons_fill(s, t, bottom, right, top, left, grid):
+    """grid[i, j] = the Coons blend at (s[i], t[j]), each term in the order of
+    ``(1 - t) B + t T + (1 - s) L + s R - ((1 - s)(1 - t) c00 + s (1 - t) c10 + (1 - s) t c01 + s t c11)``."""
+    ni, nj, d = grid.shape
+    for c in range(d):
+        c00 = bottom[0, c]
+        c10 = bottom[ni - 1, c]
+        c01 = top[0, c]
+        c11 = top[ni - 1, c]
+        for i in range(ni):
+            si = s[i]
+            for j in range(nj):
+                tj = t[j]
+                grid[i, j, c] = (
+                    (1 - tj) * bottom[i, c] + tj * top[i, c] + (1 - si) * left[j, c] + si * right[j, c]
+                ) - ((1 - si) * (1 - tj) * c00 + si * (1 - tj) * c10 + (1 - si) * tj * c01 + si * tj * c11)
 
 
 def _signed_area(uv: np.ndarray) -> float:
@@ -287,26 +298,45 @@ def _folded_cells(uv: np.ndarray, sign: float) -> np.ndarray:
     """(ni-1, nj-1) bool: the cells with a corner whose sine, ``sign`` times the sine of
     the angle there (the grid's orientation), is below ``_FOLD``; a corner with a side of
     length 0 has no angle and does not fold."""
-    # each cell side once (a side and its reverse have the same length, bit for bit), a
-    # component at a time
-    u, v = np.ascontiguousarray(uv[..., 0]), np.ascontiguousarray(uv[..., 1])
-    diu, div = u[1:] - u[:-1], v[1:] - v[:-1]  # (ni-1, nj): a -> b along i
-    dju, djv = u[:, 1:] - u[:, :-1], v[:, 1:] - v[:, :-1]  # (ni, nj-1): a -> d along j
-    li = np.sqrt(diu * diu + div * div)
-    lj = np.sqrt(dju * dju + djv * djv)
-    ab, dc = (diu[:, :-1], div[:, :-1]), (diu[:, 1:], div[:, 1:])
-    ad, bc = (dju[:-1], djv[:-1]), (dju[1:], djv[1:])
-    lab, ldc, lad, lbc = li[:, :-1], li[:, 1:], lj[:-1], lj[1:]
-    bad = np.zeros(lab.shape, dtype=bool)
-    # corners a, b, c, d: (e1, e2, |e1| |e2|) with e1 = q - p, e2 = r - p as (a, b, d), (b, c, a), ...
-    for e1, s1, e2, s2, norm in (
-        (ab, 1.0, ad, 1.0, lab * lad), (bc, 1.0, ab, -1.0, lbc * lab),
-        (dc, -1.0, bc, -1.0, ldc * lbc), (ad, -1.0, dc, 1.0, lad * ldc),
-    ):  # fmt: skip
-        cross = (s1 * s2) * (e1[0] * e2[1] - e1[1] * e2[0])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            bad |= (norm > 0) & (sign * (cross / norm) < _FOLD)
+    bad = np.empty((uv.shape[0] - 1, uv.shape[1] - 1), dtype=np.bool_)
+    _fold_scan(np.ascontiguousarray(uv[..., 0]), np.ascontiguousarray(uv[..., 1]), sign, _FOLD, bad)
     return bad
+
+
+@jit(inline="always")
+def _corner_folds(e1u, e1v, s1, e2u, e2v, s2, norm, sign, limit):
+    # the sine at a corner of sides e1, e2 (|e1| |e2| = norm), signed by the grid's orientation
+    if not norm > 0:
+        return False
+    cross = (s1 * s2) * (e1u * e2v - e1v * e2u)
+    return sign * (cross / norm) < limit
+
+
+@jit(work=lambda u, v, sign, limit, bad: 3 * bad.size)
+def _fold_scan(u, v, sign, limit, bad):
+    """bad[i, j]: cell (i, j) of the grid (u, v) has a folded corner (a, b, c, d =
+    (i, j), (i+1, j), (i+1, j+1), (i, j+1)); a side of length 0 has no angle."""
+    for i in range(bad.shape[0]):
+        for j in range(bad.shape[1]):
+            abu = u[i + 1, j] - u[i, j]
+            abv = v[i + 1, j] - v[i, j]
+            dcu = u[i + 1, j + 1] - u[i, j + 1]
+            dcv = v[i + 1, j + 1] - v[i, j + 1]
+            adu = u[i, j + 1] - u[i, j]
+            adv = v[i, j + 1] - v[i, j]
+            bcu = u[i + 1, j + 1] - u[i + 1, j]
+            bcv = v[i + 1, j + 1] - v[i + 1, j]
+            lab = np.sqrt(abu * abu + abv * abv)
+            ldc = np.sqrt(dcu * dcu + dcv * dcv)
+            lad = np.sqrt(adu * adu + adv * adv)
+            lbc = np.sqrt(bcu * bcu + bcv * bcv)
+            # corners a, b, c, d: (e1, e2) with e1 = q - p, e2 = r - p as (a, b, d), (b, c, a), ...
+            bad[i, j] = (
+                _corner_folds(abu, abv, 1.0, adu, adv, 1.0, lab * lad, sign, limit)
+                or _corner_folds(bcu, bcv, 1.0, abu, abv, -1.0, lbc * lab, sign, limit)
+                or _corner_folds(dcu, dcv, -1.0, bcu, bcv, -1.0, ldc * lbc, sign, limit)
+                or _corner_folds(adu, adv, -1.0, dcu, dcv, 1.0, lad * ldc, sign, limit)
+            )
 
 
 def _check_folds(uv: np.ndarray, label: str, layout: GridLayout, area: float) -> None:
@@ -370,25 +400,29 @@ def _inside_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     work is the crossings, about m times the edges a horizontal line meets, not m
     times n.
     """
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
+    a = np.ascontiguousarray(polygon, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
     order = np.argsort(points[:, 1], kind="stable")
-    ys = points[order, 1]
-    lo = np.minimum(a[:, 1], b[:, 1])
-    hi = np.maximum(a[:, 1], b[:, 1])
-    start = np.searchsorted(ys, lo, "left")
-    count = np.searchsorted(ys, hi, "left") - start
-    keep = np.flatnonzero(count > 0)  # horizontal and zero-length edges cross nothing
-    count, start = count[keep], start[keep]
-    if not count.size:
-        return np.zeros(len(points), dtype=bool)
-    edge = np.repeat(keep, count)
-    rank = np.arange(edge.size) + np.repeat(start - (np.cumsum(count) - count), count)
-    p = order[rank]
-    x, y = points[p, 0], points[p, 1]
-    ax, ay = a[edge, 0], a[edge, 1]
-    cross = x < ax + (y - ay) * (b[edge, 0] - ax) / (b[edge, 1] - ay)
-    return (np.bincount(p[cross], minlength=len(points)) & 1).astype(bool)
+    inside = np.zeros(len(points), dtype=np.bool_)
+    _crossings(a, b, np.ascontiguousarray(points, dtype=np.float64), order, points[order, 1], inside)
+    return inside
+
+
+@jit(work=lambda a, b, points, order, ys, inside: 2 * len(a) + 2 * len(points))
+def _crossings(a, b, points, order, ys, inside):
+    """inside[p] ^= each edge a -> b whose v-range holds point p's (lo <= v < hi) and
+    that passes to the right of it (``ys``: the points' v in ``order``, increasing)."""
+    for e in range(len(a)):
+        ax, ay, bx, by = a[e, 0], a[e, 1], b[e, 0], b[e, 1]
+        lo = min(ay, by)
+        hi = max(ay, by)
+        first = np.searchsorted(ys, lo)  # side="left"
+        stop = np.searchsorted(ys, hi)
+        for r in range(first, stop):  # none for horizontal and zero-length edges
+            p = order[r]
+            x, y = points[p, 0], points[p, 1]
+            if x < ax + (y - ay) * (bx - ax) / (by - ay):
+                inside[p] = not inside[p]
 
 
 # -- face analysis ----------------------------------------------------------------------------
