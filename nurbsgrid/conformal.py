@@ -67,6 +67,13 @@ CLOSED_MIN = 4
 MAX_SWEEPS = 10000
 # The propagation gives up on its fixed point when the counts grow by this factor.
 MAX_GROWTH = 100
+# The price of raising an edge's count, per interval, by how far it is raised: one
+# band per interval for the first 12, then bands of half, one and more times its count
+# from the spacing. Strictly rising, so that two edges raised alike cost less than one
+# raised by their sum (exactly so for raises up to 12 intervals).
+_RAISE_UNITS = 12
+_RAISE_BANDS = np.array([0.5, 1.0, np.inf])  # after the units, as fractions of the count
+_RAISE_PRICES = 1.25 ** np.arange(_RAISE_UNITS + len(_RAISE_BANDS))
 
 #: Interval counts: per edge, one count per segment.
 Counts = list[list[int]]
@@ -94,6 +101,10 @@ class Edge:
         is only that edge.
     segments : int
         Pieces of equal arc length it is cut into (4 for a cap's closed edge).
+    inner : bool
+        No edge of the shell but a count inside a decomposed face (a piece of one of
+        its edges between the nodes where cuts meet it, or a cut): counted with the
+        edges, from one interval up; ``first`` and ``last`` are -1.
     """
 
     length: float
@@ -103,6 +114,7 @@ class Edge:
     closed: bool = False
     tiny: bool = False
     segments: int = 1
+    inner: bool = False
 
     @property
     def zero(self) -> bool:
@@ -180,6 +192,8 @@ def initial_counts(edges: Sequence[Edge], spacing: float) -> Counts:
     for e in edges:
         if e.degenerate or e.tiny:
             n = 0
+        elif e.inner:
+            n = 1
         else:
             n = max(1, math.ceil(e.length / e.segments / spacing))
         if e.closed and e.segments == 1 and not e.degenerate:
@@ -257,6 +271,13 @@ def propagate(
         No counts satisfy every constraint; ``face`` is the block of the last
         constraint the greedy sweep had to change, named in the message.
     """
+    if any(edges[g].inner for con in cons for g, _ in con.a):
+        # a greedy raise would split a decomposed face's edges among its pieces
+        # blindly, and raise the edges where a better split keeps them
+        solved = solve_counts(cons, edges, counts)
+        if solved is not None:
+            return solved
+        # none: the greedy sweep names a block to leave out
     work = [list(c) for c in counts]
     start_total = max(1, sum(map(sum, counts)))
 
@@ -312,10 +333,11 @@ def solve_counts(cons: Sequence[Constraint], edges: Sequence[Edge], counts: Coun
     """The least counts >= ``counts`` meeting every constraint, or None if there are none.
 
     Short edges weigh more in the objective, so that the counts are raised where the
-    intervals are longest.
+    intervals are longest, and each interval added to an edge costs more the more it
+    has been raised already, so that the raises spread over the edges.
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
-    from scipy.sparse import lil_matrix
+    from scipy.sparse import csr_matrix, hstack, lil_matrix
 
     index = {}
     for g, e in enumerate(edges):
@@ -337,13 +359,33 @@ def solve_counts(cons: Sequence[Constraint], edges: Sequence[Edge], counts: Coun
         for gp in con.a:
             m[row, index[gp]] += 1.0
     low = np.array([counts[g][p] for (g, p) in index], dtype=float)
+    # a count inside a decomposed face is held by the edges around it, and costs
+    # nothing: it follows them
+    inner = np.array([edges[g].inner for (g, p) in index])
+    high = np.where(inner, np.inf, low * MAX_GROWTH + 100)
     weight = np.array([1.0 / max(edges[g].length, 1e-300) for (g, p) in index])
     weight = weight / weight.max() + 1e-3
+    # an edge's increase x - low in pieces of rising price (a convex cost), so that
+    # the raises spread over the edges instead of all going to the cheapest one
+    raised = np.flatnonzero(~inner)
+    n, r = len(index), len(raised)
+    pieces = len(_RAISE_PRICES)
+    cost = np.concatenate([np.zeros(n), np.repeat(weight[raised], pieces) * np.tile(_RAISE_PRICES, r)])
+    bands = np.concatenate([np.ones(_RAISE_UNITS)[None].repeat(r, 0),
+                            np.maximum(_RAISE_BANDS[None] * np.maximum(low[raised], 1.0)[:, None], 1.0)], axis=1)
+    caps = bands.reshape(-1)
+    split = lil_matrix((max(r, 1), n + pieces * r))
+    for row, k in enumerate(raised):
+        split[row, k] = 1.0
+        for j in range(pieces):
+            split[row, n + pieces * row + j] = -1.0
+    pad = lambda mat: hstack([mat, csr_matrix((mat.shape[0], pieces * r))]).tocsr()  # noqa: E731
     res = milp(
-        weight,
-        constraints=[LinearConstraint(a.tocsr(), 0.0, 0.0), LinearConstraint(m.tocsr(), least, np.inf)],
-        integrality=np.ones(len(index)),
-        bounds=Bounds(low, low * MAX_GROWTH + 100),
+        cost,
+        constraints=[LinearConstraint(pad(a.tocsr()), 0.0, 0.0), LinearConstraint(pad(m.tocsr()), least, np.inf),
+                     LinearConstraint(split.tocsr(), low[raised] if r else 0.0, low[raised] if r else 0.0)],
+        integrality=np.concatenate([np.ones(n), np.zeros(pieces * r)]),
+        bounds=Bounds(np.concatenate([low, np.zeros(pieces * r)]), np.concatenate([high, caps])),
         options={"time_limit": 60.0},
     )
     if res.x is None:

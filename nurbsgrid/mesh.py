@@ -364,8 +364,9 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
             raise
         except GridError as exc:
             first = first or exc
-    if records.reseamed:
-        # the face's own seam, where the new one gives no blocks
+    if records.reseamed and shell is None:
+        # the face's own seam, where the new one gives no blocks (not in a shell: the
+        # shell counted the new seam's blocks)
         from .occ.loops import face_records
 
         try:
@@ -857,35 +858,39 @@ def grid_shell(
         path = None
         source_index = list(range(len(faces)))
     topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
-    plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
-    lattice_of = {b for d in topo.decomposed for b in d.blocks}
-    conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in lattice_of]
+    plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
+    condition_of = {b: d for d in topo.decomposed for b in d.blocks}
+    conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
     if conflicts:
         # faces whose one block's counts conflict with their neighbours': as blocks
         topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=conflicts)
-        plan = assign_counts(topo.edges, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
+        plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
+                             skip=skip)
+        condition_of = {b: d for d in topo.decomposed for b in d.blocks}
     skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
-    lattice_of = {b: d for d in topo.decomposed for b in d.blocks}
+    dropped = {b for b, _ in plan.dropped}
     for b, reason in plan.dropped:
         n = topo.faces[b]
-        if b in lattice_of and any(e.face == n for e in skipped):
-            continue  # its other lattice row said it
-        if b in lattice_of:
-            reason = (f"{names[n]}: the counts the faces around it force on its edges do not close its block "
-                      "lattice (its +i and -i edges, or +j and -j, cannot get equal sums)")  # fmt: skip
+        if b in condition_of and any(e.face == n for e in skipped):
+            continue  # another of its conditions said it
+        if b in condition_of:
+            reason = (f"{names[n]}: the counts the faces around it force on its edges cannot be met by the "
+                      "blocks of its decomposition (opposite sides of a block cannot get equal sums)")  # fmt: skip
         skipped.append(FaceError(reason, face=n, name=names[n]))
-    welded = weld(topo.edges, plan.counts, len(topo.vertices))
+    counts_of = plan.counts[: len(topo.edges)]
+    welded = weld(topo.edges, counts_of, len(topo.vertices))
 
-    # decomposed faces are planned with their edges' counts fixed; the points of an
-    # edge go where the first of them to reach it put its nodes
+    # decomposed faces are planned with their edges' counts fixed (those inside the
+    # face, such as a new seam's, as the shell solved them too); the points of an edge
+    # go where the first of them to reach it put its nodes
     planned: dict[int, Any] = {}
     fractions: dict[int, np.ndarray] = {}
     for d in topo.decomposed:
-        if any(b in {b for b, _ in plan.dropped} for b in d.blocks):
+        if dropped.intersection(d.blocks):
             continue
-        counts = {rid: int(sum(plan.counts[g])) for rid, (g, _) in d.edges.items()}
+        counts = {rid: int(sum(sum(plan.counts[k]) for k in ks)) for rid, ks in d.chains.items()}
         dec = attempt(d.face, names[d.face], lambda: plan_decomposition(d.records, None, spacing=float(spacing),
-                                                                          fixed=counts))  # fmt: skip
+                                                                          fixed=counts, method=d.method))  # fmt: skip
         if isinstance(dec, FaceError):
             skipped.append(dec)
             continue
@@ -894,15 +899,13 @@ def grid_shell(
             if g not in fractions:
                 t = np.asarray(dec.edge_params[rid], dtype=np.float64)
                 fractions[g] = t if forward else 1.0 - t[::-1]
-    points, arcs = edge_points(topo, plan.counts, welded, cluster, fractions)
+    points, arcs = edge_points(topo, counts_of, welded, cluster, fractions)
 
-    dropped = {b for b, _ in plan.dropped}
-    lattice = {b for d in topo.decomposed for b in d.blocks}
-    todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in lattice]
+    todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in condition_of]
     items, plans = [], {}
     for b in todo:
         block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
-        sides = attempt(n, block.name, lambda: _block_sides(block.layouts[k], plan.counts, points, arcs,
+        sides = attempt(n, block.name, lambda: _block_sides(block.layouts[k], counts_of, points, arcs,
                                                             block.name, spacing))  # fmt: skip
         if isinstance(sides, FaceError):
             skipped.append(sides)
@@ -930,7 +933,8 @@ def grid_shell(
             d.edges,
         )
         made[d.face] = attempt(d.face, names[d.face],
-                               lambda: list(grid_decomposed(d.records, names[d.face], opts, None, shell=fixed)))
+                               lambda: list(grid_decomposed(d.records, names[d.face], opts, None, d.method,
+                                                            shell=fixed)))
     for n, out in made.items():
         results[n] = out
 

@@ -12,6 +12,7 @@ from nurbsgrid.decompose import (
     assign_intervals,
     classify_vertices,
     coons,
+    count_system,
     decompose,
 )
 from nurbsgrid.errors import FaceError, InputError, OptionError
@@ -329,6 +330,82 @@ def test_fixed_counts_are_kept_on_a_holed_plate():
     dec = decompose(face, spacing=0.05, fixed={"e0": 50, "h0": 60})
     assert dec.edge_counts["e0"] == 50 and dec.edge_counts["h0"] == 60
     assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
+
+
+def _system_counts(system, low: dict[int, int]) -> np.ndarray | None:
+    """Chain counts >= ``low`` (and >= 1) meeting the system's rows, fewest in total;
+    None when there are none."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    n = len(system.targets)
+    rows, lo, hi = [], [], []
+    for plus, minus in system.rows:
+        r = np.zeros(n)
+        np.add.at(r, list(plus), 1.0)
+        np.add.at(r, list(minus), -1.0)
+        rows.append(r)
+        lo.append(0.0)
+        hi.append(0.0)
+    bounds = Bounds(np.array([max(1, low.get(c, 1)) for c in range(n)], dtype=float), np.inf)
+    res = milp(np.ones(n), constraints=[LinearConstraint(np.array(rows), lo, hi)], integrality=np.ones(n),
+               bounds=bounds)
+    return None if res.x is None else np.rint(res.x).astype(int)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_counts_meeting_the_count_system_are_kept_by_the_decomposition(name):
+    """Counts of the system's own choosing, far from the spacing's (each chain at least
+    twice or three times its target), given back as fixed edge counts, are kept by a
+    decomposition of the system's method: the system holds every condition of its
+    blocks."""
+    face = face_of(name)
+    system = count_system(face, spacing=0.05)
+    low = {c: int(np.ceil(t * (2 + c % 2))) for c, t in enumerate(system.targets)}
+    x = _system_counts(system, low)
+    assert x is not None
+    fixed = {e: int(x[list(cs)].sum()) for e, cs in system.edges.items()}
+    dec = decompose(face, spacing=0.05, fixed=fixed, method=system.method)
+    assert dict(dec.edge_counts) == fixed
+    assert dec.method.split("+")[0] == system.method == CASES[name][0].split("+")[0]
+    assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
+
+
+@pytest.mark.parametrize("name", ["L", "T", "1 hole", "washer"])
+def test_edge_counts_the_count_system_refuses_no_decomposition_takes(name):
+    """One edge's count one more than the system allows with the others as it chose
+    them: the system has no chain counts for it, and the decomposition refuses it."""
+    face = face_of(name)
+    system = count_system(face, spacing=0.05)
+    x = _system_counts(system, {})
+    fixed = {e: int(x[list(cs)].sum()) for e, cs in system.edges.items()}
+    first = face.edges[0].id
+    fixed[first] += 1
+    assert _pinned(system, x, first, fixed[first]) is None
+    with pytest.raises(FaceError):
+        decompose(face, spacing=0.05, fixed=fixed, method=system.method)
+
+
+def _pinned(system, x, edge, total):
+    """Chain counts with every edge but ``edge`` at its total in ``x`` and ``edge`` at
+    ``total``, or None."""
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    n = len(system.targets)
+    rows, rhs = [], []
+    for plus, minus in system.rows:
+        r = np.zeros(n)
+        np.add.at(r, list(plus), 1.0)
+        np.add.at(r, list(minus), -1.0)
+        rows.append(r)
+        rhs.append(0.0)
+    for e, cs in system.edges.items():
+        r = np.zeros(n)
+        r[list(cs)] = 1.0
+        rows.append(r)
+        rhs.append(float(total if e == edge else x[list(cs)].sum()))
+    res = milp(np.ones(n), constraints=[LinearConstraint(np.array(rows), rhs, rhs)], integrality=np.ones(n),
+               bounds=Bounds(1.0, np.inf))
+    return None if res.x is None else res.x
 
 
 def test_a_clockwise_outer_loop_is_reoriented():

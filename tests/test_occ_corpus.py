@@ -133,7 +133,7 @@ GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cel
 SHELL_REASONS = dict(
     GRID_REASONS,
     decomposition=r"cannot be decomposed: ",
-    lattice=r"the counts the faces around it force on its edges do not close its block lattice",
+    blocks=r"the counts the faces around it force on its edges cannot be met by the blocks of its decomposition",
 )
 
 
@@ -221,7 +221,7 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
     assert all(kinds[1].get(k) == kind for k, kind in kinds[0].items())
     folded = {k for k, reason in shape.skipped if _kind(reason[len(model.names[k]) + 2:]) == "grid_folds"}
     for k in set(kinds[1]) - set(kinds[0]):
-        if kinds[1][k] in ("decomposition", "lattice"):
+        if kinds[1][k] in ("decomposition", "blocks"):
             # its blocks depend on the counts its neighbours give its edges; shape
             # mode, choosing them, grids it (its grid may fold at this resolution)
             assert k in shape.indices or k in folded, (k, kinds[1][k])

@@ -16,6 +16,7 @@ from nurbsgrid.io._base import as_blocks
 from nurbsgrid.io.connectivity import one_to_one
 from nurbsgrid.io.mesh import merged_triangles
 from nurbsgrid.metrics import quality
+from occ_helpers import corpus_file
 
 SOLIDS = {
     # name: (solid, spacing, faces decomposed, largest equiangle skewness)
@@ -97,3 +98,23 @@ def test_the_outer_skin_of_boxes_touching_on_part_of_a_wall_is_watertight(tmp_pa
     mesh = trimesh.Trimesh(points, tris, process=False)
     assert mesh.is_watertight and abs(mesh.volume) == pytest.approx(2.0, rel=1e-9)
     assert len(skin.grids) > len(set(skin.indices))  # some skin faces are several blocks
+
+
+@pytest.mark.corpus
+def test_linkrods_is_watertight_solid_by_solid_its_seam_crossing_cylinders_included():
+    """``linkrods.step``: its two cylinders with a hole across their seam are cut along
+    a new seam, with a ring around the hole; every block of theirs joins the shell's
+    counts, so no face is skipped and the merged mesh is closed, with the solid's
+    volume to the polygons' error at this spacing."""
+    path = corpus_file("occt/linkrods.step")
+    model = ng.read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40, solids="each")
+    assert not result.skipped and sorted(set(result.indices)) == list(range(len(model)))
+    assert sum(len(result.blocks_of(k)) > 1 for k in range(len(model))) >= 6  # 2 cylinders, 4 annuli
+    (shell,) = result.shells
+    assert edge_mismatch(shell) == 0.0 and shell.open_edges == [] and shell.nonmanifold_edges == []
+    points, tris = merged_triangles(as_blocks(result.grids))
+    mesh = trimesh.Trimesh(points, tris, process=False)
+    assert mesh.is_watertight
+    assert abs(mesh.volume) == pytest.approx(_volume(model.shape), rel=2e-2)
+    assert all(quality(g.points).folded == 0 for g in result.grids)

@@ -19,13 +19,14 @@ Nothing here imports OpenCASCADE: ``nurbsgrid.occ.topology`` builds the records 
 """
 
 from ._classify import CLASS_NAMES, classify_vertices
-from ._decompose import assign_intervals, balance_rows, decompose
+from ._decompose import assign_intervals, count_system, decompose
 from ._geometry import coons, inside_face
-from ._records import Block, Cut, Decomposition, FaceLoops, Loop, LoopEdge, Piece
+from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Loop, LoopEdge, Piece
 
 __all__ = [
     "CLASS_NAMES",
     "Block",
+    "CountSystem",
     "Cut",
     "Decomposition",
     "FaceLoops",
@@ -35,7 +36,7 @@ __all__ = [
     "assign_intervals",
     "classify_vertices",
     "coons",
-    "balance_rows",
+    "count_system",
     "decompose",
     "inside_face",
 ]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping
+from collections.abc import Hashable, Mapping, Sequence
 from typing import Literal
 
 import numpy as np
@@ -15,7 +15,7 @@ from ._graph import Graph
 from ._annulus import annulus
 from ._holes import _Hole, ring_holes
 from ._polar import butterfly, half_butterfly, polar
-from ._records import Block, Cut, Decomposition, FaceLoops, Piece
+from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
 from ._submap import submap
 
 Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus"]
@@ -79,43 +79,6 @@ def _loop_terms(oriented, classes, nvar_of_edge):
     return rows
 
 
-def balance_rows(face: FaceLoops) -> list[tuple[tuple[tuple[Hashable, ...], tuple[Hashable, ...]], ...]]:
-    """The equal-sum conditions a face's decomposition puts on its edge counts.
-
-    For every loop whose vertices close the block lattice (see
-    :func:`assign_intervals`), the counts of its edges running along +i sum to those
-    along -i, and likewise for j; for an annulus (a smooth outer loop around one
-    smooth hole, see :func:`decompose`), the outer loop's count equals the hole's. A
-    shell that counts the face's edges with the faces around it
-    (:func:`nurbsgrid.mesh.grid_shell`) takes these as constraints, so that the face
-    can then be decomposed with those counts fixed.
-
-    Returns
-    -------
-    list of tuple of (plus, minus)
-        Per condition group (a loop's i and j rows; an annulus's one row): edge ids
-        whose counts must have equal sums; an edge on both sides of a row cancels
-        out and is left off.
-    """
-    edges = face.edges
-    loops = _oriented(face)
-    out = []
-    if _smooth_annulus(loops):
-        (outer, _), ((hole, _),) = loops[0], loops[1:]
-        return [((tuple(edges[k].id for k, _ in outer), tuple(edges[k].id for k, _ in hole)),)]
-    for i, (ori, ang) in enumerate(loops):
-        cls = closed_classes(ang, 4 if i == 0 else -4)
-        if cls is None:
-            continue
-        rows = []
-        for row in _loop_terms(ori, cls, list(range(len(edges)))):
-            plus = tuple(edges[k].id for k, c in row.items() if c > 0 for _ in range(int(round(c))))
-            minus = tuple(edges[k].id for k, c in row.items() if c < 0 for _ in range(int(round(-c))))
-            rows.append((plus, minus))
-        out.append(tuple(rows))
-    return out
-
-
 def _smooth_annulus(loops) -> bool:
     """One hole, and no vertex of either loop a real corner: the annulus's case."""
     return len(loops) == 2 and all(np.all(np.abs(a - np.pi) < np.pi - _REAL_CORNER) for _, a in loops)
@@ -174,6 +137,7 @@ def decompose(
     spacing: float | None = None,
     targets: Mapping[Hashable, float] | None = None,
     fixed: Mapping[Hashable, int] | None = None,
+    equal: Sequence[tuple[Hashable, Hashable]] = (),
     method: Method = "auto",
     ring: float | None = 0.35,
     max_deviation: float = np.radians(45.0),
@@ -190,6 +154,9 @@ def decompose(
         Target counts per edge instead of ``spacing``.
     fixed : mapping edge id -> int, optional
         Counts that must be kept exactly (edges shared with faces already counted).
+    equal : sequence of (edge id, edge id)
+        Edges that must get equal counts: one curve met twice by the loop (the two
+        sides of a seam).
     method : {"auto", "submap", "polar", "butterfly", "half", "annulus"}
         How the outer loop is cut (``"half"``: a cap of two real corners, a half disc,
         in four blocks standing on its shorter side). ``"annulus"``: a face of one hole whose loops
@@ -221,26 +188,11 @@ def decompose(
     if ring is not None and not (0 < ring < 1):
         raise OptionError(f"ring must be in (0, 1) or None, got {ring!r}")
     name = face.name
-    t = _targets(face, spacing, targets)
-    fixed = dict(fixed or {})
-    edges = face.edges
-    ids = {e.id: k for k, e in enumerate(edges)}
-    unknown = set(fixed) - set(ids)
-    if unknown:
-        raise InputError(f"face {name!r}: fixed counts for edges not on it: {sorted(map(str, unknown))}")
     loops = _oriented(face)
-    (outer, angles), holes = loops[0], loops[1:]
-    plane_len = np.array([np.linalg.norm(np.diff(e.points, axis=0), axis=1).sum() for e in edges])
-    density = float(t.sum() / plane_len.sum())  # intervals per unit plane length, for cuts
-    n_outer = sum(t[e] for e, _ in outer)
-    scale = max(1.0, _TOPOLOGY_INTERVALS / n_outer)
-    prov = np.maximum(2, np.rint(t * scale)).astype(int)
-
-    classes = closed_classes(angles, 4)
-    corners = [k for k in range(len(angles)) if angles[k] < _REAL_CORNER]
-    convex = bool(np.all(angles < np.pi + np.radians(20)))
-    job = dict(t=t, fixed=fixed, ids=ids, ring=ring, classes=classes, angles=angles, corners=corners,
-               convex=convex, outer=outer, holes=holes, density=density, scale=scale, prov=prov)
+    job = _job(face, loops, _targets(face, spacing, targets), dict(fixed or {}), ring, equal)
+    t, fixed, density, angles, corners, convex = (job[k] for k in ("t", "fixed", "density", "angles", "corners",
+                                                                    "convex"))
+    holes, classes = job["holes"], job["classes"]
     submappable = classes is not None and not np.any(classes == 4)
     smooth = _smooth_annulus(loops)
     if method == "annulus" or (method == "auto" and smooth):
@@ -278,6 +230,27 @@ def decompose(
     return _keeping(_build(face, method, **job), fixed, name)
 
 
+def _job(face: FaceLoops, loops, t: np.ndarray, fixed: dict, ring: float | None,
+         equal: Sequence[tuple[Hashable, Hashable]]) -> dict:
+    """What building a decomposition needs to know of the face, computed once."""
+    edges = face.edges
+    ids = {e.id: k for k, e in enumerate(edges)}
+    unknown = set(fixed) - set(ids)
+    if unknown:
+        raise InputError(f"face {face.name!r}: fixed counts for edges not on it: {sorted(map(str, unknown))}")
+    strangers = {e for pair in equal for e in pair} - set(ids)
+    if strangers:
+        raise InputError(f"face {face.name!r}: equal counts for edges not on it: {sorted(map(str, strangers))}")
+    (outer, angles), holes = loops[0], loops[1:]
+    plane_len = np.array([np.linalg.norm(np.diff(e.points, axis=0), axis=1).sum() for e in edges])
+    density = float(t.sum() / plane_len.sum())  # intervals per unit plane length, for cuts
+    scale = max(1.0, _TOPOLOGY_INTERVALS / sum(t[e] for e, _ in outer))
+    return dict(t=t, fixed=fixed, ids=ids, equal=tuple(equal), ring=ring, classes=closed_classes(angles, 4), angles=angles,
+                corners=[k for k in range(len(angles)) if angles[k] < _REAL_CORNER],
+                convex=bool(np.all(angles < np.pi + np.radians(20))), outer=outer, holes=holes, density=density,
+                scale=scale, prov=np.maximum(2, np.rint(t * scale)).astype(int))
+
+
 def _keeping(dec: Decomposition, fixed: Mapping[Hashable, int], name: str) -> Decomposition:
     """The decomposition, if it kept the fixed counts (an annulus cannot: its ring
     sectors take the hole's count from the outer loop's)."""
@@ -293,7 +266,16 @@ def _skewness(dec: Decomposition) -> float:
     return max(geo.skewness(geo.coons(*dec.block_sides(k))) for k in range(len(dec.blocks)))
 
 
-def _build(face, method, *, t, fixed, ids, ring, classes, angles, corners, convex, outer, holes, density, scale, prov):
+def _build(face, method, **job) -> Decomposition:
+    g, method, used = _topology(face, method, **job)
+    _final_counts(g, job["t"], job["density"], job["fixed"], job["ids"], job["equal"], face.name)
+    return _assemble(g, method, used)
+
+
+def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corners, convex, outer, holes, density, scale,
+              prov) -> tuple[Graph, str, tuple[str, ...]]:
+    """The blocks and cuts of a face (at the topology resolution's provisional counts),
+    the method's name and the outer loop's vertex classes."""
     name = face.name
     prov = prov.copy()
     if method == "submap" and classes is None:
@@ -331,14 +313,11 @@ def _build(face, method, *, t, fixed, ids, ring, classes, angles, corners, conve
     if holes:
         ring_holes(g, [_Hole(g, i + 1, ori, ang) for i, (ori, ang) in enumerate(holes)], ring, density * scale, name)
         method = method + "+holes"
-
-    _final_counts(g, t, density, fixed, ids, name)
-    return _assemble(g, method, used)
+    return g, method, used
 
 
-def _final_counts(g: Graph, t, density, fixed, ids, name) -> None:
-    n = len(g.chains)
-    terms, fx, eqs = [], [], []
+def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
+    terms, fx = [], []
     for e, ln in enumerate(g.lines[: len(g.edges)]):
         coef = {c: 1.0 for c in ln.chains}
         eid = g.edges[e].id
@@ -346,27 +325,89 @@ def _final_counts(g: Graph, t, density, fixed, ids, name) -> None:
             fx.append((coef, int(fixed[eid])))
         else:
             terms.append((coef, t[e], _EDGE_WEIGHT / t[e]))
-    for c, ch in enumerate(g.chains):
-        if g.lines[ch.line].base:
+    for c, tc in enumerate(_chain_targets(g, t, density)):
+        if g.lines[g.chains[c].line].base:
             continue  # its count is its base's
+        terms.append(({c: 1.0}, tc, (1.0 if g.chains[c].line < len(g.edges) else _CUT_WEIGHT) / tc))
+    eqs = []
+    for plus, minus in _block_rows(g) + _equal_rows(g, ids, equal):
+        row: dict[int, float] = {}
+        for c in plus:
+            row[c] = row.get(c, 0.0) + 1.0
+        for c in minus:
+            row[c] = row.get(c, 0.0) - 1.0
+        eqs.append(row)
+    x = solve_counts(len(g.chains), terms, eqs, fx, name=name)
+    g.set_counts(x)
+
+
+def _chain_targets(g: Graph, t, density) -> list[float]:
+    """The wanted count of every chain: its share of its edge's, or a cut's length at
+    the face's density (at least 1)."""
+    out = []
+    for c, ch in enumerate(g.chains):
         if ch.line < len(g.edges):
             tc = t[ch.line] * (ch.fb - ch.fa)
         else:
             tc = density * float(np.linalg.norm(np.diff(g.chain_points(c), axis=0), axis=1).sum())
-        tc = max(tc, 1.0)
-        terms.append(({c: 1.0}, tc, (1.0 if ch.line < len(g.edges) else _CUT_WEIGHT) / tc))
-    for blk in g.blocks:
-        if blk is None:
-            continue
-        for a, b in ((0, 2), (1, 3)):
-            row: dict[int, float] = {}
-            for c, _ in blk[a]:
-                row[c] = row.get(c, 0.0) + 1.0
-            for c, _ in blk[b]:
-                row[c] = row.get(c, 0.0) - 1.0
-            eqs.append(row)
-    x = solve_counts(n, terms, eqs, fx, name=name)
-    g.set_counts(x)
+        out.append(max(float(tc), 1.0))
+    return out
+
+
+def _block_rows(g: Graph) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """Per block, its two pairs of opposite sides as the chains along each."""
+    return [(tuple(c for c, _ in blk[a]), tuple(c for c, _ in blk[b]))
+            for blk in g.blocks if blk is not None for a, b in ((0, 2), (1, 3))]
+
+
+def _equal_rows(g: Graph, ids, equal) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """The chains of each pair of edges that must get equal counts."""
+    return [(tuple(g.lines[ids[a]].chains), tuple(g.lines[ids[b]].chains)) for a, b in equal]
+
+
+def count_system(
+    face: FaceLoops,
+    *,
+    spacing: float | None = None,
+    targets: Mapping[Hashable, float] | None = None,
+    equal: Sequence[tuple[Hashable, Hashable]] = (),
+    method: Method = "auto",
+    ring: float | None = 0.35,
+) -> CountSystem:
+    """The linear conditions a face's decomposition puts on its counts, for a solver
+    that counts the face together with others (a conformal shell).
+
+    The decomposition is the one :func:`decompose` makes with these arguments
+    (``"auto"`` makes it once, to know the method it chooses); its
+    blocks and cuts do not depend on the final counts, so any counts that meet these
+    conditions (and keep every chain at least 1) can be given back to
+    :func:`decompose` as ``fixed``, with ``method=CountSystem.method``.
+
+    Returns
+    -------
+    CountSystem
+    """
+    if method not in _METHODS:
+        raise OptionError(f"method must be one of {_METHODS}, got {method!r}")
+    if method == "auto":
+        method = decompose(face, spacing=spacing, targets=targets, equal=equal, ring=ring).method.split("+")[0]
+    base = method
+    t = _targets(face, spacing, targets)
+    edges = face.edges
+    loops = _oriented(face)
+    if base == "annulus":
+        # any counts with the outer loop's total equal to the hole's
+        (outer, _), ((hole, _),) = loops[0], loops[1:]
+        return CountSystem("annulus", tuple(float(x) for x in t), {e.id: (k,) for k, e in enumerate(edges)},
+                           ((tuple(k for k, _ in outer), tuple(k for k, _ in hole)),))
+    job = _job(face, loops, t, {}, ring, equal)
+    g, _, _ = _topology(face, base, **job)
+    return CountSystem(
+        base,
+        tuple(_chain_targets(g, t, job["density"])),
+        {g.edges[e].id: tuple(ln.chains) for e, ln in enumerate(g.lines[: len(g.edges)])},
+        tuple(_block_rows(g) + _equal_rows(g, job["ids"], job["equal"])),
+    )
 
 
 def _assemble(g: Graph, method: str, classes) -> Decomposition:

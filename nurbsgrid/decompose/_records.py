@@ -197,6 +197,37 @@ class Cut:
 
 
 @dataclass(frozen=True, eq=False)
+class CountSystem:
+    """The conditions a decomposition's blocks put on its counts (see
+    :func:`nurbsgrid.decompose.count_system`).
+
+    The unknowns are the decomposition's chains: the pieces of its edges between the
+    nodes where cuts meet them, and its cuts.
+
+    Attributes
+    ----------
+    method : str
+        The method that made the decomposition (``"submap"``, ``"polar"``, ...): the
+        one to ask :func:`~nurbsgrid.decompose.decompose` for with counts fixed.
+    targets : tuple of float
+        Per chain, its wanted count (its share of its edge's length, or a cut's
+        length, over the spacing), at least 1.
+    edges : mapping of edge id to tuple of int
+        Per edge of the face, its chains: their counts sum to the edge's.
+    rows : tuple of (tuple of int, tuple of int)
+        Chains whose counts must have equal sums (the opposite sides of a block, the
+        edges asked to be equal; for an annulus, the outer loop's edges and the
+        hole's). A chain may appear more
+        than once, and on both sides.
+    """
+
+    method: str
+    targets: tuple[float, ...]
+    edges: Mapping[Hashable, tuple[int, ...]]
+    rows: tuple[tuple[tuple[int, ...], tuple[int, ...]], ...]
+
+
+@dataclass(frozen=True, eq=False)
 class Decomposition:
     """A face cut into 4-sided blocks.
 

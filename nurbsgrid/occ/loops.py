@@ -627,7 +627,8 @@ def plan_decomposition(records: FaceRecords, shape: tuple[int, int] | None, *, r
     try:
         if spacing is None:
             spacing = spacing_for_shape(records, shape)
-        dec = dc.decompose(records.loops, spacing=spacing, ring=ring, method=method, fixed=fixed)
+        dec = dc.decompose(records.loops, spacing=spacing, ring=ring, method=method, fixed=fixed,
+                           equal=records.seams)
     except FaceError as exc:
         why = " ".join(str(exc).split())  # one line (numpy prints arrays over several)
         prefix = f"face {records.loops.name!r}: "
@@ -746,8 +747,10 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     if shared:
         params, cut_points = _move_to_shared(records, dec, shared, label)
     uv_of: dict[tuple[str, Hashable], np.ndarray] = {}
-    for e_id, par in params.items():
-        uv_of[("edge", e_id)] = _edge_uv(records.edges[e_id], par)
+    # the shared points are final: first, so that the ends of the face's own lines
+    # (a new seam's) take theirs, not the other way round
+    for e_id in sorted(params, key=lambda e: e not in (shared or {})):
+        uv_of[("edge", e_id)] = _edge_uv(records.edges[e_id], params[e_id])
     for cut in dec.cuts:
         uv_of[("cut", cut.id)] = records.to_uv(cut_points[cut.id])
     xyz_of = {key: surface.evaluate(uv) for key, uv in uv_of.items()}

@@ -46,8 +46,8 @@ from .loops import face_records, plan_decomposition, wire_counts
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
 __all__ = [
-    "DecomposedFace", "ShellTopology", "shell_topology", "block_loop", "block_layouts", "edge_points", "faces_of",
-    "solid_groups",
+    "DecomposedFace", "ShellTopology", "shell_topology", "block_loop", "block_layouts",
+    "edge_points", "faces_of", "solid_groups",
 ]
 
 # Dense parameters per edge for its 3-D arc-length table.
@@ -84,16 +84,24 @@ class DecomposedFace:
     edges : dict of int to (int, bool)
         Per record edge id, the shell edge and whether the loop runs along it (none for
         the lines a decomposition adds inside the face, such as a new seam).
+    method : str
+        The decomposition's method (:attr:`nurbsgrid.decompose.CountSystem.method`),
+        kept when it is made again with the counts fixed.
+    chains : dict of int to tuple of int
+        Per record edge id, the counts (indices after the shell's edges, into
+        ``ShellTopology.inner``) whose sum is its count.
     blocks : tuple of int
-        Its lattice constraints among ``ShellTopology.blocks`` (no grids of their own):
-        per loop that closes the submap lattice, the counts along +i equal those
-        along -i, and likewise for j, or an annulus's outer count is its hole's
-        (:func:`nurbsgrid.decompose.balance_rows`).
+        Its count conditions among ``ShellTopology.blocks`` (no grids of their own):
+        its blocks' opposite sides equal (:func:`nurbsgrid.decompose.count_system`),
+        each record edge's chains summing to its shell edge's count, a new seam's two
+        sides equal, and a cap edge's two halves equal.
     """
 
     face: int
     records: Any
     edges: dict[int, tuple[int, bool]]
+    method: str
+    chains: dict[int, tuple[int, ...]]
     blocks: tuple[int, ...]
 
 
@@ -123,6 +131,10 @@ class ShellTopology:
         Per edge, its OCP handle and arc-length table (internal).
     decomposed : list of DecomposedFace
         The faces cut into blocks once the counts are known.
+    inner : list of conformal.Edge
+        The counts inside the decomposed faces (``Edge.inner``): counted after
+        ``edges``, with them (:func:`nurbsgrid.conformal.assign_counts` on
+        ``edges + inner``).
     """
 
     edges: list[Edge]
@@ -134,6 +146,7 @@ class ShellTopology:
     skipped: list[tuple[int, str]]
     curves: list[_Curve]
     decomposed: list[DecomposedFace] = field(default_factory=list)
+    inner: list[Edge] = field(default_factory=list)
 
 
 def shell_topology(
@@ -232,11 +245,11 @@ def shell_topology(
         loops_kept.append(loop)
         layouts.append(grid_layouts)
 
-    # faces cut into blocks: their lattice conditions join the counts
-    decomposed = []
+    # faces cut into blocks: the conditions of their blocks join the counts
+    decomposed, inner = [], []
     for n, why in sorted(later):
         try:
-            d = _decomposed_face(n, topo[n], names[n], emap, curves, edges, len(blocks))
+            d = _decomposed_face(n, topo[n], names[n], emap, curves, edges, len(blocks), spacing, inner)
         except GridError as exc:
             if not skip:
                 raise
@@ -244,14 +257,15 @@ def shell_topology(
             reason = str(exc) if first is None else f"{first}; as blocks: {_unlabel(names[n], str(exc))}"
             skipped.append((n, reason))
             continue
-        for b, (plus_i, plus_j, minus_i, minus_j) in enumerate(d[1]):
-            blocks.append(Block(f"{names[n]} (lattice {b})", (Layout((plus_i, plus_j, minus_i, minus_j)),)))
+        for b, (plus, minus) in enumerate(d[1]):
+            blocks.append(Block(f"{names[n]} (condition {b})", (Layout((plus, (), minus, ())),)))
             faces_kept.append(n)
             loops_kept.append(None)
             layouts.append(None)
         decomposed.append(d[0])
+        inner.extend(d[2])
     return ShellTopology(edges, blocks, faces_kept, loops_kept, layouts, vertices, sorted(skipped), curves,
-                         decomposed)
+                         decomposed, inner)
 
 
 def _unlabel(name: str, message: str) -> str:
@@ -272,10 +286,13 @@ def _decomposable(face: Any, name: str, spacing: float) -> bool:
     return True
 
 
-def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], edges: list[Edge],
-                     first_block: int) -> tuple[DecomposedFace, list[tuple[tuple[Run, ...], ...]]]:
-    """A face to decompose: its records, its record edges on the shell's edges, and
-    the sides of its lattice constraints (a conformal Layout each)."""
+def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], edges: list[Edge], first_block: int,
+                     spacing: float, inner: list[Edge]) -> tuple[DecomposedFace, list[tuple[tuple[Run, ...], ...]],
+                                                               list[Edge]]:
+    """A face to decompose: its records, its record edges on the shell's edges, the
+    conditions its blocks put on the counts (equal sums, as the two sides of a
+    conformal Layout each), and the counts inside it (numbered after the shell's
+    edges and the ``inner`` counts before it)."""
     records = face_records(face, name=name)
     surface = records.surface
     on: dict[int, tuple[int, bool]] = {}
@@ -294,19 +311,20 @@ def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], e
         ahead, behind = c.curve(np.interp(np.array([0.25, 0.75]) * c.arcs[-1], c.arcs, c.params))
         forward = bool(np.linalg.norm(quarter - ahead) <= np.linalg.norm(quarter - behind))
         on[rid] = (g, forward)
-    sides = []
-    for rows in dc.balance_rows(records.loops):
-        if any(r not in on for row in rows for side in row for r in side):
-            continue  # a line inside the face takes part: its count is the decomposition's own
-        as_runs = lambda ids: tuple(  # noqa: E731
-            Run(on[r][0], p, on[r][1]) for r in ids for p in range(edges[on[r][0]].segments))
-        (pi, mi), (pj, mj) = rows[0], rows[1] if len(rows) > 1 else ((), ())
-        sides.append((as_runs(pi), as_runs(pj), as_runs(mi), as_runs(mj)))
+    method = plan_decomposition(records, None, spacing=spacing).method.split("+")[0]
+    system = dc.count_system(records.loops, spacing=spacing, equal=records.seams, method=method)
+    start = len(edges) + len(inner)
+    mine = [Edge(t * spacing, -1, -1, inner=True) for t in system.targets]
+    chain = lambda cs: tuple(Run(start + c, 0, True) for c in cs)  # noqa: E731
+    whole = lambda g: tuple(Run(g, p, True) for p in range(edges[g].segments))  # noqa: E731
+    sides = [(chain(plus), chain(minus)) for plus, minus in system.rows]
+    for rid, (g, _) in on.items():
+        sides.append((chain(system.edges[rid]), whole(g)))
     for g in sorted({g for g, _ in on.values() if edges[g].segments == 2}):
-        # a cap's edge: its two halves of equal counts
-        sides.append(((Run(g, 0, True),), (), (Run(g, 1, True),), ()))
-    count = len(sides)
-    return DecomposedFace(n, records, on, tuple(range(first_block, first_block + count))), sides
+        sides.append(((Run(g, 0, True),), (Run(g, 1, True),)))  # a cap's edge: its two halves
+    chains = {rid: tuple(start + c for c in cs) for rid, cs in system.edges.items()}
+    face_record = DecomposedFace(n, records, on, method, chains, tuple(range(first_block, first_block + len(sides))))
+    return face_record, sides, mine
 
 
 def block_loop(face: Any, name: str) -> tuple[FaceLoop, Any]:
