@@ -166,21 +166,22 @@ def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
     rv = [V[:-1, :-1], V[1:, :-1], V[1:, 1:], V[:-1, 1:]]
     # side k runs from corner k to corner k + 1; at corner k the two sides are side k
     # and side k - 1 reversed (negation is exact: the sines are those of the corners'
-    # own vectors, bit for bit)
-    eu = [ru[(k + 1) % 4] - ru[k] for k in range(4)]
-    ev = [rv[(k + 1) % 4] - rv[k] for k in range(4)]
-    # each side's length once: sides 2 and 3 of a patch are sides 0 and 1 of its
-    # neighbours, reversed (hypot of the negated vector is the same, bit for bit)
-    along_i = np.hypot(U[1:] - U[:-1], V[1:] - V[:-1])  # (ni-1, nj)
-    along_j = np.hypot(U[:, 1:] - U[:, :-1], V[:, 1:] - V[:, :-1])  # (ni, nj-1)
+    # own vectors, bit for bit). Each grid edge once: sides 2 and 3 of a patch are sides
+    # 0 and 1 of its neighbours, reversed (negated: the same numbers but for the sign of
+    # a zero, which no sine below tells; hypot ignores signs)
+    du_i, dv_i = U[1:] - U[:-1], V[1:] - V[:-1]  # (ni-1, nj): along i
+    du_j, dv_j = U[:, 1:] - U[:, :-1], V[:, 1:] - V[:, :-1]  # (ni, nj-1): along j
+    eu = [du_i[:, :-1], du_j[1:], -du_i[:, 1:], -du_j[:-1]]
+    ev = [dv_i[:, :-1], dv_j[1:], -dv_i[:, 1:], -dv_j[:-1]]
+    along_i, along_j = np.hypot(du_i, dv_i), np.hypot(du_j, dv_j)
     length = [along_i[:, :-1], along_j[1:], along_i[:, 1:], along_j[:-1]]
     reflex = []
     for k in range(4):
         cross = ev[k] * eu[k - 1] - eu[k] * ev[k - 1]
         norms = length[k] * length[k - 1]
         with np.errstate(invalid="ignore", divide="ignore"):
-            sines = np.where(norms > 0, cross / np.where(norms > 0, norms, 1.0), 0.0)
-        reflex.append(sines < -1e-12)
+            # a corner with a side of no length has no angle (its sine counts as 0)
+            reflex.append((norms > 0) & (cross / norms < -1e-12))
     area = 0.5 * sum(ru[k] * rv[(k + 1) % 4] - ru[(k + 1) % 4] * rv[k] for k in range(4))
     count = reflex[0].astype(np.int8) + reflex[1] + reflex[2] + reflex[3]
     bad = (count >= 2) | ~(area > 0)

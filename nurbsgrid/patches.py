@@ -371,42 +371,44 @@ def _not_a_knot_slopes(x, y, scale, lines, out):
                 slope[1, r, q] = d0 + c * h0
                 slope[2, r, q] = d1 + c * h1
     elif m > 0:
+        # each interval's width and slope once (the rows of two knots share one)
+        h = np.empty((n - 1, m))
+        dd = np.empty((n - 1, m, k))
+        for i in range(n - 1):
+            for r in range(m):
+                line = use[r]
+                h[i, r] = x[i + 1, line] - x[i, line]
+                for q in range(k):
+                    dd[i, r, q] = (y[i + 1, line, q] - y[i, line, q]) / h[i, r]
         lower = np.empty((n, m))
         diag = np.empty((n, m))
         upper = np.empty((n, m))
         rhs = np.empty((n, m, k))
         for i in range(1, n - 1):
             for r in range(m):
-                line = use[r]
-                h0 = x[i, line] - x[i - 1, line]
-                h1 = x[i + 1, line] - x[i, line]
+                h0 = h[i - 1, r]
+                h1 = h[i, r]
                 lower[i, r] = h1
                 diag[i, r] = 2.0 * (h0 + h1)
                 upper[i, r] = h0
                 for q in range(k):
-                    d0 = (y[i, line, q] - y[i - 1, line, q]) / h0
-                    d1 = (y[i + 1, line, q] - y[i, line, q]) / h1
-                    rhs[i, r, q] = 3.0 * (h1 * d0 + h0 * d1)
+                    rhs[i, r, q] = 3.0 * (h1 * dd[i - 1, r, q] + h0 * dd[i, r, q])
         for r in range(m):
             line = use[r]
-            h0 = x[1, line] - x[0, line]
-            h1 = x[2, line] - x[1, line]
+            h0 = h[0, r]
+            h1 = h[1, r]
             d = x[2, line] - x[0, line]
             diag[0, r] = h1
             upper[0, r] = d
             for q in range(k):
-                d0 = (y[1, line, q] - y[0, line, q]) / h0
-                d1 = (y[2, line, q] - y[1, line, q]) / h1
-                rhs[0, r, q] = ((h0 + 2.0 * d) * h1 * d0 + h0 * h0 * d1) / d
-            h0 = x[n - 2, line] - x[n - 3, line]
-            h1 = x[n - 1, line] - x[n - 2, line]
+                rhs[0, r, q] = ((h0 + 2.0 * d) * h1 * dd[0, r, q] + h0 * h0 * dd[1, r, q]) / d
+            h0 = h[n - 3, r]
+            h1 = h[n - 2, r]
             d = x[n - 1, line] - x[n - 3, line]
             diag[n - 1, r] = h0
             lower[n - 1, r] = d
             for q in range(k):
-                d0 = (y[n - 2, line, q] - y[n - 3, line, q]) / h0
-                d1 = (y[n - 1, line, q] - y[n - 2, line, q]) / h1
-                rhs[n - 1, r, q] = (h1 * h1 * d0 + (2.0 * d + h1) * h0 * d1) / d
+                rhs[n - 1, r, q] = (h1 * h1 * dd[n - 3, r, q] + (2.0 * d + h1) * h0 * dd[n - 2, r, q]) / d
         # Thomas algorithm
         for i in range(1, n):
             for r in range(m):
