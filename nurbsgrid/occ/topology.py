@@ -34,6 +34,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from ..errors import FaceError, InputError
+from ..parameter_space import segment_lengths
 from .surface import ABSURD, FaceSurface
 
 __all__ = [
@@ -193,24 +194,28 @@ def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bo
     uv = curve(t)
     if degenerate:
         return t, uv, np.zeros(len(t))
-    s = _cumulative(surface.evaluate(uv))
+    points = surface.evaluate(uv)
+    s = _cumulative(points)
     if not (np.isfinite(s[-1]) and np.isfinite(uv).all()):
         return t, uv, s  # the caller refuses it
     if s[-1] > 0.0 and t1 != t0:
         extra = np.interp(np.linspace(0.0, s[-1], _TABLE)[1:-1], s, t)
         key = (np.concatenate([t, extra]) - t0) / (t1 - t0)
         order = np.argsort(key, kind="stable")
-        t = np.concatenate([t, extra])[order]
         keep = np.concatenate([[True], np.diff(key[order]) > 0.0])
-        t = t[keep]
-        uv = curve(t)
-        s = _cumulative(surface.evaluate(uv))
+        # only the new parameters are evaluated: each point of a curve or surface is
+        # its own parameter's, whatever else is evaluated with it
+        uv_extra = curve(extra)
+        picked = order[keep]
+        t = np.concatenate([t, extra])[picked]
+        uv = np.concatenate([uv, uv_extra])[picked]
+        s = _cumulative(np.concatenate([points, surface.evaluate(uv_extra)])[picked])
     return t, uv, s
 
 
 def _cumulative(points: np.ndarray) -> np.ndarray:
     with np.errstate(all="ignore"):  # corrupt geometry overflows: callers check for it
-        d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        d = segment_lengths(points)
         return np.concatenate([[0.0], np.cumsum(d)])
 
 
