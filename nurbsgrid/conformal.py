@@ -699,7 +699,7 @@ class ShellGrid:
         not join)."""
         copies: dict[bytes, list[int]] = {}
         for g, p in enumerate(self.edge_points):
-            if len(p) > 1 and np.ptp(p, axis=0).max() > 0:
+            if len(p) > 1 and self.edge_faces[g] and np.ptp(p, axis=0).max() > 0:
                 first = p if tuple(p[0]) <= tuple(p[-1]) else p[::-1]
                 copies.setdefault(np.ascontiguousarray(first).tobytes(), []).append(g)
         twins = {g for group in copies.values() if len(group) > 1 for g in group}

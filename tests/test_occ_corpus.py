@@ -134,6 +134,7 @@ SHELL_REASONS = dict(
     GRID_REASONS,
     decomposition=r"cannot be decomposed: ",
     blocks=r"the counts the faces around it force on its edges cannot be met by the blocks of its decomposition",
+    duplicate=r"the same surface as \S+ \(face \d+\), on the same vertices: the file holds it twice",
 )
 
 
@@ -226,5 +227,7 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
             # mode, choosing them, grids it (its grid may fold at this resolution)
             assert k in shape.indices or k in folded, (k, kinds[1][k])
             continue
+        if kinds[1][k] == "duplicate":
+            continue  # shape mode grids every face by itself, the repeat too (or says why not)
         assert k in shape.indices, (k, kinds[1][k])  # shape mode grids it, decomposed
         assert len(shape.blocks_of(k)) > 1 or shape.blocks_of(k)[0].shape != (21, 21), k

@@ -75,6 +75,25 @@ def test_the_merged_grid_is_open_exactly_along_the_free_edges_left_after_sewing(
     assert set(intervals) <= {10, 11} and len(rim) == sum(intervals)
 
 
+@pytest.mark.parametrize("sew", [True, False])
+def test_a_face_the_file_holds_twice_is_gridded_once(sew):
+    """A cylinder's faces with a copy of its side and of its top (unsewn, as an export
+    repeats a surface): the copies are skipped, each naming the face it repeats, and
+    the shell is watertight; without ``skip`` the first copy is the error."""
+    solid = cq.Workplane().cylinder(1.0, 0.5).val()
+    faces = [f.wrapped for f in solid.Faces()]
+    top = max(range(len(faces)), key=lambda k: solid.Faces()[k].Center().z)
+    copies = [TopoDS.Face_s(BRepBuilderAPI_Transform(faces[k], gp_Trsf(), True).Shape()) for k in (0, top)]
+    names = [f"f{k}" for k in range(len(faces))] + ["side again", "top again"]
+    shell = ng.grid_shell(faces + copies, names=names, spacing=0.1, sew=sew, skip=True)
+    assert [k for k, _ in shell.skipped] == [len(faces), len(faces) + 1]
+    assert shell.skipped[0][1].startswith("side again: the same surface as f0 (face 0), on the same vertices")
+    assert shell.skipped[1][1].startswith(f"top again: the same surface as f{top} (face {top})")
+    assert shell.open_edges == [] and shell.nonmanifold_edges == [] and _mesh(shell).is_watertight
+    with pytest.raises(ng.FaceError, match="side again: the same surface as f0"):
+        ng.grid_shell(faces + copies, names=names, spacing=0.1, sew=sew, skip=False)
+
+
 def test_a_bad_sewing_tolerance_is_refused():
     faces = _loose(cq.Workplane().box(1.0, 1.0, 1.0).val())
     with pytest.raises(ng.InputError, match="sewing tolerance"):
@@ -106,10 +125,9 @@ def _on_edges(segments: np.ndarray, shell, edges: list[int]) -> bool:
 def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_skipped_faces(key):
     """...and non-manifold only along the edges that sewing left shared by more than two
     faces or left as two copies (the CAD's own: a bare-surface wing's reference plane
-    meets its skins at the leading and trailing edges). supersonic.stp also holds
-    zero-thickness sheets whose faces lie on each other (faces 13 and 35): their
-    interiors meet where their points happen to coincide, so its non-manifold
-    segments are not checked."""
+    meets its skins at the leading and trailing edges). supersonic.stp holds two
+    faces twice (faces 34 and 35 repeat 14 and 13): the repeats are skipped, named,
+    and the mesh is not non-manifold along them."""
     from occ_helpers import corpus_file
 
     path = corpus_file(key)
@@ -120,8 +138,11 @@ def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_
         assert len(shell.open_edges) == shell.sewing.free_after
     mesh = _mesh(shell)
     assert _on_edges(_segments(mesh, lambda c: c == 1), shell, shell.open_edges)
-    if "supersonic" not in key:
-        assert _on_edges(_segments(mesh, lambda c: c > 2), shell, shell.nonmanifold_edges)
+    assert _on_edges(_segments(mesh, lambda c: c > 2), shell, shell.nonmanifold_edges)
+    repeats = {k: reason for k, reason in result.skipped if "the file holds it twice" in reason}
+    assert sorted(repeats) == ([34, 35] if "supersonic" in key else [])
+    if repeats:
+        assert "the same surface as face14 (face 14)" in repeats[34]
 
 
 @pytest.mark.corpus

@@ -337,7 +337,19 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
         for c in minus:
             row[c] = row.get(c, 0.0) - 1.0
         eqs.append(row)
-    x = solve_counts(len(g.chains), terms, eqs, fx, name=name)
+    try:
+        x = solve_counts(len(g.chains), terms, eqs, fx, name=name)
+    except FaceError as first:
+        if not equal:
+            raise
+        try:
+            solve_counts(len(g.chains), terms, eqs[: len(eqs) - len(equal)], fx, name=name)
+        except FaceError:
+            raise first from None
+        pairs = ", ".join(f"{a} and {b}" for a, b in equal)
+        raise FaceError(f"face {name!r}: its blocks cannot give the two sides of its seam (edges {pairs}) equal "
+                        "counts: going round the surface, the steps of its boundary (a thread's run-out) do not "
+                        "cancel, so no block lattice closes around it") from None
     g.set_counts(x)
 
 

@@ -46,7 +46,7 @@ from .loops import face_records, plan_decomposition, wire_counts
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
 
 __all__ = [
-    "DecomposedFace", "ShellTopology", "shell_topology", "block_loop", "block_layouts",
+    "DecomposedFace", "ShellTopology", "shell_topology", "duplicate_faces", "block_loop", "block_layouts",
     "edge_points", "faces_of", "solid_groups",
 ]
 
@@ -202,7 +202,15 @@ def shell_topology(
     loops, own, kept, skipped = [], [], [], []
     split: dict[int, int] = {}
     later: list[tuple[int, str | None]] = []  # faces to decompose, with the one block's reason
+    twins = duplicate_faces(topo)
     for n, (f, name) in enumerate(zip(topo, names, strict=True)):
+        if n in twins:
+            why = (f"{name}: the same surface as {names[twins[n]]} (face {twins[n]}), on the same vertices: the "
+                   "file holds it twice; it is gridded once")  # fmt: skip
+            if not skip:
+                raise FaceError(why, face=n, name=name)
+            skipped.append((n, why))
+            continue
         wires, outer = wire_counts(f)
         if wires > 1 or n in decompose:
             later.append((n, None))
@@ -266,6 +274,58 @@ def shell_topology(
         inner.extend(d[2])
     return ShellTopology(edges, blocks, faces_kept, loops_kept, layouts, vertices, sorted(skipped), curves,
                          decomposed, inner)
+
+
+def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
+    """Faces that repeat an earlier one, each mapped to the first of its kind.
+
+    A file may hold one surface twice (two copies of a wing's root fairing, sewn or
+    not); in a shell their blocks would meet along every edge, three or four sides to
+    an edge. Two faces are one when their vertices are the same points, their areas
+    agree to 1e-9 of the area (not zero) and their centroids to 1e-9 of the model's
+    size (``BRepGProp``, computed only for faces whose vertices match).
+
+    Parameters
+    ----------
+    faces : sequence of TopoDS_Face
+
+    Returns
+    -------
+    dict of int to int
+    """
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    corners = []
+    for f in faces:
+        vmap = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(f, TopAbs_VERTEX, vmap)
+        pts = np.array([_pnt(vmap.FindKey(k)) for k in range(1, vmap.Extent() + 1)]).reshape(-1, 3)
+        corners.append(pts[np.lexsort(pts.T[::-1])] if len(pts) else pts)
+    every = np.concatenate(corners) if corners else np.zeros((0, 3))
+    size = float(np.ptp(every, axis=0).max()) if len(every) else 0.0
+    if size <= 0:
+        return {}
+    groups: dict[tuple, list[int]] = {}
+    for n, pts in enumerate(corners):
+        groups.setdefault(tuple(np.round(pts / (1e-7 * size)).astype(np.int64).ravel()), []).append(n)
+    out: dict[int, int] = {}
+    for group in groups.values():
+        if len(group) < 2:
+            continue
+        props = {}
+        for n in group:
+            p = GProp_GProps()
+            BRepGProp.SurfaceProperties_s(faces[n], p)
+            props[n] = (p.Mass(), _xyz(p.CentreOfMass()))
+        for k, n in enumerate(group):
+            for m in group[:k]:
+                (a1, c1), (a2, c2) = props[m], props[n]
+                if m not in out and a1 > 1e-12 * size**2 and abs(a1 - a2) <= 1e-9 * a1 and \
+                        np.linalg.norm(c1 - c2) <= 1e-9 * size:
+                    out[n] = m
+                    break
+    return out
 
 
 def _unlabel(name: str, message: str) -> str:
