@@ -332,7 +332,7 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return d
 
 
-@jit(work=lambda x, y, scale, lines, out: 8 * y.size)
+@jit(work=lambda x, y, scale, lines, out: 16 * y.size)
 def _not_a_knot_slopes(x, y, scale, lines, out):
     """dy/dx at the knots of not-a-knot cubic splines, one per line, times ``scale``.
 

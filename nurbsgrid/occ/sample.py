@@ -268,7 +268,7 @@ def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndar
     return grid
 
 
-@jit(work=lambda s, t, bottom, right, top, left, grid: 2 * grid.size)
+@jit(work=lambda s, t, bottom, right, top, left, grid: 7 * grid.size)
 def _coons_fill(s, t, bottom, right, top, left, grid):
     """grid[i, j] = the Coons blend at (s[i], t[j]), each term in the order of
     ``(1 - t) B + t T + (1 - s) L + s R - ((1 - s)(1 - t) c00 + s (1 - t) c10 + (1 - s) t c01 + s t c11)``."""
@@ -312,7 +312,7 @@ def _corner_folds(e1u, e1v, s1, e2u, e2v, s2, norm, sign, limit):
     return sign * (cross / norm) < limit
 
 
-@jit(work=lambda u, v, sign, limit, bad: 3 * bad.size)
+@jit(work=lambda u, v, sign, limit, bad: 15 * bad.size)
 def _fold_scan(u, v, sign, limit, bad):
     """bad[i, j]: cell (i, j) of the grid (u, v) has a folded corner (a, b, c, d =
     (i, j), (i+1, j), (i+1, j+1), (i, j+1)); a side of length 0 has no angle."""
@@ -408,7 +408,7 @@ def _inside_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     return inside
 
 
-@jit(work=lambda a, b, points, order, ys, inside: 2 * len(a) + 2 * len(points))
+@jit(work=lambda a, b, points, order, ys, inside: 5 * len(a) + 6 * len(points))
 def _crossings(a, b, points, order, ys, inside):
     """inside[p] ^= each edge a -> b whose v-range holds point p's (lo <= v < hi) and
     that passes to the right of it (``ys``: the points' v in ``order``, increasing)."""

@@ -606,7 +606,7 @@ def _basis_d(t, p, ell, x, m, h, hh):
             h[n] = w
 
 
-@jit(work=lambda tu, tv, pu, pv, coef, uv, order, out: 10 * (order + 1) ** 2 * (pu + 1) * (pv + 1) * uv.shape[0])
+@jit(work=lambda tu, tv, pu, pv, coef, uv, order, out: 17 * (order + 1) ** 2 * (pu + 1) * (pv + 1) * uv.shape[0])
 def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
     """Tensor-product B-spline derivatives, as scipy's NdBSpline evaluates them (the same
     operations in the same order: its bits): coef (nu, nv, d), uv (n, 2) -> out
