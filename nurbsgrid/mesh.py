@@ -834,7 +834,7 @@ def grid_shell(
         A bad spacing, cluster or option, or more points than ``max_points``.
     """
     from .occ.loops import plan_decomposition
-    from .occ.shell import edge_points, faces_of, shell_topology
+    from .occ.shell import duplicate_faces, edge_points, faces_of, shell_topology
 
     if not (isinstance(spacing, (int, float)) and not isinstance(spacing, bool)
             and math.isfinite(spacing) and spacing > 0):  # fmt: skip
@@ -849,21 +849,27 @@ def grid_shell(
     names = list(names) if names is not None else [f"face{k}" for k in range(len(faces))]
     source_index = list(indices) if path is not None and indices is not None else list(range(len(faces)))
     sewing = None
+    from .occ.surface import as_topods_face
+
+    faces = [as_topods_face(f) for f in faces]
+    repeats = duplicate_faces(faces)  # before sewing: the neighbours are sewn to the copy kept
     if sew is not False:
         from .occ.sew import sew_faces
-        from .occ.surface import as_topods_face
 
-        faces, sewing = sew_faces([as_topods_face(f) for f in faces], None if sew is True else sew)
+        kept = [n for n in range(len(faces)) if n not in repeats]
+        sewn, sewing = sew_faces([faces[n] for n in kept], None if sew is True else sew)
+        for n, f in zip(kept, sewn):
+            faces[n] = f
         # workers get the sewn faces themselves: the file holds them unsewn
         path = None
         source_index = list(range(len(faces)))
-    topo = shell_topology(faces, names, spacing=float(spacing), skip=skip)
+    topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, repeats=repeats)
     plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
     condition_of = {b: d for d in topo.decomposed for b in d.blocks}
     conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
     if conflicts:
         # faces whose one block's counts conflict with their neighbours': as blocks
-        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=conflicts)
+        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=conflicts, repeats=repeats)
         plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
                              skip=skip)
         condition_of = {b: d for d in topo.decomposed for b in d.blocks}

@@ -152,6 +152,7 @@ class ShellTopology:
 def shell_topology(
     faces: Sequence[Any], names: Sequence[str], *, spacing: float, skip: bool = True,
     decompose: Collection[int] = (),
+    repeats: Mapping[int, int] | None = None,
 ) -> ShellTopology:
     """The edges and blocks of a set of faces, shared edges found with ``IsSame``.
 
@@ -170,6 +171,10 @@ def shell_topology(
     decompose : collection of int
         Faces to cut into blocks even where one block could take them (faces whose
         one block's opposite sides cannot get equal counts with their neighbours).
+    repeats : mapping of int to int, optional
+        Faces that repeat another, to skip (default :func:`duplicate_faces` of these
+        faces; a caller that sews finds them before sewing, so that the neighbours
+        are sewn to the copy kept).
 
     Returns
     -------
@@ -202,7 +207,7 @@ def shell_topology(
     loops, own, kept, skipped = [], [], [], []
     split: dict[int, int] = {}
     later: list[tuple[int, str | None]] = []  # faces to decompose, with the one block's reason
-    twins = duplicate_faces(topo)
+    twins = duplicate_faces(topo) if repeats is None else dict(repeats)
     for n, (f, name) in enumerate(zip(topo, names, strict=True)):
         if n in twins:
             why = (f"{name}: the same surface as {names[twins[n]]} (face {twins[n]}), on the same vertices: the "
@@ -281,7 +286,8 @@ def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
 
     A file may hold one surface twice (two copies of a wing's root fairing, sewn or
     not); in a shell their blocks would meet along every edge, three or four sides to
-    an edge. Two faces are one when their vertices are the same points, their areas
+    an edge. Of two copies the one whose edges more other faces share is kept (sewing
+    may have joined the neighbours to either), the first of the file on a tie. Two faces are one when their vertices are the same points, their areas
     agree to 1e-9 of the area (not zero) and their centroids to 1e-9 of the model's
     size (``BRepGProp``, computed only for faces whose vertices match).
 
@@ -292,6 +298,7 @@ def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
     Returns
     -------
     dict of int to int
+        Each repeat to the face kept.
     """
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
@@ -310,9 +317,24 @@ def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
     for n, pts in enumerate(corners):
         groups.setdefault(tuple(np.round(pts / (1e-7 * size)).astype(np.int64).ravel()), []).append(n)
     out: dict[int, int] = {}
+    if all(len(group) < 2 for group in groups.values()):
+        return out
+    # of two copies, the one sewing joined to more neighbours is kept
+    emap = TopTools_IndexedMapOfShape()
+    for f in faces:
+        TopExp.MapShapes_s(f, TopAbs_EDGE, emap)
+    own = []
+    for f in faces:
+        fmap = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(f, TopAbs_EDGE, fmap)
+        own.append({emap.FindIndex(fmap.FindKey(k)) for k in range(1, fmap.Extent() + 1)})
+    uses = np.zeros(emap.Extent() + 1, dtype=np.int64)
+    for edges in own:
+        uses[list(edges)] += 1
     for group in groups.values():
         if len(group) < 2:
             continue
+        group = sorted(group, key=lambda n: (-int(sum(uses[e] - 1 for e in own[n])), n))
         props = {}
         for n in group:
             p = GProp_GProps()
