@@ -566,11 +566,16 @@ def _interval(t, p, x):
     span p): the last span l in [p, n - 1] with t[l] <= x, p below the first; -1 for NaN."""
     if x != x:
         return -1
-    last = t.size - p - 1
-    k = p + 1
-    while x >= t[k] and k != last:
-        k += 1
-    return k - 1
+    # scipy scans up from t[p + 1] to the first knot above x (at most t[last]); on
+    # non-decreasing knots that is the bisection below, the same span
+    lo, hi = p + 1, t.size - p - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x >= t[mid]:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo - 1
 
 
 @jit(inline="always")
