@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -164,17 +165,22 @@ def against(files: list[Path], other: Path, repeat: int) -> None:
           f"{'bitwise equal on every file' if not differ else 'DIFFER on ' + ', '.join(differ)}\n")  # fmt: skip
     out = Path(tempfile.mkdtemp()) / "w.x"
     runs = {"this": [], "other": []}
+    cpu = {"this": [], "other": []}
     for _ in range(repeat):
         for name, tree in (("other", trees["other"]), ("this", trees["this"])):
             argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out),
                     "--shape", "21x21"]  # fmt: skip
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
             subprocess.run(argv, check=True, capture_output=True, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree)))
             runs[name].append(time.perf_counter() - t)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu[name].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
     print(f"## The command `nurbsgrid mesh models/wing.step -o w.x --shape 21x21`, median of {repeat}, "
           "runs alternating\n")  # fmt: skip
     for name in ("other", "this"):
-        print(f"- {name}: {statistics.median(runs[name]):.2f} s ({', '.join(f'{r:.2f}' for r in runs[name])})")
+        print(f"- {name}: {statistics.median(runs[name]):.2f} s ({', '.join(f'{r:.2f}' for r in runs[name])}); "
+              f"CPU {statistics.median(cpu[name]):.2f} s")  # fmt: skip
     for name in ("other", "this"):
         print(f"\nTop imports, {name} (python -X importtime, cumulative s):\n")
         for s, module in import_times(trees[name]):
