@@ -253,15 +253,33 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     scale = float(np.abs(a).max()) if a.size else 0.0
     sign = 1.0 if a.sum() >= 0 else -1.0
     reversed_uv = sign * a < -1e-12 * scale
-    cell = np.cross(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
+    cell = _cross3(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
     i, j = loc.i[:-1, :-1], loc.j[:-1, :-1]
     b = background
-    patch = np.cross(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
+    patch = _cross3(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
     dot = np.einsum("...k,...k->...", cell, patch)
-    size = np.linalg.norm(cell, axis=-1) * np.linalg.norm(patch, axis=-1)
+    size = _norm3(cell) * _norm3(patch)
     turned = dot < -0.5 * size
     doubled = fold_mask(background)[i, j]
     return reversed_uv | turned | doubled | fold_mask(points)
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of (..., 3) arrays, bit for bit, a coordinate at a time."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def _norm3(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=-1)`` of a (..., 3) array, bit for bit (the squares summed
+    in its order), a coordinate at a time."""
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
 
 
 def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -412,7 +412,8 @@ def _size(surface: FaceSurface) -> float:
     uu, vv = np.meshgrid(np.linspace(umin, umax, 33), np.linspace(vmin, vmax, 33), indexing="ij")
     with np.errstate(all="ignore"):  # non-finite sizes are refused by the caller
         pts = surface.evaluate(np.stack([uu, vv], axis=-1).reshape(-1, 2))
-        size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+        # the extent a coordinate at a time: (n, 3).max(axis=0) loops over 3 numbers
+        size = float(np.linalg.norm(np.array([pts[:, c].max() - pts[:, c].min() for c in range(3)])))
     return size if np.isfinite(pts).all() else math.inf
 
 
