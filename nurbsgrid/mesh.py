@@ -769,6 +769,7 @@ def grid_shell(
     path: str | os.PathLike | None = None,
     indices: Sequence[int] | None = None,
     sew: bool | float = True,
+    solid_of: Sequence[int] | None = None,
     **generate_options: Any,
 ) -> ShellGrid:
     """Grid faces conformally: one block per face, identical points on shared edges.
@@ -818,6 +819,11 @@ def grid_shell(
         coinciding within the tolerance (a float, in model units; True: from the
         model's size and edge tolerances) become one edge with one set of points;
         False takes the faces' edges as they are.
+    solid_of : sequence of int, optional
+        The solid of each face (:func:`nurbsgrid.occ.shell.solid_groups`; found
+        here when ``faces`` is a shape). A face that repeats an earlier one of the
+        same solid, or of none (bare surfaces), is skipped; faces of two solids are
+        never copies of each other (the wall two touching solids share is in both).
     **generate_options
         Options of :func:`nurbsgrid.generate` (``space``, ``interpolation``,
         ``exact``, ...); ``distribution`` is set here.
@@ -834,7 +840,7 @@ def grid_shell(
         A bad spacing, cluster or option, or more points than ``max_points``.
     """
     from .occ.loops import plan_decomposition
-    from .occ.shell import duplicate_faces, edge_points, faces_of, shell_topology
+    from .occ.shell import duplicate_faces, edge_points, faces_of, shape_solids, shell_topology
 
     if not (isinstance(spacing, (int, float)) and not isinstance(spacing, bool)
             and math.isfinite(spacing) and spacing > 0):  # fmt: skip
@@ -845,14 +851,18 @@ def grid_shell(
     if background is not None:
         background = _validate.grid_shape("background", background)
     jobs = _check_parallel(executor, jobs)
+    if solid_of is None:
+        solid_of = shape_solids(faces)
     faces = faces_of(faces)
+    if solid_of is not None and len(solid_of) != len(faces):
+        raise InputError(f"solid_of gives {len(solid_of)} solids for {len(faces)} faces")
     names = list(names) if names is not None else [f"face{k}" for k in range(len(faces))]
     source_index = list(indices) if path is not None and indices is not None else list(range(len(faces)))
     sewing = None
     from .occ.surface import as_topods_face
 
     faces = [as_topods_face(f) for f in faces]
-    repeats = duplicate_faces(faces)  # before sewing: the neighbours are sewn to the copy kept
+    repeats = duplicate_faces(faces, solid_of)  # before sewing: the neighbours are sewn to the copy kept
     if sew is not False:
         from .occ.sew import sew_faces
 
@@ -1153,9 +1163,9 @@ def mesh_cad(
                 unread=model.unread,
                 lost=model.lost,
             )
-        if solids == "each":
-            from .occ.shell import solid_groups
+        from .occ.shell import solid_groups
 
+        if solids == "each":
             of = solid_groups(model.occ_shape, [model.occ_faces[k] for k in selected])
             groups = [[k for k, s in zip(selected, of) if s == g] for g in sorted(set(of))]
         else:
@@ -1166,7 +1176,8 @@ def mesh_cad(
                 [model.occ_faces[k] for k in group], [model.names[k] for k in group],
                 spacing=float(spacing), cluster=cluster, background=background, skip=True,
                 options=opts, progress=progress, executor=executor, jobs=jobs,
-                path=path, indices=group, sew=sew,
+                path=path, indices=group, sew=sew, solid_of=solid_groups(model.occ_shape,
+                                                                         [model.occ_faces[k] for k in group]),
             )  # fmt: skip
             shells.append(shell)
             grids += shell.grids

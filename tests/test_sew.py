@@ -94,6 +94,16 @@ def test_a_face_the_file_holds_twice_is_gridded_once(sew):
         ng.grid_shell(faces + copies, names=names, spacing=0.1, sew=sew, skip=False)
 
 
+def test_the_wall_two_touching_solids_share_is_no_repeat():
+    """Two boxes touching on a whole wall: each solid holds the wall, and both copies
+    are gridded (a shell of both is non-manifold along the wall's edges, as asked)."""
+    a = cq.Workplane().box(1.0, 1.0, 1.0).val()
+    b = cq.Workplane().box(1.0, 1.0, 1.0).translate((1.0, 0.0, 0.0)).val()
+    shell = ng.grid_shell(cq.Compound.makeCompound([a, b]), spacing=0.25, skip=True)
+    assert not shell.skipped and len(shell.grids) == 12
+    assert len(shell.nonmanifold_edges) == 8
+
+
 def test_a_bad_sewing_tolerance_is_refused():
     faces = _loose(cq.Workplane().box(1.0, 1.0, 1.0).val())
     with pytest.raises(ng.InputError, match="sewing tolerance"):

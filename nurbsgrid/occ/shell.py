@@ -47,7 +47,7 @@ from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid
 
 __all__ = [
     "DecomposedFace", "ShellTopology", "shell_topology", "duplicate_faces", "block_loop", "block_layouts",
-    "edge_points", "faces_of", "solid_groups",
+    "edge_points", "faces_of", "shape_solids", "solid_groups",
 ]
 
 # Dense parameters per edge for its 3-D arc-length table.
@@ -281,7 +281,7 @@ def shell_topology(
                          decomposed, inner)
 
 
-def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
+def duplicate_faces(faces: Sequence[Any], groups: Sequence[int] | None = None) -> dict[int, int]:
     """Faces that repeat an earlier one, each mapped to the first of its kind.
 
     A file may hold one surface twice (two copies of a wing's root fairing, sewn or
@@ -294,6 +294,9 @@ def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
     Parameters
     ----------
     faces : sequence of TopoDS_Face
+    groups : sequence of int, optional
+        A group per face (its solid): only faces of one group can be copies (the
+        wall two touching solids share is in both, and is no repeat).
 
     Returns
     -------
@@ -313,11 +316,12 @@ def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
     size = float(np.ptp(every, axis=0).max()) if len(every) else 0.0
     if size <= 0:
         return {}
-    groups: dict[tuple, list[int]] = {}
+    similar: dict[tuple, list[int]] = {}
     for n, pts in enumerate(corners):
-        groups.setdefault(tuple(np.round(pts / (1e-7 * size)).astype(np.int64).ravel()), []).append(n)
+        key = (-1 if groups is None else int(groups[n]), *np.round(pts / (1e-7 * size)).astype(np.int64).ravel())
+        similar.setdefault(key, []).append(n)
     out: dict[int, int] = {}
-    if all(len(group) < 2 for group in groups.values()):
+    if all(len(group) < 2 for group in similar.values()):
         return out
     # of two copies, the one sewing joined to more neighbours is kept
     emap = TopTools_IndexedMapOfShape()
@@ -331,7 +335,7 @@ def duplicate_faces(faces: Sequence[Any]) -> dict[int, int]:
     uses = np.zeros(emap.Extent() + 1, dtype=np.int64)
     for edges in own:
         uses[list(edges)] += 1
-    for group in groups.values():
+    for group in similar.values():
         if len(group) < 2:
             continue
         group = sorted(group, key=lambda n: (-int(sum(uses[e] - 1 for e in own[n])), n))
@@ -659,6 +663,15 @@ def faces_of(faces: Any) -> list:
         TopExp.MapShapes_s(shape, TopAbs_FACE, fmap)
         return [TopoDS.Face_s(fmap.FindKey(k)) for k in range(1, fmap.Extent() + 1)]
     return list(faces)
+
+
+def shape_solids(faces: Any) -> list[int] | None:
+    """The solid of each face of a shape (:func:`solid_groups` of its faces in
+    :func:`faces_of` order), or None when ``faces`` is a sequence of faces."""
+    shape = getattr(faces, "wrapped", faces)
+    if isinstance(shape, TopoDS_Shape) and not isinstance(shape, TopoDS_Face):
+        return solid_groups(shape, faces_of(shape))
+    return None
 
 
 def solid_groups(shape: Any, faces: Sequence[Any]) -> list[int]:
