@@ -332,22 +332,27 @@ def test_fixed_counts_are_kept_on_a_holed_plate():
     assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
 
 
-def _system_counts(system, low: dict[int, int]) -> np.ndarray | None:
-    """Chain counts >= ``low`` (and >= 1) meeting the system's rows, fewest in total;
-    None when there are none."""
+def _system_counts(system, low: dict[int, int] | None = None,
+                   totals: dict | None = None) -> np.ndarray | None:
+    """Chain counts >= ``low`` (and >= 1) meeting the system's rows, with the edges of
+    ``totals`` at those totals, fewest in all; None when there are none."""
     from scipy.optimize import Bounds, LinearConstraint, milp
 
     n = len(system.targets)
-    rows, lo, hi = [], [], []
+    rows, rhs = [], []
     for plus, minus in system.rows:
         r = np.zeros(n)
         np.add.at(r, list(plus), 1.0)
         np.add.at(r, list(minus), -1.0)
         rows.append(r)
-        lo.append(0.0)
-        hi.append(0.0)
-    bounds = Bounds(np.array([max(1, low.get(c, 1)) for c in range(n)], dtype=float), np.inf)
-    res = milp(np.ones(n), constraints=[LinearConstraint(np.array(rows), lo, hi)], integrality=np.ones(n),
+        rhs.append(0.0)
+    for e, total in (totals or {}).items():
+        r = np.zeros(n)
+        r[list(system.edges[e])] = 1.0
+        rows.append(r)
+        rhs.append(float(total))
+    bounds = Bounds(np.array([max(1, (low or {}).get(c, 1)) for c in range(n)], dtype=float), np.inf)
+    res = milp(np.ones(n), constraints=[LinearConstraint(np.array(rows), rhs, rhs)], integrality=np.ones(n),
                bounds=bounds)
     return None if res.x is None else np.rint(res.x).astype(int)
 
@@ -376,36 +381,12 @@ def test_edge_counts_the_count_system_refuses_no_decomposition_takes(name):
     them: the system has no chain counts for it, and the decomposition refuses it."""
     face = face_of(name)
     system = count_system(face, spacing=0.05)
-    x = _system_counts(system, {})
+    x = _system_counts(system)
     fixed = {e: int(x[list(cs)].sum()) for e, cs in system.edges.items()}
-    first = face.edges[0].id
-    fixed[first] += 1
-    assert _pinned(system, x, first, fixed[first]) is None
+    fixed[face.edges[0].id] += 1
+    assert _system_counts(system, totals=fixed) is None
     with pytest.raises(FaceError):
         decompose(face, spacing=0.05, fixed=fixed, method=system.method)
-
-
-def _pinned(system, x, edge, total):
-    """Chain counts with every edge but ``edge`` at its total in ``x`` and ``edge`` at
-    ``total``, or None."""
-    from scipy.optimize import Bounds, LinearConstraint, milp
-
-    n = len(system.targets)
-    rows, rhs = [], []
-    for plus, minus in system.rows:
-        r = np.zeros(n)
-        np.add.at(r, list(plus), 1.0)
-        np.add.at(r, list(minus), -1.0)
-        rows.append(r)
-        rhs.append(0.0)
-    for e, cs in system.edges.items():
-        r = np.zeros(n)
-        r[list(cs)] = 1.0
-        rows.append(r)
-        rhs.append(float(total if e == edge else x[list(cs)].sum()))
-    res = milp(np.ones(n), constraints=[LinearConstraint(np.array(rows), rhs, rhs)], integrality=np.ones(n),
-               bounds=Bounds(1.0, np.inf))
-    return None if res.x is None else res.x
 
 
 def test_a_clockwise_outer_loop_is_reoriented():
