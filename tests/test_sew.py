@@ -249,3 +249,38 @@ def test_the_outer_skin_of_touching_solids_is_one_watertight_shell_without_their
     assert np.allclose(np.ptp(mesh.vertices, axis=0), np.abs(offset) + 1.0)
     with pytest.raises(ng.InputError, match="solids='skin'"):
         ng.mesh_cad(path, faces=[0], spacing=0.125, solids="skin")
+
+
+def _gapped_square(gap: float):
+    """A 10 x 10 square face whose first edge's pcurve is moved by ``gap`` in u and v:
+    its pcurves leave gaps of gap * sqrt(2) at both ends of that edge (the edge's
+    tolerance covering it), as in files whose wires close only within tolerance."""
+    from OCP.BRep import BRep_Builder, BRep_Tool
+    from OCP.gp import gp_Vec2d
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+
+    face = cq.Face.makePlane(10.0, 10.0).wrapped
+    edge = TopoDS.Edge_s(TopExp_Explorer(face, TopAbs_EDGE).Current())
+    pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
+    BRep_Builder().UpdateEdge(edge, pcurve.Translated(gp_Vec2d(gap, gap)), face, 2.0 * gap)
+    return face
+
+
+def test_a_wire_whose_pcurves_leave_a_small_gap_is_joined_and_a_large_one_named(tmp_path):
+    from OCP.BRepTools import BRepTools
+
+    small = tmp_path / "small.brep"
+    BRepTools.Write_s(_gapped_square(5e-5), str(small))  # 7.1e-5 on a 10 mm face
+    result = ng.mesh_cad(small, shape=(11, 11))
+    assert not result.skipped
+    (grid,) = result.grids
+    corners = grid.points[[0, 0, -1, -1], [0, -1, 0, -1]]
+    assert np.abs(grid.points[..., 2]).max() == 0.0
+    assert np.abs(np.abs(corners[:, :2]) - 5.0).max() <= 1e-4  # the vertices, within the gap
+    shell = ng.grid_shell([_gapped_square(5e-5)], spacing=1.0)  # conformal: its edges' own curves
+    assert not shell.skipped and len(shell.open_edges) == 4
+    large = tmp_path / "large.brep"
+    BRepTools.Write_s(_gapped_square(0.05), str(large))
+    (skip,) = ng.mesh_cad(large, shape=(11, 11)).skipped
+    assert "is not connected in (u, v) (a gap of 0.0707 before edge 0)" in skip[1]
