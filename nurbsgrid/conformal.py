@@ -104,7 +104,8 @@ class Edge:
     inner : bool
         No edge of the shell but a count inside a decomposed face (a piece of one of
         its edges between the nodes where cuts meet it, or a cut): counted with the
-        edges, from one interval up; ``first`` and ``last`` are -1.
+        edges, from one interval up, near its length over the spacing where the edges
+        leave it free; ``first`` and ``last`` are -1.
     """
 
     length: float
@@ -193,7 +194,7 @@ def initial_counts(edges: Sequence[Edge], spacing: float) -> Counts:
         if e.degenerate or e.tiny:
             n = 0
         elif e.inner:
-            n = 1
+            n = max(1, round(e.length / spacing))  # its target; it may go down to one
         else:
             n = max(1, math.ceil(e.length / e.segments / spacing))
         if e.closed and e.segments == 1 and not e.degenerate:
@@ -358,34 +359,42 @@ def solve_counts(cons: Sequence[Constraint], edges: Sequence[Edge], counts: Coun
         least[row] = con.least
         for gp in con.a:
             m[row, index[gp]] += 1.0
-    low = np.array([counts[g][p] for (g, p) in index], dtype=float)
-    # a count inside a decomposed face is held by the edges around it, and costs
-    # nothing: it follows them
+    start = np.array([counts[g][p] for (g, p) in index], dtype=float)
+    # a count inside a decomposed face is held by the edges around it: from one up,
+    # its distance from its target costing less than any edge's raise
     inner = np.array([edges[g].inner for (g, p) in index])
+    low = np.where(inner, 1.0, start)
     high = np.where(inner, np.inf, low * MAX_GROWTH + 100)
     weight = np.array([1.0 / max(edges[g].length, 1e-300) for (g, p) in index])
     weight = weight / weight.max() + 1e-3
     # an edge's increase x - low in pieces of rising price (a convex cost), so that
     # the raises spread over the edges instead of all going to the cheapest one
-    raised = np.flatnonzero(~inner)
-    n, r = len(index), len(raised)
+    raised, free = np.flatnonzero(~inner), np.flatnonzero(inner)
+    n, r, q = len(index), len(raised), len(free)
     pieces = len(_RAISE_PRICES)
-    cost = np.concatenate([np.zeros(n), np.repeat(weight[raised], pieces) * np.tile(_RAISE_PRICES, r)])
+    extra = pieces * r + 2 * q  # the raises' pieces, then each inner count's deviations above and below
+    cost = np.concatenate([np.zeros(n), np.repeat(weight[raised], pieces) * np.tile(_RAISE_PRICES, r),
+                           np.repeat(1e-4 / start[free], 2)])
     bands = np.concatenate([np.ones(_RAISE_UNITS)[None].repeat(r, 0),
                             np.maximum(_RAISE_BANDS[None] * np.maximum(low[raised], 1.0)[:, None], 1.0)], axis=1)
-    caps = bands.reshape(-1)
-    split = lil_matrix((max(r, 1), n + pieces * r))
-    for row, k in enumerate(raised):
+    caps = np.concatenate([bands.reshape(-1), np.full(2 * q, np.inf)])
+    split = lil_matrix((max(r + q, 1), n + extra))
+    for row, k in enumerate(raised):  # x = low + the raise's pieces
         split[row, k] = 1.0
         for j in range(pieces):
             split[row, n + pieces * row + j] = -1.0
-    pad = lambda mat: hstack([mat, csr_matrix((mat.shape[0], pieces * r))]).tocsr()  # noqa: E731
+    for row, k in enumerate(free):  # x = target + above - below
+        split[r + row, k] = 1.0
+        split[r + row, n + pieces * r + 2 * row] = -1.0
+        split[r + row, n + pieces * r + 2 * row + 1] = 1.0
+    rhs = np.concatenate([low[raised], start[free]]) if r + q else 0.0
+    pad = lambda mat: hstack([mat, csr_matrix((mat.shape[0], extra))]).tocsr()  # noqa: E731
     res = milp(
         cost,
         constraints=[LinearConstraint(pad(a.tocsr()), 0.0, 0.0), LinearConstraint(pad(m.tocsr()), least, np.inf),
-                     LinearConstraint(split.tocsr(), low[raised] if r else 0.0, low[raised] if r else 0.0)],
-        integrality=np.concatenate([np.ones(n), np.zeros(pieces * r)]),
-        bounds=Bounds(np.concatenate([low, np.zeros(pieces * r)]), np.concatenate([high, caps])),
+                     LinearConstraint(split.tocsr(), rhs, rhs)],
+        integrality=np.concatenate([np.ones(n), np.zeros(extra)]),
+        bounds=Bounds(np.concatenate([low, np.zeros(extra)]), np.concatenate([high, caps])),
         options={"time_limit": 60.0},
     )
     if res.x is None:

@@ -383,12 +383,13 @@ def grid_decomposed(records: Any, name: str, options: GridOptions, shape: tuple[
 class ShellFace:
     """What a conformal shell fixes of a decomposed face: the spacing, and per record
     edge id its count, its shared points and their fractions of the edge's length (in
-    loop direction), and its shell edge with whether the loop runs along it."""
+    loop direction), and its shell edge with whether the loop runs along it and the
+    index there of the record edge's first point."""
 
     spacing: float
     counts: Mapping[int, int]
     points: Mapping[int, tuple[np.ndarray, np.ndarray]]
-    edges: Mapping[int, tuple[int, bool]]
+    edges: Mapping[int, tuple[int, bool, int]]
 
 
 def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int, int] | None,
@@ -404,7 +405,7 @@ def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int
         blocks = block_backgrounds(records, dec, name=name, shared=shell.points)
     out = []
     for b in blocks:
-        runs = ([], [], [], []) if shell is None else tuple(_piece_runs(side, shell.edges, dec) for side in b.pieces)
+        runs = ([], [], [], []) if shell is None else tuple(_piece_runs(side, shell.edges) for side in b.pieces)
         sides = BlockSides(b.lines, b.positions, runs)
         label = b.background.name if len(blocks) > 1 else name  # one block keeps the face's name
         bg = b.background if len(blocks) > 1 else replace(b.background, name=name)
@@ -412,15 +413,14 @@ def _grid_blocks(records: Any, name: str, options: GridOptions, shape: tuple[int
     return tuple(out)
 
 
-def _piece_runs(pieces: Any, edges: Mapping[int, tuple[int, bool]], dec: Any) -> list[SideRun]:
+def _piece_runs(pieces: Any, edges: Mapping[int, tuple[int, bool, int]]) -> list[SideRun]:
     """The shell-edge stretches of a decomposed block's side (its cuts, and lines the
     decomposition added inside the face, are no edges of the shell)."""
     runs, index = [], 0
     for p in pieces:
         if p.kind == "edge" and p.id in edges:
-            g, forward = edges[p.id]
-            n = dec.edge_counts[p.id]
-            a, b = (p.start, p.stop) if forward else (n - p.start, n - p.stop)
+            g, forward, origin = edges[p.id]
+            a, b = (origin + p.start, origin + p.stop) if forward else (origin - p.start, origin - p.stop)
             runs.append(SideRun(g, b >= a, index, index + p.count, a, b))
         index += p.count
     return runs
@@ -901,7 +901,8 @@ def grid_shell(
     # go where the first of them to reach it put its nodes
     planned: dict[int, Any] = {}
     fractions: dict[int, np.ndarray] = {}
-    for d in topo.decomposed:
+    # faces whose new seam splits an edge first: that edge needs a node where it does
+    for d in sorted(topo.decomposed, key=lambda d: not d.pieces):
         if dropped.intersection(d.blocks):
             continue
         counts = {rid: int(sum(sum(plan.counts[k]) for k in ks)) for rid, ks in d.chains.items()}
@@ -911,10 +912,22 @@ def grid_shell(
             skipped.append(dec)
             continue
         planned[d.face] = counts
+        along: dict[int, list[tuple[float, float, np.ndarray]]] = {}
         for rid, (g, forward) in d.edges.items():
-            if g not in fractions:
-                t = np.asarray(dec.edge_params[rid], dtype=np.float64)
-                fractions[g] = t if forward else 1.0 - t[::-1]
+            t = np.asarray(dec.edge_params[rid], dtype=np.float64)
+            t = t if forward else 1.0 - t[::-1]
+            if rid in d.pieces:
+                fa, fb = d.pieces[rid]
+                along.setdefault(g, []).append((fa, fb, fa + t * (fb - fa)))
+            elif g not in along:
+                along[g] = [(0.0, 1.0, t)]  # a whole edge (a seam's: its first side)
+        joined = attempt(d.face, names[d.face], lambda: {g: _joined(sorted(runs, key=lambda r: r[0]), names[d.face])
+                                                         for g, runs in along.items() if g not in fractions})
+        if isinstance(joined, FaceError):
+            skipped.append(joined)
+            del planned[d.face]
+            continue
+        fractions.update(joined)
     points, arcs = edge_points(topo, counts_of, welded, cluster, fractions)
 
     todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in condition_of]
@@ -942,12 +955,17 @@ def grid_shell(
     for d in topo.decomposed:
         if d.face not in planned:
             continue  # skipped above
+        spans = attempt(d.face, names[d.face], lambda: _piece_spans(d, planned[d.face], arcs, names[d.face]))
+        if isinstance(spans, FaceError):
+            made[d.face] = spans
+            continue
         fixed = ShellFace(
             float(spacing),
             planned[d.face],
-            {rid: _shared(points[g], arcs[g], forward) for rid, (g, forward) in d.edges.items()},
-            d.edges,
-        )
+            {rid: _shared(points[g][a : b + 1], arcs[g][a : b + 1] - arcs[g][a], forward)
+             for rid, (g, forward, a, b) in spans.items()},
+            {rid: (g, forward, a if forward else b) for rid, (g, forward, a, b) in spans.items()},
+        )  # fmt: skip
         made[d.face] = attempt(d.face, names[d.face],
                                lambda: list(grid_decomposed(d.records, names[d.face], opts, None, d.method,
                                                             shell=fixed)))
@@ -975,8 +993,12 @@ def grid_shell(
                 for runs in fg.sides.values():
                     for r in runs:
                         first.setdefault(r.edge, len(grids) + k)
-            for g, _ in d.edges.values():
-                edge_faces[g].append(first[g])
+            pieced = {d.edges[rid][0] for rid in d.pieces}
+            for rid, (g, _) in d.edges.items():
+                if rid not in d.pieces:
+                    edge_faces[g].append(first[g])
+            for g in sorted(pieced):
+                edge_faces[g].append(first[g])  # its pieces, once: they make one occurrence of it
             blocks = out
         else:
             for side in topo.blocks[b].layouts[plan.choice[b]].sides:
@@ -997,6 +1019,37 @@ def grid_shell(
         n, reason = reasons[0]
         raise FaceError(reason, face=n, name=names[n])
     return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
+
+
+def _joined(runs: list[tuple[float, float, np.ndarray]], name: str) -> np.ndarray:
+    """The fractions along an edge of its pieces' points, pieces in order (their
+    ranges meeting end to start), each joint once."""
+    out = [runs[0][2]]
+    for (_, fb, _), (fa, _, t) in zip(runs, runs[1:]):
+        if abs(fa - fb) > 1e-6:
+            raise FaceError(f"{name}: the pieces its new seam cuts an edge into leave a gap between fractions "
+                            f"{fb:.6g} and {fa:.6g} of it")
+        out.append(t[1:])
+    return np.concatenate(out)
+
+
+def _piece_spans(d: Any, counts: Mapping[int, int], arcs: Sequence[np.ndarray],
+                 name: str) -> dict[int, tuple[int, bool, int, int]]:
+    """Per record edge of a decomposed face on a shell edge: (edge, forward, first,
+    last), the range of the edge's shared points it runs over (all of them, or, for a
+    piece of the edge, those between the nodes where its range begins and ends)."""
+    out = {}
+    for rid, (g, forward) in d.edges.items():
+        if rid not in d.pieces:
+            out[rid] = (g, forward, 0, len(arcs[g]) - 1)
+            continue
+        frac = arcs[g] / arcs[g][-1]
+        a, b = (int(np.argmin(np.abs(frac - f))) for f in d.pieces[rid])
+        if max(abs(frac[a] - d.pieces[rid][0]), abs(frac[b] - d.pieces[rid][1])) > 1e-6 or b - a != counts[rid]:
+            raise FaceError(f"{name}: its new seam meets edge {g} between the points the shell put on it (a face "
+                            "before it placed them)")
+        out[rid] = (g, forward, a, b)
+    return out
 
 
 def _shared(points: np.ndarray, arcs: np.ndarray, forward: bool) -> tuple[np.ndarray, np.ndarray]:

@@ -29,6 +29,10 @@ SOLIDS = {
                                                      (0, 1)]).close().extrude(0.5).val(), 0.1, 2, 0.05),
     "tube": (lambda: cq.Workplane().circle(1.0).circle(0.4).extrude(1.0).val(), 0.1, 2, 0.1),
     "cylinder": (lambda: cq.Workplane().cylinder(1.0, 0.5).val(), 0.05, 2, 0.4),
+    # a cross bore through the side and its seam: the side is cut along a new seam that
+    # splits its rims inside their one edge; the caps' sectors twist to the side's rim nodes
+    "cross-drilled cylinder": (lambda: cq.Workplane().cylinder(3.0, 1.0).cut(
+        cq.Workplane("YZ").circle(0.3).extrude(2.0, both=True)).val(), 0.1, 3, 0.9),
 }  # fmt: skip
 
 

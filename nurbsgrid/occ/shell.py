@@ -95,6 +95,10 @@ class DecomposedFace:
         its blocks' opposite sides equal (:func:`nurbsgrid.decompose.count_system`),
         each record edge's chains summing to its shell edge's count, a new seam's two
         sides equal, and a cap edge's two halves equal.
+    pieces : dict of int to (float, float)
+        Record edges that are pieces of one shell edge (a new seam splits a rim
+        inside an edge): where each lies along it, as fractions of its arc length in
+        its direction (``fa < fb``). Their counts together make the edge's.
     """
 
     face: int
@@ -103,6 +107,7 @@ class DecomposedFace:
     method: str
     chains: dict[int, tuple[int, ...]]
     blocks: tuple[int, ...]
+    pieces: dict[int, tuple[float, float]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -397,6 +402,20 @@ def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], e
         ahead, behind = c.curve(np.interp(np.array([0.25, 0.75]) * c.arcs[-1], c.arcs, c.params))
         forward = bool(np.linalg.norm(quarter - ahead) <= np.linalg.norm(quarter - behind))
         on[rid] = (g, forward)
+    # record edges that are pieces of one shell edge (a new seam splits a rim inside
+    # an edge): where along it each lies
+    seams = {r for pair in records.seams for r in pair}
+    by_edge: dict[int, list[int]] = {}
+    for rid, (g, _) in on.items():
+        if rid not in seams:
+            by_edge.setdefault(g, []).append(rid)
+    pieces = {}
+    for g, rids in by_edge.items():
+        if len(rids) > 1:
+            for rid in rids:
+                fa, fb, forward = _piece_range(records.edges[rid], surface, curves[g])
+                pieces[rid] = (fa, fb)
+                on[rid] = (g, forward)
     method = plan_decomposition(records, None, spacing=spacing).method.split("+")[0]
     system = dc.count_system(records.loops, spacing=spacing, equal=records.seams, method=method)
     start = len(edges) + len(inner)
@@ -405,12 +424,32 @@ def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], e
     whole = lambda g: tuple(Run(g, p, True) for p in range(edges[g].segments))  # noqa: E731
     sides = [(chain(plus), chain(minus)) for plus, minus in system.rows]
     for rid, (g, _) in on.items():
-        sides.append((chain(system.edges[rid]), whole(g)))
+        if rid not in pieces:
+            sides.append((chain(system.edges[rid]), whole(g)))
+    for g, rids in by_edge.items():
+        if len(rids) > 1:  # its pieces together make the edge
+            sides.append((chain([c for rid in rids for c in system.edges[rid]]), whole(g)))
     for g in sorted({g for g, _ in on.values() if edges[g].segments == 2}):
         sides.append(((Run(g, 0, True),), (Run(g, 1, True),)))  # a cap's edge: its two halves
     chains = {rid: tuple(start + c for c in cs) for rid, cs in system.edges.items()}
-    face_record = DecomposedFace(n, records, on, method, chains, tuple(range(first_block, first_block + len(sides))))
+    face_record = DecomposedFace(n, records, on, method, chains, tuple(range(first_block, first_block + len(sides))),
+                                 pieces)
     return face_record, sides, mine
+
+
+def _piece_range(e: Any, surface: Any, c: _Curve) -> tuple[float, float, bool]:
+    """Where a record edge that is a piece of shell edge ``c`` lies along it: (fa, fb,
+    forward), fractions of its arc length in its own direction (fa < fb), and whether
+    the record runs that way (from where its ends and its middle lie along it)."""
+    ends = surface.evaluate(e.at(np.array([0.0, 0.5, 1.0]) * e.length))
+    table = c.curve(c.params)
+    f0, fm, f1 = (float(c.arcs[int(np.argmin(np.linalg.norm(table - p, axis=1)))] / c.arcs[-1]) for p in ends)
+    closed = bool(np.linalg.norm(c.first - c.last) <= 1e-12 * max(c.arcs[-1], 1e-300))
+    at_vertex = [closed and min(f, 1.0 - f) <= 1e-6 for f in (f0, f1)]
+    forward = f0 < fm if not at_vertex[0] else fm < f1
+    if forward:
+        return (0.0 if at_vertex[0] else f0), (1.0 if at_vertex[1] else f1), True
+    return (0.0 if at_vertex[1] else f1), (1.0 if at_vertex[0] else f0), False
 
 
 def block_loop(face: Any, name: str) -> tuple[FaceLoop, Any]:
