@@ -841,6 +841,7 @@ def grid_shell(
     """
     from .occ.loops import plan_decomposition
     from .occ.shell import duplicate_faces, edge_points, faces_of, shape_solids, shell_topology
+    from .occ.surface import as_topods_face
 
     if not (isinstance(spacing, (int, float)) and not isinstance(spacing, bool)
             and math.isfinite(spacing) and spacing > 0):  # fmt: skip
@@ -859,8 +860,6 @@ def grid_shell(
     names = list(names) if names is not None else [f"face{k}" for k in range(len(faces))]
     source_index = list(indices) if path is not None and indices is not None else list(range(len(faces)))
     sewing = None
-    from .occ.surface import as_topods_face
-
     faces = [as_topods_face(f) for f in faces]
     repeats = duplicate_faces(faces, solid_of)  # before sewing: the neighbours are sewn to the copy kept
     if sew is not False:
@@ -1218,9 +1217,9 @@ def mesh_cad(
             )
         from .occ.shell import solid_groups
 
+        solid = dict(zip(selected, solid_groups(model.occ_shape, [model.occ_faces[k] for k in selected])))
         if solids == "each":
-            of = solid_groups(model.occ_shape, [model.occ_faces[k] for k in selected])
-            groups = [[k for k, s in zip(selected, of) if s == g] for g in sorted(set(of))]
+            groups = [[k for k in selected if solid[k] == g] for g in sorted(set(solid.values()))]
         else:
             groups = [selected]
         shells, grids, skipped, indices, solid_of = [], [], [], [], []
@@ -1229,8 +1228,7 @@ def mesh_cad(
                 [model.occ_faces[k] for k in group], [model.names[k] for k in group],
                 spacing=float(spacing), cluster=cluster, background=background, skip=True,
                 options=opts, progress=progress, executor=executor, jobs=jobs,
-                path=path, indices=group, sew=sew, solid_of=solid_groups(model.occ_shape,
-                                                                         [model.occ_faces[k] for k in group]),
+                path=path, indices=group, sew=sew, solid_of=[solid[k] for k in group],
             )  # fmt: skip
             shells.append(shell)
             grids += shell.grids

@@ -245,8 +245,8 @@ def _job(face: FaceLoops, loops, t: np.ndarray, fixed: dict, ring: float | None,
     plane_len = np.array([np.linalg.norm(np.diff(e.points, axis=0), axis=1).sum() for e in edges])
     density = float(t.sum() / plane_len.sum())  # intervals per unit plane length, for cuts
     scale = max(1.0, _TOPOLOGY_INTERVALS / sum(t[e] for e, _ in outer))
-    return dict(t=t, fixed=fixed, ids=ids, equal=tuple(equal), ring=ring, classes=closed_classes(angles, 4), angles=angles,
-                corners=[k for k in range(len(angles)) if angles[k] < _REAL_CORNER],
+    return dict(t=t, fixed=fixed, ids=ids, equal=tuple(equal), ring=ring, classes=closed_classes(angles, 4),
+                angles=angles, corners=[k for k in range(len(angles)) if angles[k] < _REAL_CORNER],
                 convex=bool(np.all(angles < np.pi + np.radians(20))), outer=outer, holes=holes, density=density,
                 scale=scale, prov=np.maximum(2, np.rint(t * scale)).astype(int))
 
@@ -272,8 +272,8 @@ def _build(face, method, **job) -> Decomposition:
     return _assemble(g, method, used)
 
 
-def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corners, convex, outer, holes, density, scale,
-              prov) -> tuple[Graph, str, tuple[str, ...]]:
+def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corners, convex, outer, holes, density,
+              scale, prov) -> tuple[Graph, str, tuple[str, ...]]:
     """The blocks and cuts of a face (at the topology resolution's provisional counts),
     the method's name and the outer loop's vertex classes."""
     name = face.name
@@ -403,19 +403,18 @@ def count_system(
         raise OptionError(f"method must be one of {_METHODS}, got {method!r}")
     if method == "auto":
         method = decompose(face, spacing=spacing, targets=targets, equal=equal, ring=ring).method.split("+")[0]
-    base = method
     t = _targets(face, spacing, targets)
     edges = face.edges
     loops = _oriented(face)
-    if base == "annulus":
+    if method == "annulus":
         # any counts with the outer loop's total equal to the hole's
         (outer, _), ((hole, _),) = loops[0], loops[1:]
         return CountSystem("annulus", tuple(float(x) for x in t), {e.id: (k,) for k, e in enumerate(edges)},
                            ((tuple(k for k, _ in outer), tuple(k for k, _ in hole)),))
     job = _job(face, loops, t, {}, ring, equal)
-    g, _, _ = _topology(face, base, **job)
+    g, _, _ = _topology(face, method, **job)
     return CountSystem(
-        base,
+        method,
         tuple(_chain_targets(g, t, job["density"])),
         {g.edges[e].id: tuple(ln.chains) for e, ln in enumerate(g.lines[: len(g.edges)])},
         tuple(_block_rows(g) + _equal_rows(g, job["ids"], job["equal"])),

@@ -292,9 +292,10 @@ def duplicate_faces(faces: Sequence[Any], groups: Sequence[int] | None = None) -
     A file may hold one surface twice (two copies of a wing's root fairing, sewn or
     not); in a shell their blocks would meet along every edge, three or four sides to
     an edge. Of two copies the one whose edges more other faces share is kept (sewing
-    may have joined the neighbours to either), the first of the file on a tie. Two faces are one when their vertices are the same points, their areas
-    agree to 1e-9 of the area (not zero) and their centroids to 1e-9 of the model's
-    size (``BRepGProp``, computed only for faces whose vertices match).
+    may have joined the neighbours to either), the first of the file on a tie. Two
+    faces are one when their vertices are the same points, their areas agree to 1e-9
+    of the area (not zero) and their centroids to 1e-9 of the model's size
+    (``BRepGProp``, computed only for faces whose vertices match).
 
     Parameters
     ----------
