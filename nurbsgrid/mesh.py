@@ -213,7 +213,7 @@ def grid_face(
         check_size(n_i * n_j, bg.shape[0] * bg.shape[1], options.max_points, what=f"block {name!r}")
     else:
         if background is None:
-            background = tuple(int(min(max(2 * n + 1, 41), 301)) for n in (n_i, n_j))
+            background = block_background((n_i, n_j))
         check_size(n_i * n_j, background[0] * background[1], options.max_points, what=f"block {name!r}")
         bg, flipped = sample_layout(loop, layout, background, name=name)
         around = grid_sides(flipped)
@@ -238,6 +238,12 @@ def grid_face(
     return FaceGrid(grid, side_runs, moved)
 
 
+def block_background(shape: tuple[int, int]) -> tuple[int, int]:
+    """The background samples for a block of ``shape`` points: about twice as many
+    along each direction, 41 to 301."""
+    return tuple(int(min(max(2 * n + 1, 41), 301)) for n in shape)
+
+
 # -- shape mode: one block, or the blocks of a decomposition ---------------------------------
 
 
@@ -250,7 +256,10 @@ def grid_shaped(
     with holes (inner wires) and a cap (an outer loop of at most three smooth edges,
     no real corner) are decomposed at once; any other face is first gridded as one
     block (:func:`grid_face`), and decomposed when that fails (its background folds
-    in (u, v) or leaves the face, its seam does not split it, its grid folds). A face
+    in (u, v) or leaves the face, its seam does not split it, its grid folds); a face
+    whose one block folds and whose blocks fail is last gridded as one block of about
+    as many points over square cells (:func:`nurbsgrid.occ.sample.even_shape`: a
+    slender face, a thread's flank, gets more points along it). A face
     of more than four real corners, or of at most three edges and two real corners (a
     half disc), gridded as one block is decomposed too, and the blocks kept
     when their largest equiangle skewness is below the one block's, or at most 0.6
@@ -272,10 +281,11 @@ def grid_shaped(
     Raises
     ------
     GridError
-        The face cannot be gridded either way: the one block's reason, and the
-        decomposition's after it.
+        The face cannot be gridded any way: the one block's reason, then the
+        decomposition's and the square cells'.
     """
     from .occ.loops import cusp, face_records, surface_fold, wire_counts
+    from .occ.sample import even_shape
 
     unreadable: list[GridError] = []
 
@@ -305,7 +315,7 @@ def grid_shaped(
     except GridError as exc:
         records = records or records_of()
         # both reasons: the one block's first (its kind), then the blocks'
-        first = _label(name, _fold_reason(exc)) if isinstance(exc, FoldedGridError) else _label(name, str(exc))
+        first = _label(name, _reason(name, exc))
         if records is None:
             if not unreadable:
                 raise
@@ -316,11 +326,21 @@ def grid_shaped(
         except LimitError:
             raise
         except GridError as why:
-            blocks = _fold_reason(why) if isinstance(why, FoldedGridError) else str(why)
-            # what in the face's geometry stands in the way, where that can be said
-            notes = [n for n in (surface_fold(records), cusp(records)) if n]
-            blocks = "; ".join([_unlabel(name, blocks)] + notes)
-            raise FaceError(f"{first}; as blocks: {blocks}", face=getattr(exc, "face", None), name=name) from None
+            reasons = [_reason(name, why)]
+        if isinstance(exc, FoldedGridError):
+            # a slender face (a thread's flank, 160 long and 0.6 wide) whose one block
+            # folds for too few points along it: its points spread evenly
+            try:
+                even = even_shape(face, shape[0] * shape[1], name=name)
+                return grid_face(face, name, options, shape=even, background=block_background(even))
+            except LimitError:
+                raise
+            except GridError as why:
+                reasons.append(f"as one block of square cells: {_reason(name, why)}")
+        # what in the face's geometry stands in the way, where that can be said
+        reasons += [n for n in (surface_fold(records), cusp(records)) if n]
+        raise FaceError(f"{first}; as blocks: {'; '.join(reasons)}", face=getattr(exc, "face", None),
+                        name=name) from None
     if edges > 4:
         records = records or records_of()
     if records is not None and (records.real_corners() > 4 or _is_corner_cap(records)):
@@ -470,6 +490,11 @@ def attempt(index: int, name: str, work: Callable[[], T]) -> T | FaceError:
         if not type(exc).__module__.startswith("OCP"):
             raise
         return FaceError(_label(name, f"OpenCASCADE failed: {type(exc).__name__}: {exc}"), face=index, name=name)
+
+
+def _reason(name: str, exc: GridError) -> str:
+    """Why a face could not be gridded, without its name in front."""
+    return _unlabel(name, _fold_reason(exc) if isinstance(exc, FoldedGridError) else str(exc))
 
 
 def _fold_reason(exc: FoldedGridError) -> str:

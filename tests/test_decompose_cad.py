@@ -186,6 +186,50 @@ def test_linkrods_faces_with_holes_are_gridded_as_blocks():
         assert g.folded is None and quality(g.points).folded == 0, g.name
 
 
+@pytest.mark.parametrize(
+    "lengths, points, shape",
+    [((1.0, 1.0), 441, (21, 21)), ((2.0, 1.0), 441, (29, 15)), ((160.0, 0.6), 441, (147, 3)),
+     ((0.6, 160.0), 441, (3, 147)), ((0.0, 5.0), 90, (3, 30)), ((1.0, 1.0), 9, (3, 3))],
+)
+def test_square_cells_spread_a_budget_of_points_evenly(lengths, points, shape):
+    from nurbsgrid.occ.sample import square_cells
+
+    assert square_cells(lengths, points) == shape
+    ni, nj = shape
+    if min(lengths) > 0 and min(shape) > 3:
+        assert (lengths[0] / (ni - 1)) / (lengths[1] / (nj - 1)) == pytest.approx(1.0, rel=0.1)
+    assert abs(ni * nj - points) <= max(ni, nj)
+
+
+def test_a_slender_thread_flank_is_one_block_of_square_cells():
+    """The screw's face 8 is a thread's flank: 163 long along eight turns, 0.6 wide,
+    narrowing to a cusp of 2.2 degrees. A 21x21 block puts 2.6 points on a turn and
+    folds; its decomposition's one block folds at the cusp. It gets one block with
+    the 441 points of the shape spread over square cells, 3x147."""
+    from nurbsgrid.occ.sample import even_shape
+
+    path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
+    face = read_cad(path)[8]
+    assert even_shape(face, 441) == (3, 147)
+    result = mesh_cad(path, SHAPE, faces=[8], background=(41, 41), exact=True)
+    assert result.skipped == [] and result.indices == [8]
+    (grid,) = result.grids
+    assert grid.points.shape == (3, 147, 3)
+    assert grid.folded is None and quality(grid.points).folded == 0
+    np.testing.assert_allclose(grid.surface.evaluate(grid.native_uv), grid.points, rtol=0, atol=1e-9)
+    # its sides on the edges: to their tolerance where one edge is the side, to
+    # 1.2e-4 of the face's size where a side runs over vertices (chords of the
+    # background's samples cut the vertex, as on every one block)
+    tol = max_edge_tolerance(face) + 1e-9
+    for side in (grid.points[:, 0], grid.points[-1], grid.points[:, -1]):
+        assert edge_distance(side, face).max() <= tol
+    assert edge_distance(grid.points[0], face).max() <= 2e-4 * grid.surface.size
+    # about square: the steps along the flank and across it within a factor 3
+    along = np.linalg.norm(np.diff(grid.points[1], axis=0), axis=1).mean()
+    across = np.linalg.norm(np.diff(grid.points[:, 70], axis=0), axis=1).mean()
+    assert 1 / 3 < along / across < 3
+
+
 def test_a_slot_across_the_seam_is_a_hole_of_a_face_cut_along_a_new_seam():
     """The tube's side holds its seam twice (the slot cuts it in two); its records are
     the band cut along the iso-line opposite the slot (a vertex of both rims there):

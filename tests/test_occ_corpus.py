@@ -116,16 +116,17 @@ def test_every_corpus_face_is_sampled_or_skipped_with_a_specific_reason(file, ca
 
 # Faces gridded per file (41 x 41 background, 21 x 21 grid, exact surface), as one
 # block or decomposed into several, when this test was written: fewer is a regression.
-# (Decomposition raised supersonic from 210, the screw from 23 and linkrods from 31.)
+# (Decomposition raised supersonic from 210, the screw from 23 and linkrods from 31; a
+# slender face's one block of square cells the screw to 26 and supersonic to 234.)
 GRIDDED = {
     "afem/777-200LR.stp": 67,
     "afem/777-200LR_Onshape.step": 51,
     "afem/777-200LR_nosplit.stp": 7,
     "afem/simple_wing.stp": 7,
-    "afem/supersonic.stp": 232,
+    "afem/supersonic.stp": 234,
     "afem/uniform_wing.stp": 7,
-    "build123d/M6-1x12-countersunk-screw.step": 25,
-    "occt/linkrods.step": 36,
+    "build123d/M6-1x12-countersunk-screw.step": 26,
+    "occt/linkrods.step": 37,
     "tmr/ucrm_final_surface.igs": 11,
 }
 GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\); ")

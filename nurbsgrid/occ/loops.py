@@ -664,7 +664,7 @@ def surface_fold(records: FaceRecords, samples: int = 81) -> str | None:
     The surface's unit normal S_u x S_v is sampled on a ``samples`` x ``samples``
     lattice of the face's (u, v) box; two neighbouring samples inside the face whose
     normals point more than 120 degrees apart straddle a fold of the surface itself
-    (it runs back over itself there), which no grid on it can avoid.
+    (it runs back over itself there), which grids that cross it cannot avoid.
     """
     outer = records.to_uv(records.loops.loops[0].polyline())
     lo, hi = outer.min(axis=0), outer.max(axis=0)
@@ -691,7 +691,7 @@ def surface_fold(records: FaceRecords, samples: int = 81) -> str | None:
         return None
     where = uv.reshape(samples, samples, 2)[turned]
     return (f"its surface turns over on itself inside the face (its normal reverses across a fold near "
-            f"(u, v) = ({where[:, 0].mean():.4g}, {where[:, 1].mean():.4g})): no grid on it can be unfolded")
+            f"(u, v) = ({where[:, 0].mean():.4g}, {where[:, 1].mean():.4g})): grids that cross it fold")
 
 
 @dataclass(frozen=True, eq=False)

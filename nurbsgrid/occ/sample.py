@@ -35,6 +35,7 @@ d/di x d/dj, points along the face's outward normal (``TopAbs_REVERSED`` followe
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -50,12 +51,12 @@ from OCP.TopoDS import TopoDS
 
 from .. import _validate
 from .._jit import jit
-from ..errors import FaceError, GridError
+from ..errors import FaceError, GridError, InputError
 from ..grid import BackgroundGrid
 from .surface import ABSURD, as_topods_face
 from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout, split_loop
 
-__all__ = ["sample_face", "describe_face", "FaceInfo"]
+__all__ = ["sample_face", "even_shape", "square_cells", "describe_face", "FaceInfo"]
 
 # A cell corner whose sine is below this (in (u, v)) is folded.
 _FOLD = -1e-6
@@ -112,6 +113,45 @@ def sample_face(
     loop = _split_cap(face_loop(face, surface, name=label))
     layout = grid_layout(loop, corners)
     return _sample(loop, layout, (ni, nj), name=name or "face")
+
+
+def even_shape(face: Any, points: int, *, name: str | None = None) -> tuple[int, int]:
+    """The shape of a one-block grid of a face with about ``points`` points and
+    about square cells, on the layout :func:`sample_face` chooses (at least 3 points
+    each way).
+
+    For a slender face (a thread's flank, 160 long and 0.6 wide), where the same
+    shape for every face leaves too few points along it: with the points of a 21x21
+    grid it gets 3x147.
+    """
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 9:
+        raise InputError(f"points must be an integer of at least 9, got {points!r}")
+    label = _label(name)
+    loop = _split_cap(face_loop(face, _surface(face, label), name=label))
+    layout = grid_layout(loop)
+    length = [sum(loop.edges[k].length for k in side.edges) for side in layout.sides]
+    return square_cells((max(length[0], length[2]), max(length[1], length[3])), int(points))
+
+
+def square_cells(lengths: tuple[float, float], points: int) -> tuple[int, int]:
+    """(ni, nj) points, ni * nj about ``points``, whose intervals along two lengths
+    are about equal: (a / h + 1)(b / h + 1) = points, at least 2 intervals each.
+
+    >>> square_cells((160.0, 0.6), 441)
+    (147, 3)
+    >>> square_cells((1.0, 1.0), 441)
+    (21, 21)
+    """
+    a, b = (float(x) for x in lengths)
+    if a <= 0 or b <= 0:
+        return (points // 3, 3) if a > b else (3, points // 3)
+    # a b x^2 + (a + b) x + 1 - points = 0, x = 1 / h
+    x = (-(a + b) + math.sqrt((a + b) ** 2 + 4.0 * a * b * (points - 1))) / (2.0 * a * b)
+    n = [a * x, b * x]
+    for k in (0, 1):
+        if n[k] < 2:
+            n[k], n[1 - k] = 2, max(2, points / 3 - 1)
+    return int(round(n[0])) + 1, int(round(n[1])) + 1
 
 
 def _split_cap(loop: FaceLoop) -> FaceLoop:
