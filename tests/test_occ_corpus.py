@@ -116,12 +116,13 @@ def test_every_corpus_face_is_sampled_or_skipped_with_a_specific_reason(file, ca
 
 # Faces gridded per file (41 x 41 background, 21 x 21 grid, exact surface), as one
 # block or decomposed into several, when this test was written: fewer is a regression.
-# (Decomposition raised supersonic from 210, the screw from 23 and linkrods from 31; a
-# slender face's one block of square cells the screw to 26 and supersonic to 234.)
+# (Decomposition raised supersonic from 210, the screw from 23 and linkrods from 31; one
+# block of square cells for slender faces the screw to 26, supersonic to 234 and
+# nosplit to 8.)
 GRIDDED = {
     "afem/777-200LR.stp": 67,
     "afem/777-200LR_Onshape.step": 51,
-    "afem/777-200LR_nosplit.stp": 7,
+    "afem/777-200LR_nosplit.stp": 8,
     "afem/simple_wing.stp": 7,
     "afem/supersonic.stp": 234,
     "afem/uniform_wing.stp": 7,
