@@ -316,17 +316,17 @@ def grid_shaped(
         records = records or records_of()
         # both reasons: the one block's first (its kind), then the blocks'
         first = _label(name, _reason(name, exc))
-        if records is None:
-            if not unreadable:
-                raise
-            why = _unlabel(name, str(unreadable[-1]))
-            raise FaceError(f"{first}; as blocks: {why}", face=getattr(exc, "face", None), name=name) from None
-        try:
-            return grid_decomposed(records, name, options, shape)
-        except LimitError:
+        if records is None and not unreadable:
             raise
-        except GridError as why:
-            reasons = [_reason(name, why)]
+        if records is None:
+            reasons = [_unlabel(name, str(unreadable[-1]))]
+        else:
+            try:
+                return grid_decomposed(records, name, options, shape)
+            except LimitError:
+                raise
+            except GridError as why:
+                reasons = [_reason(name, why)]
         if isinstance(exc, FoldedGridError):
             # a slender face (a thread's flank, 160 long and 0.6 wide) whose one block
             # folds for too few points along it: its points spread evenly
@@ -337,8 +337,9 @@ def grid_shaped(
                 raise
             except GridError as why:
                 reasons.append(f"as one block of square cells: {_reason(name, why)}")
-        # what in the face's geometry stands in the way, where that can be said
-        reasons += [n for n in (surface_fold(records), cusp(records)) if n]
+        if records is not None:
+            # what in the face's geometry stands in the way, where that can be said
+            reasons += [n for n in (surface_fold(records), cusp(records)) if n]
         raise FaceError(f"{first}; as blocks: {'; '.join(reasons)}", face=getattr(exc, "face", None),
                         name=name) from None
     if edges > 4:
