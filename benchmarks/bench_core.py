@@ -71,8 +71,9 @@ def crossover() -> None:
         per = (slow - fast) / work  # seconds saved per unit of work by compiling (work in us)
         print(f"| {name} | {work} | {1e6 * slow:.0f} | {1e6 * slow / work:.2f} | {1e3 * load:.1f} | "
               f"{1e6 * fast:.0f} | {load / per:.0f} |")  # fmt: skip
-    print(f"\nThe budget (nurbsgrid._jit.PYTHON_WORK): {_jit.PYTHON_WORK} us of work; the first load "
-          "includes numba's import and set-up.")  # fmt: skip
+    print(f"\nThe budgets (nurbsgrid._jit): {_jit.SETUP_WORK} us of work for all kernels before the first "
+          f"is compiled (the first load includes numba's import and set-up), then {_jit.PYTHON_WORK} us "
+          "a kernel.")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

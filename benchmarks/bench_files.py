@@ -10,14 +10,16 @@ In one run, on every corpus file ($NURBSGRID_CORPUS, default ../shared/corpus):
 3. the speed-up of ``jobs=2`` (forked worker processes) on ``supersonic.stp`` and on
    the whole corpus as one ``mesh_many`` job, and of a Dask ``LocalCluster`` with two
    worker processes (its start-up reported apart, as the overhead);
-4. the command ``nurbsgrid mesh models/wing.step -o w.x --shape 21x21``, whole process,
-   and the top entries of ``python -X importtime`` for it.
+4. the command ``nurbsgrid mesh models/wing.step -o w.x --shape 21x21``, whole process
+   (after a warm-up run, with its bytecode cached as an installed package has it), and
+   the top entries of ``python -X importtime`` for it.
 
 With ``--against DIR`` (another checkout of nurbsgrid, e.g. ``git worktree add /tmp/old
 HEAD~3``) it prints instead, in the same run, the whole-file times of both (each in its
 own worker process, warmed up on models/wing.step, the two taking turns on each file;
 wall and CPU time), whether their grids and skips are bitwise equal, and the command's
-times (runs alternating) and top imports of both. ``--only NAME ...`` keeps the corpus
+times (runs alternating; whether the two output files are byte for byte the same) and
+top imports of both. ``--only NAME ...`` keeps the corpus
 files of those names.
 
     python benchmarks/bench_files.py [--repeat 3] [--skip-gmsh] [--skip-dask] [--against DIR]
@@ -80,11 +82,13 @@ def gmsh(path: Path, nodes: int, timeout: float) -> tuple[float, int] | None:
 
 
 def command(repeat: int) -> tuple[float, list[tuple[float, str]]]:
-    out = Path(tempfile.mkdtemp()) / "w.x"
-    argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out),
+    folder = Path(tempfile.mkdtemp())
+    argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(folder / "w.x"),
             "--shape", "21x21"]  # fmt: skip
-    seconds, _ = median(lambda: subprocess.run(argv, check=True, capture_output=True), repeat)
-    return seconds, import_times(REPO)
+    env = command_environment(REPO, folder / "bytecode")
+    subprocess.run(argv, check=True, capture_output=True, env=env)  # warm-up: bytecode and numba caches
+    seconds, _ = median(lambda: subprocess.run(argv, check=True, capture_output=True, env=env), repeat)
+    return seconds, import_times(REPO, folder / "bytecode")
 
 
 _WORKER = r"""
@@ -163,36 +167,47 @@ def against(files: list[Path], other: Path, repeat: int) -> None:
           f"this {1e3 * totals['this'] / all_faces:.1f} ms a face (CPU: other "
           f"{1e3 * cpu_totals['other'] / all_faces:.1f}, this {1e3 * cpu_totals['this'] / all_faces:.1f}); grids and skips "
           f"{'bitwise equal on every file' if not differ else 'DIFFER on ' + ', '.join(differ)}\n")  # fmt: skip
-    out = Path(tempfile.mkdtemp()) / "w.x"
+    folder = Path(tempfile.mkdtemp())
     runs = {"this": [], "other": []}
     cpu = {"this": [], "other": []}
-    for _ in range(repeat):
+    for k in range(repeat + 1):  # the first round warms up (bytecode and numba caches): not timed
         for name, tree in (("other", trees["other"]), ("this", trees["this"])):
-            argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o", str(out),
-                    "--shape", "21x21"]  # fmt: skip
+            argv = [sys.executable, "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"), "-o",
+                    str(folder / f"{name}.x"), "--shape", "21x21"]  # fmt: skip
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
-            subprocess.run(argv, check=True, capture_output=True, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree)))
-            runs[name].append(time.perf_counter() - t)
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            cpu[name].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+            subprocess.run(argv, check=True, capture_output=True, cwd=tree, env=command_environment(tree, folder / name))
+            if k:
+                runs[name].append(time.perf_counter() - t)
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                cpu[name].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    same = (folder / "this.x").read_bytes() == (folder / "other.x").read_bytes()
     print(f"## The command `nurbsgrid mesh models/wing.step -o w.x --shape 21x21`, median of {repeat}, "
-          "runs alternating\n")  # fmt: skip
+          f"runs alternating; output files {'byte for byte the same' if same else 'DIFFER'}\n")  # fmt: skip
     for name in ("other", "this"):
         print(f"- {name}: {statistics.median(runs[name]):.2f} s ({', '.join(f'{r:.2f}' for r in runs[name])}); "
               f"CPU {statistics.median(cpu[name]):.2f} s")  # fmt: skip
     for name in ("other", "this"):
         print(f"\nTop imports, {name} (python -X importtime, cumulative s):\n")
-        for s, module in import_times(trees[name]):
+        for s, module in import_times(trees[name], folder / name):
             print(f"- {module}: {s:.3f}")
 
 
-def import_times(tree: Path) -> list[tuple[float, str]]:
-    """The ten slowest top-level imports of the command, run in ``tree``."""
+def command_environment(tree: Path, bytecode: Path) -> dict[str, str]:
+    """The command's environment: ``tree`` imported, bytecode written and read in its own
+    folder (as an installed package has it; PYTHONDONTWRITEBYTECODE would compile every
+    module from source in every run: 0.2 s here)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return dict(env, PYTHONPATH=str(tree), PYTHONPYCACHEPREFIX=str(bytecode))
+
+
+def import_times(tree: Path, bytecode: Path) -> list[tuple[float, str]]:
+    """The ten slowest top-level imports of the command, run in ``tree`` (bytecode in
+    ``bytecode``, see :func:`command_environment`)."""
     out = Path(tempfile.mkdtemp()) / "w.x"
     argv = [sys.executable, "-X", "importtime", "-m", "nurbsgrid", "mesh", str(REPO / "models" / "wing.step"),
             "-o", str(out), "--shape", "21x21"]  # fmt: skip
-    proc = subprocess.run(argv, capture_output=True, text=True, cwd=tree, env=dict(os.environ, PYTHONPATH=str(tree)))
+    proc = subprocess.run(argv, capture_output=True, text=True, cwd=tree, env=command_environment(tree, bytecode))
     rows = []
     for line in proc.stderr.splitlines():
         m = re.match(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)", line)

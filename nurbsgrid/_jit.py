@@ -2,19 +2,24 @@
 
 ``@jit(work=...)`` (or ``@jit(inline="always")`` for a helper that kernels call) turns
 a function written in numba's subset of Python into a :class:`Kernel`. Calling it runs
-the function as it is, uncompiled, as long as the work it has done in this process (the
-sum of ``work(*args)`` over its calls, an estimate of the microseconds it takes
-uncompiled) stays within :data:`PYTHON_WORK`; the first call that would go beyond
-compiles it with numba (loading it from numba's on-disk cache: 10-25 ms a kernel, plus
-0.3-0.8 s to import numba and set up its compiler the first time) and every later call
-runs compiled. So a small job never imports numba, and a big one pays at most about
-twice what the better of the two modes would have cost (the rule of renting skis until
-the rent would pay for them). Uncompiled, a kernel is 300 to 600 times slower than
-compiled, so the crossover comes early: about 100 located grid points, or 500 points
-of a bicubic B-spline surface (``benchmarks/bench_core.py --jit`` measures it): a
-101 x 101 background is a big job. The two modes run the same operations in the same
-order on IEEE doubles (numba is not allowed ``fastmath``), so they give bitwise equal
-results; ``tests/test_jit.py`` checks it kernel by kernel.
+the function uncompiled as long as the work done uncompiled stays within a budget
+(``work(*args)`` estimates a call's microseconds uncompiled), and compiled from the first
+call that would go beyond it: the rule of renting skis until the rent would pay for
+them, with two prices. Before any kernel is compiled, all kernels together may do
+:data:`SETUP_WORK` (the first compiled kernel pays numba's import and set-up with its
+own load from numba's on-disk cache, 0.5-1 s); after that, each kernel may do
+:data:`PYTHON_WORK` (about what loading it costs, 10-25 ms). So a small job never
+imports numba, and a big one pays at most about twice what the better of the two modes
+would have cost.
+
+Uncompiled, a loop kernel is 300 to 600 times slower than compiled, so the crossover
+comes early (``benchmarks/bench_core.py --jit`` measures it). A kernel whose loop runs
+over independent items (points, lines) may be given ``vectorized=``: the same
+operations in the same order on each item, written with numpy across the items, which
+its uncompiled mode runs instead of the loop (a few times slower than compiled instead
+of hundreds: a one-face job then does not need numba at all). The modes run the same
+operations in the same order on IEEE doubles (numba is not allowed ``fastmath``), so
+they give bitwise equal results; ``tests/test_jit.py`` checks it kernel by kernel.
 
 ``NURBSGRID_JIT`` (read once, at import) forces a mode: ``python`` never compiles,
 ``numba`` always does; ``auto`` (the default) is the rule above.
@@ -50,7 +55,7 @@ import warnings
 from collections.abc import Callable, Iterator
 from typing import Any
 
-__all__ = ["jit", "Kernel", "JitCacheWarning", "PYTHON_WORK", "MODE", "MODES", "compiled"]
+__all__ = ["jit", "Kernel", "JitCacheWarning", "SETUP_WORK", "PYTHON_WORK", "MODE", "MODES", "compiled"]
 
 MODES = ("auto", "python", "numba")
 #: The execution mode, from ``NURBSGRID_JIT`` (default ``"auto"``).
@@ -58,11 +63,18 @@ MODE = os.environ.get("NURBSGRID_JIT", "auto").strip().lower() or "auto"
 if MODE not in MODES:
     raise ValueError(f"NURBSGRID_JIT must be one of {', '.join(MODES)}; got {MODE!r}")
 
-#: The work a kernel does uncompiled in a process before it is compiled, in microseconds
-#: of Python time (each kernel's ``work`` estimates its calls' from their sizes): about
-#: what loading a kernel from the cache costs, 10-25 ms, plus its share of numba's
-#: import and first compilation, 0.3-0.8 s for all (benchmarks/bench_core.py --jit).
+#: The work all kernels together do uncompiled in a process before the first of them is
+#: compiled, in microseconds of Python time (each kernel's ``work`` estimates its calls'
+#: from their sizes, on the slower side): about what numba's import and set-up cost with
+#: the first kernel's load, 0.5-1 s, which the first compiled kernel pays
+#: (benchmarks/bench_core.py --jit).
+SETUP_WORK = 1_000_000
+#: The work a kernel does uncompiled before it is compiled once numba is set up: about
+#: what loading a kernel from the cache costs, 10-25 ms, with a margin.
 PYTHON_WORK = 50_000
+
+_setup_done = 0  # work done uncompiled by all kernels while numba was not set up
+_set_up = False  # whether a kernel was compiled (numba imported and set up) in this process
 
 
 class JitCacheWarning(UserWarning):
@@ -101,34 +113,46 @@ class Kernel:
         ``work(*args)``: the work of one call uncompiled, in microseconds, estimated
         from the sizes of its arguments. None: always compiled (helpers, which only other
         kernels call, and kernels only big jobs use).
+    vectorized : callable or None
+        What runs uncompiled instead of ``func`` (see :func:`jit`).
     """
 
-    def __init__(self, func: Callable, options: dict[str, Any], work: Callable[..., int] | None) -> None:
+    def __init__(
+        self, func: Callable, options: dict[str, Any], work: Callable[..., int] | None,
+        vectorized: Callable | None = None,
+    ) -> None:
         functools.update_wrapper(self, func)
         self.py_func = func
         self.options = options
         self.work = work
+        self.vectorized = vectorized
         self.done = 0  # work done uncompiled so far in this process
-        self._python: Callable | None = None
+        self._python: Callable | None = vectorized
         self._dispatcher: Any = None
         self._run: Callable | None = None  # the compiled entry, once chosen
 
     def __call__(self, *args: Any) -> Any:
+        global _setup_done
         run = self._run
         if MODE == "python":
             return self.python(*args)
         if run is not None:
             return run(*args)
         work = 0 if self.work is None else self.work(*args)
-        if MODE == "numba" or self.work is None or self.done + work > PYTHON_WORK:
+        if MODE == "numba" or self.work is None or (
+            self.done + work > PYTHON_WORK if _set_up else _setup_done + work > SETUP_WORK
+        ):
             self._run = run = self.compiled
             return run(*args)
         self.done += work
+        if not _set_up:
+            _setup_done += work
         return self.python(*args)
 
     @property
     def python(self) -> Callable:
-        """The function uncompiled, calling its kernels uncompiled."""
+        """The function uncompiled, calling its kernels uncompiled (its ``vectorized``
+        form where it has one)."""
         if self._python is None:
             self._python = _rebind(self.py_func, lambda k: k.python)
         return self._python
@@ -136,9 +160,11 @@ class Kernel:
     @property
     def compiled(self) -> Callable:
         """The numba dispatcher (compiled, or loaded from the cache, at its first call)."""
+        global _set_up
         with _lock:
             if self._dispatcher is None:
                 self._dispatcher = _compile(self)
+                _set_up = True
         return self._dispatcher
 
     @property
@@ -147,7 +173,10 @@ class Kernel:
         return self._run is not None
 
 
-def jit(func: Callable | None = None, /, *, work: Callable[..., int] | None = None, **options: Any) -> Any:
+def jit(
+    func: Callable | None = None, /, *, work: Callable[..., int] | None = None,
+    vectorized: Callable | None = None, **options: Any,
+) -> Any:
     """Make ``func`` a :class:`Kernel`: ``@jit(work=...)``, or ``@jit(inline="always")``.
 
     Parameters
@@ -155,12 +184,16 @@ def jit(func: Callable | None = None, /, *, work: Callable[..., int] | None = No
     work : callable, optional
         ``work(*args)``, the work of a call uncompiled in microseconds (see :class:`Kernel`).
         Without it the kernel is always compiled (but for ``MODE="python"``).
+    vectorized : callable, optional
+        ``func`` written with numpy across the independent items of its loop, the same
+        operations in the same order on each item (bitwise equal): what the kernel runs
+        uncompiled; ``work`` then estimates it.
     **options
         For ``numba.njit``.
     """
     if func is None:
-        return lambda f: jit(f, work=work, **options)
-    return Kernel(func, options, work)
+        return lambda f: jit(f, work=work, vectorized=vectorized, **options)
+    return Kernel(func, options, work, vectorized)
 
 
 @contextmanager

@@ -115,7 +115,14 @@ def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray, reflex: np.ndarray | Non
     patches = np.empty((nl, nm), np.int32)
     newton = np.empty((nl, nm), np.int32)
     if w.size:
-        _locate_grid(W, reflex, w, pi, pj, s, t, found, patches, newton)
+        # the blind search for the first point: the nearest background point, the first
+        # in C order at the least distance (a NaN distance is never the nearest)
+        du = W[:, :, 0] - w[0, 0, 0]
+        dv = W[:, :, 1] - w[0, 0, 1]
+        d = du * du + dv * dv
+        d[np.isnan(d)] = np.inf
+        ci, cj = (int(k) for k in np.unravel_index(int(np.argmin(d)), d.shape))
+        _locate_grid(W, reflex, w, ci, cj, pi, pj, s, t, found, patches, newton)
     return Location(*(a.reshape(grid_shape) for a in (pi, pj, s, t, found, patches, newton)))
 
 
@@ -219,22 +226,15 @@ def _solve(W, reflex, i, j, wu, wv):
     return ok, min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0), it
 
 
-# uncompiled: about 500 us a point, and 3 us a background point for the first one's blind search
-@jit(work=lambda W, reflex, w, *out: 500 * w.shape[0] * w.shape[1] + 3 * W.shape[0] * W.shape[1])
-def _locate_grid(W, reflex, w, pi, pj, ps, pt, found, patches, newton):
+# uncompiled: 40 to 130 us a point
+@jit(work=lambda W, reflex, w, *out: 150 * w.shape[0] * w.shape[1] + 100)
+def _locate_grid(W, reflex, w, ci, cj, pi, pj, ps, pt, found, patches, newton):
+    """Locate the points w in serpentine order, the first one's search starting from the
+    background point (ci, cj) nearest to it."""
     ni, nj = W.shape[0], W.shape[1]
     npi, npj = ni - 1, nj - 1
     nl, nm = w.shape[0], w.shape[1]
     stamp = np.zeros((npi, npj), np.int64)  # last point that tested each patch
-    # blind search for the first point: the nearest background point
-    wu, wv = w[0, 0, 0], w[0, 0, 1]
-    ci, cj = 0, 0
-    best = np.inf
-    for i in range(ni):
-        for j in range(nj):
-            d = _d2(W, i, j, wu, wv)
-            if d < best:
-                best, ci, cj = d, i, j
     li = min(max(ci - 1, 0), npi - 1)  # previous patch: one around the closest point
     lj = min(max(cj - 1, 0), npj - 1)
     count = 0

@@ -27,6 +27,8 @@ the samples too), always with the arc length of the background's points.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ._jit import jit
@@ -181,7 +183,23 @@ def evaluate(
     return out.reshape(shape + (k,))
 
 
-@jit(work=lambda F, pi, pj, ps, pt, out: 8 * out.size)
+def _bilinear_vectorized(F, pi, pj, ps, pt, out):
+    """:func:`_bilinear` across the points with numpy (its operations, its bits)."""
+    s, t = ps[:, None], pt[:, None]
+    a = (1 - s) * (1 - t)
+    b = s * (1 - t)
+    c = (1 - s) * t
+    d = s * t
+    out[:] = a * F[pi, pj] + b * F[pi + 1, pj] + c * F[pi, pj + 1] + d * F[pi + 1, pj + 1]
+
+
+def _patch_work(calls: int) -> Callable[..., int]:
+    """The microseconds of a vectorized patch kernel of about ``calls`` numpy calls: about
+    6 us a call, and the points' share."""
+    return lambda F, pi, pj, ps, pt, out: int(calls * (6 + ps.size * F.shape[-1] / 100))
+
+
+@jit(work=_patch_work(10), vectorized=_bilinear_vectorized)
 def _bilinear(F, pi, pj, ps, pt, out):
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
@@ -214,7 +232,33 @@ def _hermite_slope(s, d):
     d[3] = 3 * s2 - 2 * s
 
 
-@jit(work=lambda D, pi, pj, ps, pt, out: 50 * out.size)
+def _hermite_vectorized(s):
+    """:func:`_hermite` of every s: (4, n)."""
+    s2 = s * s
+    s3 = s2 * s
+    return np.stack([2 * s3 - 3 * s2 + 1, -2 * s3 + 3 * s2, s3 - 2 * s2 + s, s3 - s2])
+
+
+def _hermite_slope_vectorized(s):
+    """:func:`_hermite_slope` of every s: (4, n)."""
+    s2 = s * s
+    return np.stack([6 * s2 - 6 * s, -6 * s2 + 6 * s, 3 * s2 - 4 * s + 1, 3 * s2 - 2 * s])
+
+
+def _bicubic_vectorized(D, pi, pj, ps, pt, out):
+    """:func:`_bicubic` across the points with numpy (its operations, its bits)."""
+    hs = _hermite_vectorized(ps)[..., None]
+    ht = _hermite_vectorized(pt)[..., None]
+    acc = np.zeros(out.shape)
+    for a in range(4):
+        ii = pi + (a & 1)
+        di = a >> 1
+        for b in range(4):
+            acc += hs[a] * ht[b] * D[ii, pj + (b & 1), di + 2 * (b >> 1)]
+    out[:] = acc
+
+
+@jit(work=_patch_work(60), vectorized=_bicubic_vectorized)
 def _bicubic(D, pi, pj, ps, pt, out):
     hs = np.empty(4)
     ht = np.empty(4)
@@ -259,7 +303,17 @@ def evaluate_derivatives(
     return tuple(o.reshape(shape + (k,)) for o in out)
 
 
-@jit(work=lambda F, pi, pj, ps, pt, out: 8 * out.size)
+def _bilinear_d_vectorized(F, pi, pj, ps, pt, out):
+    """:func:`_bilinear_d` across the points with numpy (its operations, its bits)."""
+    s, t = ps[:, None], pt[:, None]
+    f00, f10 = F[pi, pj], F[pi + 1, pj]
+    f01, f11 = F[pi, pj + 1], F[pi + 1, pj + 1]
+    out[0] = (1 - s) * (1 - t) * f00 + s * (1 - t) * f10 + (1 - s) * t * f01 + s * t * f11
+    out[1] = (1 - t) * (f10 - f00) + t * (f11 - f01)
+    out[2] = (1 - s) * (f01 - f00) + s * (f11 - f10)
+
+
+@jit(work=_patch_work(12), vectorized=_bilinear_d_vectorized)
 def _bilinear_d(F, pi, pj, ps, pt, out):
     for n in range(ps.size):
         i, j, s, t = pi[n], pj[n], ps[n], pt[n]
@@ -271,7 +325,29 @@ def _bilinear_d(F, pi, pj, ps, pt, out):
             out[2, n, k] = (1 - s) * (f01 - f00) + s * (f11 - f10)
 
 
-@jit(work=lambda D, pi, pj, ps, pt, out: 40 * out.size)
+def _bicubic_d_vectorized(D, pi, pj, ps, pt, out):
+    """:func:`_bicubic_d` across the points with numpy (its operations, its bits)."""
+    hs = _hermite_vectorized(ps)[..., None]
+    ht = _hermite_vectorized(pt)[..., None]
+    ds = _hermite_slope_vectorized(ps)[..., None]
+    dt = _hermite_slope_vectorized(pt)[..., None]
+    v = np.zeros(out.shape[1:])
+    vs = np.zeros(out.shape[1:])
+    vt = np.zeros(out.shape[1:])
+    for a in range(4):
+        ii = pi + (a & 1)
+        di = a >> 1
+        for b in range(4):
+            c = D[ii, pj + (b & 1), di + 2 * (b >> 1)]
+            v += hs[a] * ht[b] * c
+            vs += ds[a] * ht[b] * c
+            vt += hs[a] * dt[b] * c
+    out[0] = v
+    out[1] = vs
+    out[2] = vt
+
+
+@jit(work=_patch_work(60), vectorized=_bicubic_d_vectorized)
 def _bicubic_d(D, pi, pj, ps, pt, out):
     # the Hermite basis of _bicubic and its derivatives
     hs = np.empty(4)
@@ -332,7 +408,64 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return d
 
 
-@jit(work=lambda x, y, scale, lines, out: 16 * y.size)
+def _not_a_knot_slopes_vectorized(x, y, scale, lines, out):
+    """:func:`_not_a_knot_slopes` across the lines with numpy (its operations, its bits)."""
+    use = np.flatnonzero(lines)
+    n = y.shape[0]
+    if use.size == 0:
+        return
+    x, y = x[:, use], y[:, use]  # (n, m), (n, m, k)
+    if n == 2:
+        d0 = (y[1] - y[0]) / (x[1] - x[0])[:, None]
+        slope = np.stack([d0, d0])
+    elif n == 3:  # both conditions coincide: the parabola through the points
+        h0 = (x[1] - x[0])[:, None]
+        h1 = (x[2] - x[1])[:, None]
+        d0 = (y[1] - y[0]) / h0
+        d1 = (y[2] - y[1]) / h1
+        c = (d1 - d0) / (h0 + h1)  # half the second derivative
+        slope = np.stack([d0 - c * h0, d0 + c * h0, d1 + c * h1])
+    else:
+        h = (x[1:] - x[:-1])[..., None]  # (n - 1, m, 1)
+        dd = (y[1:] - y[:-1]) / h
+        lower = np.empty_like(x[..., None])
+        diag = np.empty_like(lower)
+        upper = np.empty_like(lower)
+        rhs = np.empty_like(y)
+        h0, h1 = h[:-1], h[1:]
+        lower[1:-1] = h1
+        diag[1:-1] = 2.0 * (h0 + h1)
+        upper[1:-1] = h0
+        rhs[1:-1] = 3.0 * (h1 * dd[:-1] + h0 * dd[1:])
+        h0, h1 = h[0], h[1]
+        d = (x[2] - x[0])[:, None]
+        diag[0] = h1
+        upper[0] = d
+        rhs[0] = ((h0 + 2.0 * d) * h1 * dd[0] + h0 * h0 * dd[1]) / d
+        h0, h1 = h[n - 3], h[n - 2]
+        d = (x[n - 1] - x[n - 3])[:, None]
+        diag[n - 1] = h0
+        lower[n - 1] = d
+        rhs[n - 1] = (h1 * h1 * dd[n - 3] + (2.0 * d + h1) * h0 * dd[n - 2]) / d
+        # Thomas algorithm
+        for i in range(1, n):
+            wgt = lower[i] / diag[i - 1]
+            diag[i] -= wgt * upper[i - 1]
+            rhs[i] -= wgt * rhs[i - 1]
+        slope = np.empty_like(y)
+        slope[n - 1] = rhs[n - 1] / diag[n - 1]
+        for i in range(n - 2, -1, -1):
+            slope[i] = (rhs[i] - upper[i] * slope[i + 1]) / diag[i]
+    out[:, use] = slope * scale[:, use, None]
+
+
+def _not_a_knot_work(x, y, scale, lines, out):
+    """The microseconds of :func:`_not_a_knot_slopes_vectorized`: about 5 us a numpy
+    call, 8 calls a knot, and the lines' share."""
+    return int(y.shape[0] * (40 + y.size / y.shape[0] / 25)) + 100
+
+
+@jit(work=_not_a_knot_work, vectorized=_not_a_knot_slopes_vectorized)
 def _not_a_knot_slopes(x, y, scale, lines, out):
     """dy/dx at the knots of not-a-knot cubic splines, one per line, times ``scale``.
 

@@ -41,6 +41,25 @@ print(repr(float(g.points.sum())), "numba" in sys.modules)
 """
 
 
+BIG = """
+import sys
+import numpy as np
+import nurbsgrid as ng
+a, b = np.meshgrid(np.linspace(-0.9, 0.9, 101), np.linspace(-0.7, 0.7, 101), indexing="ij")
+p = 2.0 * np.stack([np.cos(b) * np.cos(a), np.cos(b) * np.sin(a), np.sin(b)], axis=-1)
+g = ng.generate(ng.BackgroundGrid(p), (121, 121))
+print("numba" in sys.modules, g.stats.failures)
+"""
+
+
+ONE_FACE = """
+import sys
+from nurbsgrid.cli import main
+code = main([sys.argv[1], sys.argv[2], "-o", sys.argv[3], "--shape", "21x21"])
+print(code, "numba" in sys.modules)
+"""
+
+
 def _modes(monkeypatch, fn):
     """fn() uncompiled and compiled."""
     from nurbsgrid import _jit
@@ -77,6 +96,15 @@ def test_patch_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch,
     _same(*data)  # the not-a-knot slopes
     _same(*_modes(monkeypatch, lambda: evaluate(data[0], i, j, s, t, kind)))
     _same(*_modes(monkeypatch, lambda: evaluate_derivatives(data[0], i, j, s, t, kind)))
+
+
+@pytest.mark.parametrize("shape", [(3, 19), (4, 5), (101, 7)])
+def test_not_a_knot_slopes_are_bitwise_the_same_vectorized_and_compiled(monkeypatch, shape):
+    from nurbsgrid.patches import hermite_data
+
+    p = _background(*shape)
+    _same(*_modes(monkeypatch, lambda: hermite_data(p, p, "cubic")))
+    _same(*_modes(monkeypatch, lambda: hermite_data(p[..., :2], p, "cubic")))
 
 
 def test_search_and_tfi_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
@@ -156,9 +184,18 @@ def test_a_small_job_runs_uncompiled_without_numba_with_the_compiled_result(tmp_
     assert auto.returncode == 0 and compiled.returncode == 0, auto.stderr + compiled.stderr
     assert auto.stdout.split()[1] == "False" and compiled.stdout.split()[1] == "True"
     assert auto.stdout.split()[0] == compiled.stdout.split()[0]
-    big = run(GENERATE.replace("print(", "import sys; print('numba' in sys.modules, "),
-              environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)  # fmt: skip
-    assert big.returncode == 0 and big.stdout.startswith("True"), big.stderr
+    big = run(BIG, environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)
+    assert big.returncode == 0 and big.stdout.split() == ["True", "0"], big.stderr
+
+
+def test_the_one_face_command_runs_without_numba(tmp_path):
+    # its kernels run uncompiled, the heavy ones vectorized: numba's import and set-up
+    # would cost more than they do
+    out = tmp_path / "wing.x"
+    args = ["-c", ONE_FACE, "mesh", str(REPO / "models" / "wing.step"), str(out)]
+    done = run(args, environment(NURBSGRID_JIT="auto", NUMBA_CACHE_DIR=str(tmp_path)), tmp_path)
+    assert done.returncode == 0 and done.stdout.split()[-2:] == ["0", "False"], done.stderr
+    assert out.stat().st_size > 0
 
 
 def run(code_or_args: str | list[str], env: dict[str, str], cwd: Path) -> subprocess.CompletedProcess:

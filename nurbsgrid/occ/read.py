@@ -31,6 +31,7 @@ import json
 import math
 import os
 import re
+import select
 import signal
 import sys
 import tempfile
@@ -329,8 +330,12 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None, strict: bool):
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
                 stream.flush()
+        # the child holds the pipe's write end until it exits: the end of the pipe wakes
+        # the wait (polling alone would sleep up to its pause past the child's exit)
+        exited, holding = os.pipe()
         pid = os.fork()
         if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+            os.close(exited)
             code = 1
             try:
                 try:
@@ -344,7 +349,11 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None, strict: bool):
                 code = 0
             finally:
                 os._exit(code)
-        status = _wait(pid, timeout)
+        os.close(holding)
+        try:
+            status = _wait(pid, timeout, exited)
+        finally:
+            os.close(exited)
         if status is None:
             raise CADError(
                 f"{path}: OpenCASCADE's {kind} reader did not finish in {timeout:.0f} s: the file is "
@@ -379,19 +388,22 @@ def _read_in_child(path: Path, fmt: str, timeout: float | None, strict: bool):
 _ADDRESS = re.compile(r"\s0x[0-9a-fA-F]+")
 
 
-def _wait(pid: int, timeout: float) -> int | None:
-    """The child's wait status, or None after killing it at the timeout."""
+def _wait(pid: int, timeout: float, exited: int) -> int | None:
+    """The child's wait status, or None after killing it at the timeout. ``exited``: the
+    read end of a pipe whose write end only the child holds (it ends when the child
+    does; a child forked meanwhile by another thread may hold it too, so the child's
+    status is also checked every 50 ms)."""
     deadline = time.monotonic() + timeout
-    pause = 0.002
     try:
         while True:
             done, status = os.waitpid(pid, os.WNOHANG)
             if done:
                 return status
-            if time.monotonic() > deadline:
+            left = deadline - time.monotonic()
+            if left <= 0:
                 break
-            time.sleep(pause)
-            pause = min(2 * pause, 0.05)
+            if select.select([exited], [], [], min(left, 0.05))[0]:
+                return os.waitpid(pid, 0)[1]
     except BaseException:  # Ctrl-C while waiting: take the child along
         _kill(pid)
         raise

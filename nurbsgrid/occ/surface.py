@@ -529,7 +529,56 @@ def _basis(t, p, k, x, out, left, right):
         out[j] = saved
 
 
-@jit(work=lambda tu, tv, pu, pv, coef, uv, out: 6 * (pu + 1) * (pv + 1) * uv.shape[0])
+def _spans_vectorized(t, p, x):
+    """:func:`_span` of every x: the span k in [p, t.size - p - 2] with t[k] <= x < t[k + 1]
+    (the end spans go on; NaN in the last, whose points are NaN all the same)."""
+    return np.clip(np.searchsorted(t, x, side="right") - 1, p, t.size - p - 2)
+
+
+def _basis_vectorized(t, p, k, x):
+    """:func:`_basis` of every x: (p + 1, n), the same operations in the same order."""
+    out = np.empty((p + 1, x.size))
+    left = np.empty((p + 1, x.size))
+    right = np.empty((p + 1, x.size))
+    out[0] = 1.0
+    for j in range(1, p + 1):
+        left[j] = x - t[k + 1 - j]
+        right[j] = t[k + j] - x
+        saved = 0.0
+        for r in range(j):
+            temp = out[r] / (right[r + 1] + left[j - r])
+            out[r] = saved + right[r + 1] * temp
+            saved = left[j - r] * temp
+        out[j] = saved
+    return out
+
+
+def _de_boor_vectorized(tu, tv, pu, pv, coef, uv, out):
+    """:func:`_de_boor` across the points with numpy (its operations, its bits)."""
+    x, y = uv[:, 0], uv[:, 1]
+    ku = _spans_vectorized(tu, pu, x)
+    kv = _spans_vectorized(tv, pv, y)
+    with np.errstate(all="ignore"):  # quiet, as compiled (non-finite parameters)
+        bu = _basis_vectorized(tu, pu, ku, x)
+        bv = _basis_vectorized(tv, pv, kv, y)
+        acc = np.zeros((coef.shape[2], uv.shape[0]))
+        flat = coef.reshape(-1, coef.shape[2]).T  # (d, nu * nv)
+        nv = coef.shape[1]
+        for a in range(pu + 1):
+            row = (ku - pu + a) * nv
+            for b in range(pv + 1):
+                acc += (bu[a] * bv[b]) * flat[:, row + (kv - pv + b)]
+    out[:] = acc.T
+
+
+def _de_boor_work(tu, tv, pu, pv, coef, uv, out):
+    """The microseconds of :func:`_de_boor_vectorized`: about 5 us a numpy call, and the
+    points' share."""
+    calls = 2 * (pu + 1) * (pv + 1) + 3 * (pu * pu + pv * pv) + 10
+    return int(calls * (5 + uv.shape[0] * coef.shape[2] / 400))
+
+
+@jit(work=_de_boor_work, vectorized=_de_boor_vectorized)
 def _de_boor(tu, tv, pu, pv, coef, uv, out):
     """Tensor-product B-spline points: coef (nu, nv, d), d = 3 or 4 (homogeneous),
     uv (n, 2) -> out (n, d)."""
@@ -612,7 +661,77 @@ def _basis_d(t, p, ell, x, m, h, hh):
             h[n] = w
 
 
-@jit(work=lambda tu, tv, pu, pv, coef, uv, order, out: 17 * (order + 1) ** 2 * (pu + 1) * (pv + 1) * uv.shape[0])
+def _intervals_vectorized(t, p, x):
+    """:func:`_interval` of every x (-1 for NaN)."""
+    k = np.clip(np.searchsorted(t, x, side="right"), p + 1, t.size - p - 1) - 1
+    k[np.isnan(x)] = -1
+    return k
+
+
+def _basis_d_vectorized(t, p, ell, x, m):
+    """:func:`_basis_d` of every x: (p + 1, n), the same operations in the same order."""
+    h = np.empty((p + 1, x.size))
+    hh = np.empty((p + 1, x.size))
+    h[0] = 1.0
+    # where knots coincide (same), the division's result is not used
+    for j in range(1, p - m + 1):
+        hh[:j] = h[:j]
+        h[0] = 0.0
+        for n in range(1, j + 1):
+            xb = t[ell + n]
+            xa = t[ell + n - j]
+            same = xb == xa
+            w = hh[n - 1] / (xb - xa)
+            h[n - 1] = np.where(same, h[n - 1], h[n - 1] + w * (xb - x))
+            h[n] = np.where(same, 0.0, w * (x - xa))
+    for j in range(p - m + 1, p + 1):
+        hh[:j] = h[:j]
+        h[0] = 0.0
+        for n in range(1, j + 1):
+            xb = t[ell + n]
+            xa = t[ell + n - j]
+            same = xb == xa
+            w = j * hh[n - 1] / (xb - xa)
+            h[n - 1] = np.where(same, h[n - 1], h[n - 1] - w)
+            h[n] = np.where(same, h[n], w)
+            h[m] = np.where(same, 0.0, h[m])  # sic: scipy's
+    return h
+
+
+def _de_boor_derivatives_vectorized(tu, tv, pu, pv, coef, uv, order, out):
+    """:func:`_de_boor_derivatives` across the points with numpy (its operations, its bits)."""
+    x, y = uv[:, 0], uv[:, 1]
+    ku = _intervals_vectorized(tu, pu, x)
+    kv = _intervals_vectorized(tv, pv, y)
+    bad = (ku < 0) | (kv < 0)
+    # NaN points: any span for the arithmetic, their derivatives NaN at the end
+    su, sv = np.where(bad, pu, ku), np.where(bad, pv, kv)
+    d = coef.shape[2]
+    flat = coef.reshape(-1, d).T  # (d, nu * nv)
+    nv = coef.shape[1]
+    out[:] = 0.0
+    with np.errstate(all="ignore"):  # quiet, as compiled (non-finite parameters)
+        bu = [_basis_d_vectorized(tu, pu, su, x, m) for m in range(min(order, pu) + 1)]
+        bv = [_basis_d_vectorized(tv, pv, sv, y, m) for m in range(min(order, pv) + 1)]
+        for k in range(min(order, pu) + 1):
+            for l in range(min(order, pv) + 1):
+                acc = np.zeros((d, uv.shape[0]))
+                for a in range(pu + 1):
+                    row = (su - pu + a) * nv
+                    for b in range(pv + 1):
+                        acc += flat[:, row + (sv - pv + b)] * (bu[k][a] * bv[l][b])
+                acc[:, bad] = np.nan
+                out[:, k, l] = acc.T
+
+
+def _de_boor_derivatives_work(tu, tv, pu, pv, coef, uv, order, out):
+    """The microseconds of :func:`_de_boor_derivatives_vectorized`."""
+    terms = (min(order, pu) + 1) * (min(order, pv) + 1) * (pu + 1) * (pv + 1)
+    calls = 2 * terms + 8 * (order + 1) * (pu * pu + pv * pv) + 20
+    return int(calls * (5 + uv.shape[0] * coef.shape[2] / 400))
+
+
+@jit(work=_de_boor_derivatives_work, vectorized=_de_boor_derivatives_vectorized)
 def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
     """Tensor-product B-spline derivatives, as scipy's NdBSpline evaluates them (the same
     operations in the same order: its bits): coef (nu, nv, d), uv (n, 2) -> out
@@ -660,7 +779,7 @@ def _check_spline(knots: tuple[np.ndarray, ...], coef: np.ndarray, degrees: tupl
             raise ValueError(f"need at least {2 * k + 2} knots for degree {k} in dimension {axis}")
         if (np.diff(t) < 0).any() or not np.isfinite(t).all():
             raise ValueError(f"knots in dimension {axis} must be finite and non-decreasing")
-        if len(np.unique(t[k : n + 1])) < 2:
+        if t[k] == t[n]:  # sorted: one distinct value (np.unique would import numpy.ma)
             raise ValueError(f"need at least two internal knots in dimension {axis}")
         if coef.shape[axis] != n:
             raise ValueError(f"{coef.shape[axis]} coefficients for {t.size} knots of degree {k} in dimension {axis}")
