@@ -115,13 +115,8 @@ def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray, reflex: np.ndarray | Non
     patches = np.empty((nl, nm), np.int32)
     newton = np.empty((nl, nm), np.int32)
     if w.size:
-        # the blind search for the first point: the nearest background point, the first
-        # in C order at the least distance (a NaN distance is never the nearest)
-        du = W[:, :, 0] - w[0, 0, 0]
-        dv = W[:, :, 1] - w[0, 0, 1]
-        d = du * du + dv * dv
-        d[np.isnan(d)] = np.inf
-        ci, cj = (int(k) for k in np.unravel_index(int(np.argmin(d)), d.shape))
+        # the blind search for the first point: the nearest background point
+        ci, cj = (int(k) for k in np.unravel_index(_nearest(W, w[0, 0, 0], w[0, 0, 1]), W.shape[:2]))
         _locate_grid(W, reflex, w, ci, cj, pi, pj, s, t, found, patches, newton)
     return Location(*(a.reshape(grid_shape) for a in (pi, pj, s, t, found, patches, newton)))
 
@@ -224,6 +219,29 @@ def _solve(W, reflex, i, j, wu, wv):
         ok = ok and -1e-9 <= s <= 1.0 + 1e-9 and -1e-9 <= t <= 1.0 + 1e-9
     # the inside test admits points 1e-10 of a side outside the patch: rounding only
     return ok, min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0), it
+
+
+def _nearest_vectorized(W, wu, wv):
+    """:func:`_nearest` with numpy."""
+    du = W[:, :, 0] - wu
+    dv = W[:, :, 1] - wv
+    d = du * du + dv * dv
+    d[np.isnan(d)] = np.inf  # never the nearest, as in the loop
+    return int(np.argmin(d))
+
+
+@jit(work=lambda W, wu, wv: 30 + W.shape[0] * W.shape[1] // 200, vectorized=_nearest_vectorized)
+def _nearest(W, wu, wv):
+    """The flat index of the background point nearest to (wu, wv): the first in C order
+    at the least distance (0 if no distance is below infinity)."""
+    best = np.inf
+    k = 0
+    for i in range(W.shape[0]):
+        for j in range(W.shape[1]):
+            d = _d2(W, i, j, wu, wv)
+            if d < best:
+                best, k = d, i * W.shape[1] + j
+    return k
 
 
 # uncompiled: 40 to 130 us a point
