@@ -49,6 +49,9 @@ T = TypeVar("T")
 
 # Default background of a face in shape mode.
 BACKGROUND = (101, 101)
+# Rounds of a conformal shell: faces whose one block folds are cut into blocks and the
+# counts solved again, at most this many times.
+_SHELL_ROUNDS = 3
 
 
 @dataclass(frozen=True)
@@ -898,152 +901,176 @@ def grid_shell(
         # workers get the sewn faces themselves: the file holds them unsewn
         path = None
         source_index = list(range(len(faces)))
-    topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, repeats=repeats)
-    plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
-    condition_of = {b: d for d in topo.decomposed for b in d.blocks}
-    conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
-    if conflicts:
-        # faces whose one block's counts conflict with their neighbours': as blocks
-        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=conflicts, repeats=repeats)
-        plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
-                             skip=skip)
+
+    def shell_round(decompose: Mapping[int, str | None]) -> tuple[ShellGrid, dict[int, str]]:
+        """The shell with the faces of ``decompose`` cut into blocks, and the faces
+        whose one block failed (folded) with the reasons."""
+        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats)
+        plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
         condition_of = {b: d for d in topo.decomposed for b in d.blocks}
-    skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
-    dropped = {b for b, _ in plan.dropped}
-    for b, reason in plan.dropped:
-        n = topo.faces[b]
-        if b in condition_of and any(e.face == n for e in skipped):
-            continue  # another of its conditions said it
-        if b in condition_of:
-            reason = (f"{names[n]}: the counts the faces around it force on its edges cannot be met by the "
-                      "blocks of its decomposition (opposite sides of a block cannot get equal sums)")  # fmt: skip
-        skipped.append(FaceError(reason, face=n, name=names[n]))
-    counts_of = plan.counts[: len(topo.edges)]
-    welded = weld(topo.edges, counts_of, len(topo.vertices))
+        conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
+        if conflicts:
+            # faces whose one block's counts conflict with their neighbours': as blocks
+            decompose = {**decompose, **{n: None for n in conflicts}}
+            topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats)
+            plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
+                                 skip=skip)
+            condition_of = {b: d for d in topo.decomposed for b in d.blocks}
+        skipped = [FaceError(_label(names[n], r), face=n, name=names[n]) for n, r in topo.skipped]
+        dropped = {b for b, _ in plan.dropped}
+        for b, reason in plan.dropped:
+            n = topo.faces[b]
+            if b in condition_of and any(e.face == n for e in skipped):
+                continue  # another of its conditions said it
+            if b in condition_of:
+                reason = (f"{names[n]}: the counts the faces around it force on its edges cannot be met by the "
+                          "blocks of its decomposition (opposite sides of a block cannot get equal sums)")  # fmt: skip
+            skipped.append(FaceError(reason, face=n, name=names[n]))
+        counts_of = plan.counts[: len(topo.edges)]
+        welded = weld(topo.edges, counts_of, len(topo.vertices))
 
-    # decomposed faces are planned with their edges' counts fixed (those inside the
-    # face, such as a new seam's, as the shell solved them too); the points of an edge
-    # go where the first of them to reach it put its nodes
-    planned: dict[int, Any] = {}
-    fractions: dict[int, np.ndarray] = {}
-    # faces whose new seam splits an edge first: that edge needs a node where it does
-    for d in sorted(topo.decomposed, key=lambda d: not d.pieces):
-        if dropped.intersection(d.blocks):
-            continue
-        counts = {rid: int(sum(sum(plan.counts[k]) for k in ks)) for rid, ks in d.chains.items()}
-        dec = attempt(d.face, names[d.face], lambda: plan_decomposition(d.records, None, spacing=float(spacing),
-                                                                          fixed=counts, method=d.method))  # fmt: skip
-        if isinstance(dec, FaceError):
-            skipped.append(dec)
-            continue
-        planned[d.face] = counts
-        along: dict[int, list[tuple[float, float, np.ndarray]]] = {}
-        for rid, (g, forward) in d.edges.items():
-            t = np.asarray(dec.edge_params[rid], dtype=np.float64)
-            t = t if forward else 1.0 - t[::-1]
-            if rid in d.pieces:
-                fa, fb = d.pieces[rid]
-                along.setdefault(g, []).append((fa, fb, fa + t * (fb - fa)))
-            elif g not in along:
-                along[g] = [(0.0, 1.0, t)]  # a whole edge (a seam's: its first side)
-        joined = attempt(d.face, names[d.face], lambda: {g: _joined(sorted(runs, key=lambda r: r[0]), names[d.face])
-                                                         for g, runs in along.items() if g not in fractions})
-        if isinstance(joined, FaceError):
-            skipped.append(joined)
-            del planned[d.face]
-            continue
-        fractions.update(joined)
-    points, arcs = edge_points(topo, counts_of, welded, cluster, fractions)
+        # decomposed faces are planned with their edges' counts fixed (those inside the
+        # face, such as a new seam's, as the shell solved them too); the points of an edge
+        # go where the first of them to reach it put its nodes
+        planned: dict[int, Any] = {}
+        fractions: dict[int, np.ndarray] = {}
+        # faces whose new seam splits an edge first: that edge needs a node where it does
+        for d in sorted(topo.decomposed, key=lambda d: not d.pieces):
+            if dropped.intersection(d.blocks):
+                continue
+            counts = {rid: int(sum(sum(plan.counts[k]) for k in ks)) for rid, ks in d.chains.items()}
+            dec = attempt(d.face, names[d.face], lambda: plan_decomposition(d.records, None, spacing=float(spacing),
+                                                                              fixed=counts, method=d.method))  # fmt: skip
+            if isinstance(dec, FaceError):
+                skipped.append(dec)
+                continue
+            planned[d.face] = counts
+            along: dict[int, list[tuple[float, float, np.ndarray]]] = {}
+            for rid, (g, forward) in d.edges.items():
+                t = np.asarray(dec.edge_params[rid], dtype=np.float64)
+                t = t if forward else 1.0 - t[::-1]
+                if rid in d.pieces:
+                    fa, fb = d.pieces[rid]
+                    along.setdefault(g, []).append((fa, fb, fa + t * (fb - fa)))
+                elif g not in along:
+                    along[g] = [(0.0, 1.0, t)]  # a whole edge (a seam's: its first side)
+            joined = attempt(d.face, names[d.face], lambda: {g: _joined(sorted(runs, key=lambda r: r[0]), names[d.face])
+                                                             for g, runs in along.items() if g not in fractions})
+            if isinstance(joined, FaceError):
+                skipped.append(joined)
+                del planned[d.face]
+                continue
+            fractions.update(joined)
+        points, arcs = edge_points(topo, counts_of, welded, cluster, fractions)
 
-    todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in condition_of]
-    items, plans = [], {}
-    for b in todo:
-        block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
-        sides = attempt(n, block.name, lambda: _block_sides(block.layouts[k], counts_of, points, arcs,
-                                                            block.name, spacing))  # fmt: skip
-        if isinstance(sides, FaceError):
-            skipped.append(sides)
-            continue
-        items.append((n, source_index[n], block.name, k, sides))
-        plans[n] = (topo.loops[b], topo.layouts[b][k])
-    if path is not None:
-        source = dict(path=os.fspath(path), faces=None)
-    else:
-        parallel = executor is not None or (jobs or 1) > 1
-        source = dict(path=None, faces=_transportable(faces) if parallel else tuple(faces))
-    tasks = [_Task(items=tuple(c), shape=None, background=background, options=opts, **source)
-             for c in _chunks(items, executor, jobs)]  # fmt: skip
-    results = _run(tasks, faces, executor, jobs, progress, plans)
-
-    # decomposed faces: cut with their edges' counts and points fixed (here, serially)
-    made: dict[int, list[FaceGrid] | FaceError] = {}
-    for d in topo.decomposed:
-        if d.face not in planned:
-            continue  # skipped above
-        spans = attempt(d.face, names[d.face], lambda: _piece_spans(d, planned[d.face], arcs, names[d.face]))
-        if isinstance(spans, FaceError):
-            made[d.face] = spans
-            continue
-        fixed = ShellFace(
-            float(spacing),
-            planned[d.face],
-            {rid: _shared(points[g][a : b + 1], arcs[g][a : b + 1] - arcs[g][a], forward)
-             for rid, (g, forward, a, b) in spans.items()},
-            {rid: (g, forward, a if forward else b) for rid, (g, forward, a, b) in spans.items()},
-        )  # fmt: skip
-        made[d.face] = attempt(d.face, names[d.face],
-                               lambda: list(grid_decomposed(d.records, names[d.face], opts, None, d.method,
-                                                            shell=fixed)))
-    for n, out in made.items():
-        results[n] = out
-
-    grids, all_sides, indices = [], [], []
-    shift = 0.0
-    edge_faces: list[list[int]] = [[] for _ in topo.edges]
-    by_face = {topo.faces[b]: b for b in todo}
-    by_face.update({d.face: None for d in topo.decomposed if d.face in made})
-    for n in sorted(by_face):
-        if n not in results:
-            continue  # its sides could not be made: skipped above
-        out = results[n]
-        if isinstance(out, FaceError):
-            skipped.append(out)
-            continue
-        b = by_face[n]
-        if b is None:
-            # once per occurrence of the edge in the face's loops, the first block on it
-            d = next(d for d in topo.decomposed if d.face == n)
-            first: dict[int, int] = {}
-            for k, fg in enumerate(out):
-                for runs in fg.sides.values():
-                    for r in runs:
-                        first.setdefault(r.edge, len(grids) + k)
-            pieced = {d.edges[rid][0] for rid in d.pieces}
-            for rid, (g, _) in d.edges.items():
-                if rid not in d.pieces:
-                    edge_faces[g].append(first[g])
-            for g in sorted(pieced):
-                edge_faces[g].append(first[g])  # its pieces, once: they make one occurrence of it
-            blocks = out
+        todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in condition_of]
+        items, plans = [], {}
+        for b in todo:
+            block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
+            sides = attempt(n, block.name, lambda: _block_sides(block.layouts[k], counts_of, points, arcs,
+                                                                block.name, spacing))  # fmt: skip
+            if isinstance(sides, FaceError):
+                skipped.append(sides)
+                continue
+            items.append((n, source_index[n], block.name, k, sides))
+            plans[n] = (topo.loops[b], topo.layouts[b][k])
+        if path is not None:
+            source = dict(path=os.fspath(path), faces=None)
         else:
-            for side in topo.blocks[b].layouts[plan.choice[b]].sides:
-                # once per loop edge: a seam's face twice, a cap's split edge four times
-                previous = None
-                for r in side:
-                    if r.edge != previous:
-                        edge_faces[r.edge].append(len(grids))
-                    previous = r.edge
-            blocks = [out]
-        for fg in blocks:
-            grids.append(fg.grid)
-            all_sides.append(fg.sides)
-            indices.append(n)
-            shift = max(shift, fg.shift)
-    reasons = sorted((e.face, str(e)) for e in skipped)
-    if reasons and not skip:
-        n, reason = reasons[0]
+            parallel = executor is not None or (jobs or 1) > 1
+            source = dict(path=None, faces=_transportable(faces) if parallel else tuple(faces))
+        tasks = [_Task(items=tuple(c), shape=None, background=background, options=opts, **source)
+                 for c in _chunks(items, executor, jobs)]  # fmt: skip
+        results = _run(tasks, faces, executor, jobs, progress, plans)
+
+        # decomposed faces: cut with their edges' counts and points fixed (here, serially)
+        made: dict[int, list[FaceGrid] | FaceError] = {}
+        for d in topo.decomposed:
+            if d.face not in planned:
+                continue  # skipped above
+            spans = attempt(d.face, names[d.face], lambda: _piece_spans(d, planned[d.face], arcs, names[d.face]))
+            if isinstance(spans, FaceError):
+                made[d.face] = spans
+                continue
+            fixed = ShellFace(
+                float(spacing),
+                planned[d.face],
+                {rid: _shared(points[g][a : b + 1], arcs[g][a : b + 1] - arcs[g][a], forward)
+                 for rid, (g, forward, a, b) in spans.items()},
+                {rid: (g, forward, a if forward else b) for rid, (g, forward, a, b) in spans.items()},
+            )  # fmt: skip
+            out = attempt(d.face, names[d.face],
+                          lambda: list(grid_decomposed(d.records, names[d.face], opts, None, d.method, shell=fixed)))
+            if isinstance(out, FaceError) and decompose.get(d.face):
+                # a face cut because its one block failed: both reasons
+                why = f"{decompose[d.face]}; as blocks: {_unlabel(names[d.face], str(out))}"
+                out = FaceError(why, face=d.face, name=names[d.face])
+            made[d.face] = out
+        for n, out in made.items():
+            results[n] = out
+
+        grids, all_sides, indices = [], [], []
+        shift = 0.0
+        edge_faces: list[list[int]] = [[] for _ in topo.edges]
+        by_face = {topo.faces[b]: b for b in todo}
+        by_face.update({d.face: None for d in topo.decomposed if d.face in made})
+        failed: dict[int, str] = {}  # faces whose one block could not be gridded
+        for n in sorted(by_face):
+            if n not in results:
+                continue  # its sides could not be made: skipped above
+            out = results[n]
+            if isinstance(out, FaceError):
+                skipped.append(out)
+                if by_face[n] is not None:
+                    failed[n] = str(out)
+                continue
+            b = by_face[n]
+            if b is None:
+                # once per occurrence of the edge in the face's loops, the first block on it
+                d = next(d for d in topo.decomposed if d.face == n)
+                first: dict[int, int] = {}
+                for k, fg in enumerate(out):
+                    for runs in fg.sides.values():
+                        for r in runs:
+                            first.setdefault(r.edge, len(grids) + k)
+                pieced = {d.edges[rid][0] for rid in d.pieces}
+                for rid, (g, _) in d.edges.items():
+                    if rid not in d.pieces:
+                        edge_faces[g].append(first[g])
+                for g in sorted(pieced):
+                    edge_faces[g].append(first[g])  # its pieces, once: they make one occurrence of it
+                blocks = out
+            else:
+                for side in topo.blocks[b].layouts[plan.choice[b]].sides:
+                    # once per loop edge: a seam's face twice, a cap's split edge four times
+                    previous = None
+                    for r in side:
+                        if r.edge != previous:
+                            edge_faces[r.edge].append(len(grids))
+                        previous = r.edge
+                blocks = [out]
+            for fg in blocks:
+                grids.append(fg.grid)
+                all_sides.append(fg.sides)
+                indices.append(n)
+                shift = max(shift, fg.shift)
+        reasons = sorted((e.face, str(e)) for e in skipped)
+        shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
+        return shell, failed
+
+    # a face whose one block folds with the counts its edges got is cut into blocks,
+    # and the counts solved again with its blocks' conditions
+    decompose: dict[int, str | None] = {}
+    for _ in range(_SHELL_ROUNDS):
+        shell, failed = shell_round(decompose)
+        failed = {n: reason for n, reason in failed.items() if n not in decompose}
+        if not failed:
+            break
+        decompose.update(failed)
+    if shell.skipped and not skip:
+        n, reason = shell.skipped[0]
         raise FaceError(reason, face=n, name=names[n])
-    return ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
+    return shell
 
 
 def _joined(runs: list[tuple[float, float, np.ndarray]], name: str) -> np.ndarray:

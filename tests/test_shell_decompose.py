@@ -122,3 +122,24 @@ def test_linkrods_is_watertight_solid_by_solid_its_seam_crossing_cylinders_inclu
     assert mesh.is_watertight
     assert abs(mesh.volume) == pytest.approx(_volume(model.shape), rel=2e-2)
     assert all(quality(g.points).folded == 0 for g in result.grids)
+
+
+@pytest.mark.corpus
+def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_counts_solved_again():
+    """The outer skin of the Onshape 777 (its touching solids' union): with the counts
+    its edges get, face 49's one block folds in its parameter space. The face is cut
+    into blocks, and the shell's counts solved again with their conditions: its three
+    blocks meet the shell's points, and every face kept is unfolded."""
+    path = corpus_file("afem/777-200LR_Onshape.step")  # skips without the corpus
+    model = ng.read_cad(path)
+    diagonal = cq.Compound.makeCompound(list(model)).BoundingBox().DiagonalLength
+    skin = ng.mesh_cad(path, spacing=diagonal / 40, solids="skin")
+    assert len(skin.blocks_of(49)) == 3 and 49 not in [k for k, _ in skin.skipped]
+    assert edge_mismatch(skin.shell) == 0.0
+    assert all(g.folded is None and quality(g.points).folded == 0 for g in skin.grids)
+    # a face whose one block failed and whose blocks cannot be made says both why;
+    # faces 24 and 26 (more than four real corners) were blocks from the start
+    assert sorted(k for k, _ in skin.skipped) == [23, 24, 25, 26, 27, 30, 50]
+    for k, reason in skin.skipped:
+        assert reason.startswith(f"{model.names[k]}: ")
+        assert ("; as blocks: " in reason) == (k not in (24, 26)), reason

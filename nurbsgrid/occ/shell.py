@@ -22,7 +22,7 @@ when the counts are known. :func:`nurbsgrid.mesh.grid_shell` drives the job.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -156,7 +156,7 @@ class ShellTopology:
 
 def shell_topology(
     faces: Sequence[Any], names: Sequence[str], *, spacing: float, skip: bool = True,
-    decompose: Collection[int] = (),
+    decompose: Mapping[int, str | None] | None = None,
     repeats: Mapping[int, int] | None = None,
 ) -> ShellTopology:
     """The edges and blocks of a set of faces, shared edges found with ``IsSame``.
@@ -173,9 +173,11 @@ def shell_topology(
     skip : bool
         Leave out faces whose loop or layout cannot be made (in ``skipped``) instead
         of raising.
-    decompose : collection of int
+    decompose : mapping of int to str or None, optional
         Faces to cut into blocks even where one block could take them (faces whose
-        one block's opposite sides cannot get equal counts with their neighbours).
+        one block's opposite sides cannot get equal counts with their neighbours, or
+        whose one block folded), each with its one block's reason (None: none): a
+        face whose blocks cannot be made either is skipped with both.
     repeats : mapping of int to int, optional
         Faces that repeat another, to skip (default :func:`duplicate_faces` of these
         faces; a caller that sews finds them before sewing, so that the neighbours
@@ -190,6 +192,7 @@ def shell_topology(
     FaceError
         A face's loop or layout cannot be made (without ``skip``).
     """
+    decompose = {} if decompose is None else decompose
     topo = [as_topods_face(f) for f in faces_of(faces)]
     emap = TopTools_IndexedMapOfShape()
     vmap = TopTools_IndexedMapOfShape()
@@ -223,7 +226,7 @@ def shell_topology(
             continue
         wires, outer = wire_counts(f)
         if wires > 1 or n in decompose:
-            later.append((n, None))
+            later.append((n, decompose.get(n)))
             continue
         if outer > 4 and _decomposable(f, name, spacing):
             later.append((n, None))  # more than four real corners, and blocks that fit them
@@ -269,10 +272,9 @@ def shell_topology(
         try:
             d = _decomposed_face(n, topo[n], names[n], emap, curves, edges, len(blocks), spacing, inner)
         except GridError as exc:
+            reason = str(exc) if why is None else f"{why}; as blocks: {_unlabel(names[n], str(exc))}"
             if not skip:
-                raise
-            first = why if why is not None else None
-            reason = str(exc) if first is None else f"{first}; as blocks: {_unlabel(names[n], str(exc))}"
+                raise FaceError(reason, face=n, name=names[n]) from None
             skipped.append((n, reason))
             continue
         for b, (plus, minus) in enumerate(d[1]):
