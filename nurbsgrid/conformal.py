@@ -106,6 +106,9 @@ class Edge:
         its edges between the nodes where cuts meet it, or a cut): counted with the
         edges, from one interval up, near its length over the spacing where the edges
         leave it free; ``first`` and ``last`` are -1.
+    least : int
+        The fewest intervals of each segment (raised on the edges of a face whose
+        grid folded with fewer).
     """
 
     length: float
@@ -116,6 +119,7 @@ class Edge:
     tiny: bool = False
     segments: int = 1
     inner: bool = False
+    least: int = 1
 
     @property
     def zero(self) -> bool:
@@ -196,7 +200,7 @@ def initial_counts(edges: Sequence[Edge], spacing: float) -> Counts:
         elif e.inner:
             n = max(1, round(e.length / spacing))  # its target; it may go down to one
         else:
-            n = max(1, math.ceil(e.length / e.segments / spacing))
+            n = max(e.least, math.ceil(e.length / e.segments / spacing))
         if e.closed and e.segments == 1 and not e.degenerate:
             n = max(n, CLOSED_MIN)
         out.append([n] * e.segments)

@@ -86,20 +86,24 @@ class FaceError(GridError):
         The face's name, where known.
     reason : str
         Why, without the face's name.
+    folded : bool
+        Its grid folded (a finer grid may not).
     """
 
-    def __init__(self, message: str, *, face: int | None = None, name: str | None = None) -> None:
+    def __init__(self, message: str, *, face: int | None = None, name: str | None = None,
+                 folded: bool = False) -> None:
         super().__init__(message)
         self.face = face
         self.name = name
+        self.folded = folded
         self.reason = message[len(name) + 2:] if name and message.startswith(f"{name}: ") else message
 
     def __reduce__(self):  # pickled by worker processes: keep the attributes
-        return (_face_error, (str(self), self.face, self.name))
+        return (_face_error, (str(self), self.face, self.name, self.folded))
 
 
-def _face_error(message: str, face: int | None, name: str | None) -> FaceError:
-    return FaceError(message, face=face, name=name)
+def _face_error(message: str, face: int | None, name: str | None, folded: bool = False) -> FaceError:
+    return FaceError(message, face=face, name=name, folded=folded)
 
 
 class FormatError(GridError):

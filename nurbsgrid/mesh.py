@@ -49,8 +49,8 @@ T = TypeVar("T")
 
 # Default background of a face in shape mode.
 BACKGROUND = (101, 101)
-# Rounds of a conformal shell: faces whose one block folds are cut into blocks and the
-# counts solved again, at most this many times.
+# Rounds of a conformal shell: faces whose grid folds get finer counts, or are cut
+# into blocks, and the counts are solved again, at most this many times in all.
 _SHELL_ROUNDS = 3
 
 
@@ -484,7 +484,7 @@ def attempt(index: int, name: str, work: Callable[[], T]) -> T | FaceError:
     try:
         return work()
     except FoldedGridError as exc:
-        return FaceError(_label(name, _fold_reason(exc)), face=index, name=name)
+        return FaceError(_label(name, _fold_reason(exc)), face=index, name=name, folded=True)
     except LimitError:
         raise  # a request too large is the caller's, not the face's
     except GridError as exc:
@@ -902,17 +902,24 @@ def grid_shell(
         path = None
         source_index = list(range(len(faces)))
 
-    def shell_round(decompose: Mapping[int, str | None]) -> tuple[ShellGrid, dict[int, str]]:
-        """The shell with the faces of ``decompose`` cut into blocks, and the faces
-        whose one block failed (folded) with the reasons."""
+    def topology(decompose: Mapping[int, str | None], least: Mapping[int, int]) -> Any:
         topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats)
+        if not least:
+            return topo
+        return replace(topo, edges=[replace(e, least=least.get(g, 1)) for g, e in enumerate(topo.edges)])
+
+    def shell_round(decompose: Mapping[int, str | None], least: Mapping[int, int]) -> tuple[ShellGrid, dict]:
+        """The shell with the faces of ``decompose`` cut into blocks and the edges of
+        ``least`` given at least those counts, and the faces that could not be
+        gridded (see ``failed``)."""
+        topo = topology(decompose, least)
         plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
         condition_of = {b: d for d in topo.decomposed for b in d.blocks}
         conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
         if conflicts:
             # faces whose one block's counts conflict with their neighbours': as blocks
             decompose = {**decompose, **{n: None for n in conflicts}}
-            topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats)
+            topo = topology(decompose, least)
             plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
                                  skip=skip)
             condition_of = {b: d for d in topo.decomposed for b in d.blocks}
@@ -1004,7 +1011,7 @@ def grid_shell(
             if isinstance(out, FaceError) and decompose.get(d.face):
                 # a face cut because its one block failed: both reasons
                 why = f"{decompose[d.face]}; as blocks: {_unlabel(names[d.face], str(out))}"
-                out = FaceError(why, face=d.face, name=names[d.face])
+                out = FaceError(why, face=d.face, name=names[d.face], folded=out.folded)
             made[d.face] = out
         for n, out in made.items():
             results[n] = out
@@ -1014,15 +1021,22 @@ def grid_shell(
         edge_faces: list[list[int]] = [[] for _ in topo.edges]
         by_face = {topo.faces[b]: b for b in todo}
         by_face.update({d.face: None for d in topo.decomposed if d.face in made})
-        failed: dict[int, str] = {}  # faces whose one block could not be gridded
+        # faces that could not be gridded: the error, whether as one block, and the
+        # counts their edges got
+        failed: dict[int, tuple[FaceError, bool, dict[int, int]]] = {}
         for n in sorted(by_face):
             if n not in results:
                 continue  # its sides could not be made: skipped above
             out = results[n]
             if isinstance(out, FaceError):
                 skipped.append(out)
-                if by_face[n] is not None:
-                    failed[n] = str(out)
+                b = by_face[n]
+                if b is None:
+                    d = next(d for d in topo.decomposed if d.face == n)
+                    on = {g for g, _ in d.edges.values()}
+                else:
+                    on = {r.edge for side in topo.blocks[b].layouts[plan.choice[b]].sides for r in side}
+                failed[n] = (out, b is not None, {g: max(counts_of[g]) for g in on if max(counts_of[g]) > 0})
                 continue
             b = by_face[n]
             if b is None:
@@ -1058,15 +1072,37 @@ def grid_shell(
         shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
         return shell, failed
 
-    # a face whose one block folds with the counts its edges got is cut into blocks,
-    # and the counts solved again with its blocks' conditions
+    # a face whose grid folds with the counts its edges got (one interval across a
+    # strip) gets twice those counts, and a face whose one block still fails (or
+    # fails otherwise: its background folds) is cut into blocks; the counts are then
+    # solved again (new counts may fold a face that did not before: the round that
+    # skips fewest faces is kept, the first of them on a tie)
     decompose: dict[int, str | None] = {}
+    finer: dict[int, dict[int, int]] = {}  # per face refined, its edges' counts asked
+    best = None
     for _ in range(_SHELL_ROUNDS):
-        shell, failed = shell_round(decompose)
-        failed = {n: reason for n, reason in failed.items() if n not in decompose}
-        if not failed:
+        least: dict[int, int] = {}
+        for counts in finer.values():
+            for g, c in counts.items():
+                least[g] = max(least.get(g, 1), c)
+        shell, failed = shell_round(decompose, least)
+        if best is None or len(shell.skipped) < len(best.skipped):
+            best = shell
+        again = False
+        for n, (error, alone, counts) in failed.items():
+            if error.folded and n not in finer:
+                finer[n] = {g: 2 * c for g, c in counts.items()}
+                again = True
+                continue
+            if finer.get(n):
+                finer[n] = {}  # finer did not help it: its neighbours keep their counts
+                again = True
+            if alone and n not in decompose:
+                decompose[n] = str(error)
+                again = True
+        if not again:
             break
-        decompose.update(failed)
+    shell = best
     if shell.skipped and not skip:
         n, reason = shell.skipped[0]
         raise FaceError(reason, face=n, name=names[n])

@@ -228,15 +228,25 @@ def test_mesh_cad_spacing_gives_the_conformal_shell():
     assert result.indices == [0] + [1] * 5 + [2] * 5
 
 
-def test_a_spacing_too_coarse_for_the_leading_edge_skips_that_face_and_keeps_the_rest_conformal():
+def test_a_spacing_too_coarse_for_the_leading_edge_gives_that_face_twice_the_counts_and_keeps_the_shell_closed():
     """At 0.25 the wing's face gets a few cells around its thin leading edge, which turn
-    by more than 120 degrees (ng.quality calls them folded): it is skipped with that
-    reason, as shape mode would, and the tip and root stay conformal with each other."""
-    result = ng.mesh_cad(REPO / "models" / "closed_wing.step", spacing=0.25)
-    assert [k for k, _ in result.skipped] == [0]
-    assert "grid folds" in result.skipped[0][1] and result.skipped[0][1].startswith("wing: ")
-    assert sorted(set(result.indices)) == [1, 2] and edge_mismatch(result.shell) == 0.0
+    by more than 120 degrees (ng.quality calls them folded). Its edges then get twice
+    their counts, the shell's counts are solved again, and the wing, its tip and its
+    root make one closed conformal shell."""
+    from nurbsgrid.io.mesh import merged_triangles
+
+    path = REPO / "models" / "closed_wing.step"
+    result = ng.mesh_cad(path, spacing=0.25)
+    assert result.skipped == [] and sorted(set(result.indices)) == [0, 1, 2]
+    assert edge_mismatch(result.shell) == 0.0
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
+    # at least twice the counts of the spacing (each side's length over 0.25, up)
+    wing = result.blocks_of(0)[0].points
+    for side, intervals in ((wing[:, 0], wing.shape[0] - 1), (wing[0], wing.shape[1] - 1)):
+        length = np.linalg.norm(np.diff(side, axis=0), axis=1).sum()
+        assert intervals >= 2 * math.ceil(length / 0.25)
+    points, tris = merged_triangles(as_blocks(result.grids))
+    assert trimesh.Trimesh(points, tris, process=False).is_watertight
 
 
 def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
