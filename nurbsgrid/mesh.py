@@ -811,6 +811,12 @@ def grid_shell(
     sides' distributions set to the shared points' arc-length positions
     (``Explicit``), its four boundary lines then those points themselves.
 
+    A face whose grid folds with the counts its edges got (one interval across a
+    thin strip) asks twice those counts of its edges, and a face whose one block
+    still fails is cut into blocks (:mod:`nurbsgrid.decompose`); the counts are then
+    solved again, at most three rounds in all, and the round that skips fewest faces
+    is returned.
+
     Parameters
     ----------
     faces : sequence of cadquery.Face or TopoDS_Face, or a shape
