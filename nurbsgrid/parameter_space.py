@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _validate
+from ._jit import jit
 from .errors import FoldedParameterSpaceError
 from .options import SPACES, Space
 
@@ -160,8 +161,24 @@ def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
     FoldedParameterSpaceError
         Naming how many patches fold and the first.
     """
-    U = np.asarray(U, dtype=np.float64)
-    V = np.asarray(V, dtype=np.float64)
+    U = np.ascontiguousarray(U, dtype=np.float64)
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    shape = (max(U.shape[0] - 1, 0), max(U.shape[1] - 1, 0))
+    reflex = np.empty(shape, np.int8)
+    bad = np.empty(shape, np.bool_)
+    _patch_corners(U, V, reflex, bad)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise FoldedParameterSpaceError(
+            f"the parameter space folds: {int(bad.sum())} of {bad.size} patches fold over, "
+            f"the first at patch (i, j) = ({i}, {j}); the background grid crosses "
+            "itself or is too skewed for this space"
+        )
+    return reflex
+
+
+def _patch_corners_vectorized(U, V, reflex, bad):
+    """:func:`_patch_corners` with numpy (its operations, its bits)."""
     ru = [U[:-1, :-1], U[1:, :-1], U[1:, 1:], U[:-1, 1:]]  # corners counter-clockwise
     rv = [V[:-1, :-1], V[1:, :-1], V[1:, 1:], V[:-1, 1:]]
     # side k runs from corner k to corner k + 1; at corner k the two sides are side k
@@ -175,24 +192,57 @@ def check_unfolded(U: np.ndarray, V: np.ndarray) -> np.ndarray:
     ev = [dv_i[:, :-1], dv_j[1:], -dv_i[:, 1:], -dv_j[:-1]]
     along_i, along_j = np.hypot(du_i, dv_i), np.hypot(du_j, dv_j)
     length = [along_i[:, :-1], along_j[1:], along_i[:, 1:], along_j[:-1]]
-    reflex = []
+    corner = []
     for k in range(4):
         cross = ev[k] * eu[k - 1] - eu[k] * ev[k - 1]
         norms = length[k] * length[k - 1]
         with np.errstate(invalid="ignore", divide="ignore"):
             # a corner with a side of no length has no angle (its sine counts as 0)
-            reflex.append((norms > 0) & (cross / norms < -1e-12))
+            corner.append((norms > 0) & (cross / norms < -1e-12))
     area = 0.5 * sum(ru[k] * rv[(k + 1) % 4] - ru[(k + 1) % 4] * rv[k] for k in range(4))
-    count = reflex[0].astype(np.int8) + reflex[1] + reflex[2] + reflex[3]
-    bad = (count >= 2) | ~(area > 0)
-    if bad.any():
-        i, j = np.argwhere(bad)[0]
-        raise FoldedParameterSpaceError(
-            f"the parameter space folds: {int(bad.sum())} of {bad.size} patches fold over, "
-            f"the first at patch (i, j) = ({i}, {j}); the background grid crosses "
-            "itself or is too skewed for this space"
-        )
-    first = np.full(count.shape, -1, np.int8)
+    count = corner[0].astype(np.int8) + corner[1] + corner[2] + corner[3]
+    bad[:] = (count >= 2) | ~(area > 0)
+    reflex[:] = -1
     for k in (3, 2, 1, 0):  # the first reflex corner
-        first[reflex[k]] = k
-    return first
+        reflex[corner[k]] = k
+
+
+@jit(work=lambda U, V, reflex, bad: 60 * (5 + U.size // 1000), vectorized=_patch_corners_vectorized)
+def _patch_corners(U, V, reflex, bad):
+    """Each patch's first reflex corner (0 to 3 counter-clockwise from (i, j), -1 if
+    convex) into ``reflex``, and into ``bad`` whether it folds (two or more reflex
+    corners, or no positive area): (ni - 1, nj - 1) each."""
+    eu = np.empty(4)
+    ev = np.empty(4)
+    length = np.empty(4)
+    for i in range(reflex.shape[0]):
+        for j in range(reflex.shape[1]):
+            u00, u10, u11, u01 = U[i, j], U[i + 1, j], U[i + 1, j + 1], U[i, j + 1]
+            v00, v10, v11, v01 = V[i, j], V[i + 1, j], V[i + 1, j + 1], V[i, j + 1]
+            # the sides as the numpy form has them: along i and j, the last two negated
+            a_u, a_v = u10 - u00, v10 - v00  # side 0: i-edge at j
+            b_u, b_v = u11 - u10, v11 - v10  # side 1: j-edge at i + 1
+            c_u, c_v = u11 - u01, v11 - v01  # side 2 reversed: i-edge at j + 1
+            d_u, d_v = u01 - u00, v01 - v00  # side 3 reversed: j-edge at i
+            eu[0], ev[0], length[0] = a_u, a_v, np.hypot(a_u, a_v)
+            eu[1], ev[1], length[1] = b_u, b_v, np.hypot(b_u, b_v)
+            eu[2], ev[2], length[2] = -c_u, -c_v, np.hypot(c_u, c_v)
+            eu[3], ev[3], length[3] = -d_u, -d_v, np.hypot(d_u, d_v)
+            count = 0
+            first = -1
+            for k in range(4):
+                q = (k + 3) % 4
+                cross = ev[k] * eu[q] - eu[k] * ev[q]
+                norms = length[k] * length[q]
+                if norms > 0 and cross / norms < -1e-12:
+                    count += 1
+                    if first < 0:
+                        first = k
+            ru = (u00, u10, u11, u01)
+            rv = (v00, v10, v11, v01)
+            area = 0.0
+            for k in range(4):
+                area += ru[k] * rv[(k + 1) % 4] - ru[(k + 1) % 4] * rv[k]
+            area = 0.5 * area
+            bad[i, j] = count >= 2 or not area > 0
+            reflex[i, j] = first

@@ -125,6 +125,33 @@ def test_search_and_tfi_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch
         _same(*_modes(monkeypatch, lambda: tuple(locate(U, V, points))))
 
 
+def test_patch_corners_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.errors import FoldedParameterSpaceError
+    from nurbsgrid.parameter_space import check_unfolded
+
+    def outcome(U, V):  # the reflex corners, or the error's message
+        try:
+            return check_unfolded(U, V)
+        except FoldedParameterSpaceError as exc:
+            return str(exc)
+
+    rng = np.random.default_rng(9)
+    base = np.stack(np.meshgrid(np.linspace(0, 1, 31), np.linspace(0, 1, 27), indexing="ij"), -1)
+    kinds = set()
+    for noise in (0.0, 0.003, 0.006, 0.01, 0.03):  # a 1/30 spacing moved at random
+        U, V = np.moveaxis(base + rng.normal(0, noise, base.shape), -1, 0)
+        if noise == 0.0:
+            U[0], V[0] = U[0, 0], V[0, 0]  # a pole along the first line
+        python, compiled = _modes(monkeypatch, lambda: outcome(U, V))
+        if isinstance(python, str):
+            assert python == compiled
+            kinds.add("folds")
+        else:
+            _same(python, compiled)
+            kinds.add("concave" if (python >= 0).any() else "convex")
+    assert kinds == {"convex", "concave", "folds"}, kinds
+
+
 def test_bspline_points_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
     from nurbsgrid.occ.read import read_cad
     from nurbsgrid.occ.surface import FaceSurface
