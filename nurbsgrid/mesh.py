@@ -49,9 +49,11 @@ T = TypeVar("T")
 
 # Default background of a face in shape mode.
 BACKGROUND = (101, 101)
-# Rounds of a conformal shell: faces whose grid folds get finer counts, or are cut
-# into blocks, and the counts are solved again, at most this many times in all.
-_SHELL_ROUNDS = 3
+# Rounds of a conformal shell: faces whose grid folds get finer counts (doubled at
+# most _DOUBLINGS times), or are cut into blocks, and the counts are solved again, at
+# most this many times in all.
+_SHELL_ROUNDS = 5
+_DOUBLINGS = 2
 
 
 @dataclass(frozen=True)
@@ -812,10 +814,11 @@ def grid_shell(
     (``Explicit``), its four boundary lines then those points themselves.
 
     A face whose grid folds with the counts its edges got (one interval across a
-    thin strip) asks twice those counts of its edges, and a face whose one block
-    still fails is cut into blocks (:mod:`nurbsgrid.decompose`); the counts are then
-    solved again, at most three rounds in all, and the round that skips fewest faces
-    is returned.
+    thin strip, a thin leading edge) asks twice those counts of its edges (twice at
+    most), and a face whose one block still fails is cut into blocks
+    (:mod:`nurbsgrid.decompose`); the counts are then solved again, at most five
+    rounds in all (faces whose blocks and edges' points are those of an earlier round
+    are not gridded again), and the round that skips fewest faces is returned.
 
     Parameters
     ----------
@@ -909,7 +912,8 @@ def grid_shell(
         source_index = list(range(len(faces)))
 
     def topology(decompose: Mapping[int, str | None], least: Mapping[int, int]) -> Any:
-        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats)
+        topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats,
+                              memo=memo)
         if not least:
             return topo
         return replace(topo, edges=[replace(e, least=least.get(g, 1)) for g, e in enumerate(topo.edges)])
@@ -977,7 +981,7 @@ def grid_shell(
         points, arcs = edge_points(topo, counts_of, welded, cluster, fractions)
 
         todo = [b for b in range(len(topo.blocks)) if b not in dropped and b not in condition_of]
-        items, plans = [], {}
+        items, plans, marks, reused = [], {}, {}, {}
         for b in todo:
             block, k, n = topo.blocks[b], plan.choice[b], topo.faces[b]
             sides = attempt(n, block.name, lambda: _block_sides(block.layouts[k], counts_of, points, arcs,
@@ -985,6 +989,11 @@ def grid_shell(
             if isinstance(sides, FaceError):
                 skipped.append(sides)
                 continue
+            mark = _fingerprint(k, sides)
+            if n in made_before and made_before[n][0] == mark:
+                reused[n] = made_before[n][1]  # the same block as in an earlier round
+                continue
+            marks[n] = mark
             items.append((n, source_index[n], block.name, k, sides))
             plans[n] = (topo.loops[b], topo.layouts[b][k])
         if path is not None:
@@ -995,6 +1004,8 @@ def grid_shell(
         tasks = [_Task(items=tuple(c), shape=None, background=background, options=opts, **source)
                  for c in _chunks(items, executor, jobs)]  # fmt: skip
         results = _run(tasks, faces, executor, jobs, progress, plans)
+        made_before.update({n: (marks[n], results[n]) for n in marks if n in results})
+        results.update(reused)
 
         # decomposed faces: cut with their edges' counts and points fixed (here, serially)
         made: dict[int, list[FaceGrid] | FaceError] = {}
@@ -1083,8 +1094,11 @@ def grid_shell(
     # fails otherwise: its background folds) is cut into blocks; the counts are then
     # solved again (new counts may fold a face that did not before: the round that
     # skips fewest faces is kept, the first of them on a tie)
+    made_before: dict[int, tuple[bytes, Any]] = {}  # per one-block face: its inputs' mark, its grid
+    memo: dict = {}  # what the topology's faces give alone, for every round
     decompose: dict[int, str | None] = {}
     finer: dict[int, dict[int, int]] = {}  # per face refined, its edges' counts asked
+    doubled: dict[int, int] = {}
     best = None
     for _ in range(_SHELL_ROUNDS):
         least: dict[int, int] = {}
@@ -1096,7 +1110,8 @@ def grid_shell(
             best = shell
         again = False
         for n, (error, alone, counts) in failed.items():
-            if error.folded and n not in finer:
+            if error.folded and doubled.get(n, 0) < _DOUBLINGS:
+                doubled[n] = doubled.get(n, 0) + 1
                 finer[n] = {g: 2 * c for g, c in counts.items()}
                 again = True
                 continue
@@ -1113,6 +1128,17 @@ def grid_shell(
         n, reason = shell.skipped[0]
         raise FaceError(reason, face=n, name=names[n])
     return shell
+
+
+def _fingerprint(layout: int, sides: BlockSides) -> bytes:
+    """A digest of what a shell block is made from (besides its face and the options,
+    the same in every round): its layout and its sides' points, positions and runs."""
+    import hashlib
+
+    h = hashlib.blake2b(repr((layout, sides.runs)).encode())
+    for a in (*sides.lines, *sides.positions):
+        h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    return h.digest()
 
 
 def _joined(runs: list[tuple[float, float, np.ndarray]], name: str) -> np.ndarray:

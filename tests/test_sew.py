@@ -144,8 +144,14 @@ def test_a_corpus_shell_is_open_only_along_the_edges_sewing_left_free_or_beside_
     model = ng.read_cad(path)
     result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
     shell = result.shell
-    if not result.skipped:
+    # faces without area, and repeats, leave no edge of their own open; a face with
+    # area that fails (supersonic.stp's thin strips, gridded since with twice their
+    # counts) would
+    gridless = ("collapses to a point", "has zero area", "the file holds it twice")
+    if all(any(w in reason for w in gridless) for _, reason in result.skipped):
         assert len(shell.open_edges) == shell.sewing.free_after
+    if "supersonic" in key:
+        assert len(shell.open_edges) == shell.sewing.free_after == 36
     mesh = _mesh(shell)
     assert _on_edges(_segments(mesh, lambda c: c == 1), shell, shell.open_edges)
     assert _on_edges(_segments(mesh, lambda c: c > 2), shell, shell.nonmanifold_edges)

@@ -22,7 +22,7 @@ when the counts are known. :func:`nurbsgrid.mesh.grid_shell` drives the job.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -158,6 +158,7 @@ def shell_topology(
     faces: Sequence[Any], names: Sequence[str], *, spacing: float, skip: bool = True,
     decompose: Mapping[int, str | None] | None = None,
     repeats: Mapping[int, int] | None = None,
+    memo: dict | None = None,
 ) -> ShellTopology:
     """The edges and blocks of a set of faces, shared edges found with ``IsSame``.
 
@@ -182,6 +183,10 @@ def shell_topology(
         Faces that repeat another, to skip (default :func:`duplicate_faces` of these
         faces; a caller that sews finds them before sewing, so that the neighbours
         are sewn to the copy kept).
+    memo : dict, optional
+        Filled with what depends on the faces alone (edges, loops, layouts, records),
+        and taken from it in later calls on the same faces, names and spacing (the
+        rounds of a shell that decomposes more faces).
 
     Returns
     -------
@@ -193,6 +198,19 @@ def shell_topology(
         A face's loop or layout cannot be made (without ``skip``).
     """
     decompose = {} if decompose is None else decompose
+    memo = {} if memo is None else memo
+
+    def remember(key: Hashable, work: Callable[[], Any]) -> Any:
+        if key not in memo:
+            try:
+                memo[key] = (work(), None)
+            except GridError as exc:
+                memo[key] = (None, exc)
+        value, error = memo[key]
+        if error is not None:
+            raise error
+        return value
+
     topo = [as_topods_face(f) for f in faces_of(faces)]
     emap = TopTools_IndexedMapOfShape()
     vmap = TopTools_IndexedMapOfShape()
@@ -200,11 +218,10 @@ def shell_topology(
         TopExp.MapShapes_s(f, TopAbs_EDGE, emap)
         TopExp.MapShapes_s(f, TopAbs_VERTEX, vmap)
     vertices = np.array([_pnt(vmap.FindKey(k)) for k in range(1, vmap.Extent() + 1)]).reshape(-1, 3)
-    curves, edges = [], []
-    for k in range(1, emap.Extent() + 1):
-        curve, edge = _make_edge(emap.FindKey(k), lambda v: vmap.FindIndex(v) - 1)
-        curves.append(curve)
-        edges.append(edge)
+    curves, edges = remember("edges", lambda: tuple(
+        map(list, zip(*[_make_edge(emap.FindKey(k), lambda v: vmap.FindIndex(v) - 1)
+                        for k in range(1, emap.Extent() + 1)])) if emap.Extent() else ([], [])))
+    curves, edges = list(curves), list(edges)
     size = max((e.length for e in edges), default=0.0)
     edges = [
         e if e.degenerate else _replace(e, tiny=e.length <= max(_TINY * size, 10.0 * BRep_Tool.Tolerance_s(c.edge)))
@@ -228,11 +245,11 @@ def shell_topology(
         if wires > 1 or n in decompose:
             later.append((n, decompose.get(n)))
             continue
-        if outer > 4 and _decomposable(f, name, spacing):
+        if outer > 4 and remember(("decomposable", n), lambda: _decomposable(f, name, spacing)):
             later.append((n, None))  # more than four real corners, and blocks that fit them
             continue
         try:
-            loop, cap = block_loop(f, name)
+            loop, cap = remember(("loop", n), lambda: block_loop(f, name))
         except GridError as exc:
             if not skip:
                 raise
@@ -253,7 +270,7 @@ def shell_topology(
     blocks, faces_kept, loops_kept, layouts = [], [], [], []
     for n, loop, mine in zip(kept, loops, own):
         try:
-            grid_layouts = block_layouts(loop)
+            grid_layouts = remember(("layouts", n), lambda: block_layouts(loop))
             runs = _face_runs(loop, emap, edges, mine)
             records = tuple(_layout_record(loop, gl, runs, edges, spacing) for gl in grid_layouts)
         except GridError as exc:
@@ -270,7 +287,8 @@ def shell_topology(
     decomposed, inner = [], []
     for n, why in sorted(later):
         try:
-            d = _decomposed_face(n, topo[n], names[n], emap, curves, edges, len(blocks), spacing, inner)
+            records = remember(("records", n), lambda: face_records(topo[n], name=names[n]))
+            d = _decomposed_face(n, records, names[n], emap, curves, edges, len(blocks), spacing, inner)
         except GridError as exc:
             reason = str(exc) if why is None else f"{why}; as blocks: {_unlabel(names[n], str(exc))}"
             if not skip:
@@ -380,14 +398,14 @@ def _decomposable(face: Any, name: str, spacing: float) -> bool:
     return True
 
 
-def _decomposed_face(n: int, face: Any, name: str, emap, curves: list[_Curve], edges: list[Edge], first_block: int,
+def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve], edges: list[Edge], first_block: int,
                      spacing: float, inner: list[Edge]) -> tuple[DecomposedFace, list[tuple[tuple[Run, ...], ...]],
                                                                list[Edge]]:
     """A face to decompose: its records, its record edges on the shell's edges, the
     conditions its blocks put on the counts (equal sums, as the two sides of a
     conformal Layout each), and the counts inside it (numbered after the shell's
-    edges and the ``inner`` counts before it)."""
-    records = face_records(face, name=name)
+    edges and the ``inner`` counts before it); ``records`` are the face's
+    (:func:`nurbsgrid.occ.loops.face_records`)."""
     surface = records.surface
     on: dict[int, tuple[int, bool]] = {}
     for rid, e in enumerate(records.edges):
