@@ -911,6 +911,11 @@ def grid_shell(
         path = None
         source_index = list(range(len(faces)))
 
+    # what every round shares: what the faces give alone (edges, loops, layouts,
+    # records), and per one-block face the digest of its inputs and its grid
+    memo: dict = {}
+    made_before: dict[int, tuple[bytes, Any]] = {}
+
     def topology(decompose: Mapping[int, str | None], least: Mapping[int, int]) -> Any:
         topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats,
                               memo=memo)
@@ -1094,8 +1099,6 @@ def grid_shell(
     # fails otherwise: its background folds) is cut into blocks; the counts are then
     # solved again (new counts may fold a face that did not before: the round that
     # skips fewest faces is kept, the first of them on a tie)
-    made_before: dict[int, tuple[bytes, Any]] = {}  # per one-block face: its inputs' mark, its grid
-    memo: dict = {}  # what the topology's faces give alone, for every round
     decompose: dict[int, str | None] = {}
     finer: dict[int, dict[int, int]] = {}  # per face refined, its edges' counts asked
     doubled: dict[int, int] = {}
