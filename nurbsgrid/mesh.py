@@ -202,13 +202,24 @@ def grid_face(
         The face cannot be gridded (its sampling, parameter space or grid fails, or
         the grid folds).
     """
-    from .occ.sample import sample_face, sample_layout
+    from .metrics import fold_mask
+    from .occ.sample import face_layout, onto_edges, sample_face, sample_layout
 
     if sides is None:
         if shape is None:
             raise InputError("grid_face needs shape= or sides=")
-        bg = sample_face(face, background or BACKGROUND, name=name)
-        return FaceGrid(make_grid(bg, shape, options))
+        if not options.exact:
+            bg = sample_face(face, background or BACKGROUND, name=name)
+            return FaceGrid(make_grid(bg, shape, options))
+        # on the true surface, the boundary on the true edges too (not the chords of
+        # the background's samples); the cells it moves are checked again for folds
+        loop, layout = face_layout(face, name=name)
+        bg, flipped = sample_layout(loop, layout, background or BACKGROUND, name=name)
+        grid = make_grid(bg, shape, replace(options, folds="mark"))
+        pts, uv = onto_edges(loop, layout, flipped, grid.points, grid.native_uv)
+        folded = fold_mask(pts) if grid.folded is None else grid.folded | fold_mask(pts)
+        grid = replace(grid, points=pts, native_uv=uv, folded=folded if folded.any() else None)
+        return FaceGrid(check_folds(grid, options.folds))
 
     lines, positions, runs = list(sides.lines), list(sides.positions), list(sides.runs)
     n_i, n_j = len(lines[0]), len(lines[1])

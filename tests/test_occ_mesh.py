@@ -336,3 +336,30 @@ def test_every_hsct_face_grids_on_the_default_101_background():
     # them, and only the exact classifier tells that fine samples are still inside
     result = mesh_cad(model("hsct_wing_body.step"), (21, 21))
     assert result.skipped == [] and len(result.grids) == 11
+
+
+def test_on_the_true_surface_a_grid_s_boundary_is_on_the_true_edges():
+    """A plane bounded by two arcs and two lines, on a coarse background (11 x 11):
+    between the background's boundary samples a grid follows their chords, off the
+    arcs by their sag. With ``exact=True`` every boundary point is moved onto its
+    side's edges (the nearest point of their pcurves): on them to rounding, the
+    corners kept, every point still on the surface, nothing folded."""
+    from nurbsgrid.mesh import grid_face
+    from sample_helpers import edge_distance
+
+    face = (cq.Workplane().moveTo(0, 0).threePointArc((1, 0.3), (2, 0)).lineTo(2, 2)
+            .threePointArc((1, 1.7), (0, 2)).close().extrude(1).faces("<Z").val())  # fmt: skip
+    off = {}
+    for exact in (False, True):
+        grid = grid_face(face, "f", ng.GridOptions(exact=exact), shape=(21, 21), background=(11, 11)).grid
+        p = grid.points
+        ring = np.concatenate([p[:, 0], p[-1], p[:, -1], p[0]])
+        off[exact] = edge_distance(ring, face).max()
+        if exact:
+            np.testing.assert_allclose(grid.surface.evaluate(grid.native_uv), p, rtol=0, atol=1e-14)
+            corners = np.array([p[0, 0], p[-1, 0], p[-1, -1], p[0, -1]])
+            assert np.abs(np.sort(corners, axis=0) - np.sort([[0, 0, 0], [2, 0, 0], [2, 2, 0], [0, 2, 0]],
+                                                               axis=0)).max() < 1e-12
+            assert grid.folded is None and ng.quality(p).folded == 0
+    assert off[False] > 1e-6  # the chords' sag: what the check below would catch
+    assert off[True] < 1e-12

@@ -56,7 +56,7 @@ from ..grid import BackgroundGrid
 from .surface import ABSURD, as_topods_face
 from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout, split_loop
 
-__all__ = ["sample_face", "even_shape", "square_cells", "describe_face", "FaceInfo"]
+__all__ = ["sample_face", "face_layout", "sample_layout", "onto_edges", "even_shape", "square_cells", "describe_face", "FaceInfo"]
 
 # A cell corner whose sine is below this (in (u, v)) is folded.
 _FOLD = -1e-6
@@ -108,11 +108,105 @@ def sample_face(
         If ``face``, ``shape`` or ``corners`` is malformed.
     """
     ni, nj = _validate.grid_shape("shape", shape)
-    label = _label(name)
-    surface = _surface(face, label)
-    loop = _split_cap(face_loop(face, surface, name=label))
-    layout = grid_layout(loop, corners)
+    loop, layout = face_layout(face, corners, name=name)
     return _sample(loop, layout, (ni, nj), name=name or "face")
+
+
+def face_layout(face: Any, corners: Sequence[int] | None = None, *,
+                name: str | None = None) -> tuple[FaceLoop, GridLayout]:
+    """The loop and layout :func:`sample_face` samples a face on (a cap bounded by
+    one closed edge split in four); ``corners`` and ``name`` as there."""
+    label = _label(name)
+    loop = _split_cap(face_loop(face, _surface(face, label), name=label))
+    return loop, grid_layout(loop, corners)
+
+
+def onto_edges(loop: FaceLoop, layout: GridLayout, flipped: bool, points: np.ndarray,
+               native_uv: np.ndarray, *, samples: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """A grid on a face's background with its boundary points moved onto the face's
+    edges: each to the nearest point of its side's pcurves, its corners kept.
+
+    Between the background's boundary samples a grid's boundary follows their chords
+    (in (u, v), and so on the surface), off the edges by the chords' sag. Here each
+    boundary point takes the foot of its perpendicular on the side's edges: the
+    nearest of ``samples`` points per grid interval along their pcurves (equal steps
+    of 3-D arc length), looked for within two intervals of the point's own place
+    along the side, then refined by a parabola through its neighbours.
+
+    Parameters
+    ----------
+    loop, layout, flipped
+        As :func:`sample_layout` used them for the background.
+    points : (nl, nm, 3) float
+    native_uv : (nl, nm, 2) float
+        The grid, ``points == surface.evaluate(native_uv)``.
+
+    Returns
+    -------
+    points, native_uv
+        Copies, with ``points == surface.evaluate(native_uv)`` on the boundary too.
+        Collapsed sides are left alone; a periodic grid's closing line is its first.
+    """
+    from ..conformal import grid_sides
+
+    points, native_uv = points.copy(), native_uv.copy()
+    surface = loop.surface
+    lines = {"jmin": (slice(None), 0), "imax": (-1, slice(None)), "jmax": (slice(None), -1),
+             "imin": (0, slice(None))}
+    for name, (s, rev) in grid_sides(flipped).items():
+        side = layout.sides[s]
+        if layout.collapsed[s] or not side.edges or (layout.periodic and name == "imax"):
+            continue
+        p = points[lines[name]]
+        n = len(p)
+        edges = [loop.edges[k] for k in side.edges]
+        lengths = np.array([e.length for e in edges])
+        total = float(lengths.sum())
+        if n <= 2 or not total > 0.0:
+            continue
+        ends = np.cumsum(lengths)
+
+        def uv_at(arc: np.ndarray) -> np.ndarray:
+            k = np.minimum(np.searchsorted(ends, arc, side="left"), len(edges) - 1)
+            out = np.empty((arc.size, 2))
+            for m, e in enumerate(edges):
+                sel = k == m
+                if sel.any():
+                    out[sel] = e.at(arc[sel] - (ends[m] - lengths[m]))
+            return out
+
+        count = samples * (n - 1)
+        arcs = np.linspace(0.0, total, count + 1)
+        xyz = surface.evaluate(uv_at(arcs))
+        # each point's place along the side, in the loop's direction: its chord share
+        chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        place = chord / chord[-1] if chord[-1] > 0 else np.linspace(0.0, 1.0, n)
+        if rev:
+            place = 1.0 - place
+        width = 2 * samples
+        centre = np.rint(place[1:-1] * count).astype(np.int64)
+        window = np.clip(centre[:, None] + np.arange(-width, width + 1)[None, :], 0, count)
+        d2 = ((p[1:-1, None, :] - xyz[window]) ** 2).sum(axis=-1)
+        best = np.argmin(d2, axis=1)
+        rows = np.arange(best.size)
+        k = window[rows, best]
+        lo, hi = np.maximum(k - 1, 0), np.minimum(k + 1, count)
+        f0 = ((p[1:-1] - xyz[lo]) ** 2).sum(axis=-1)
+        f1 = d2[rows, best]
+        f2 = ((p[1:-1] - xyz[hi]) ** 2).sum(axis=-1)
+        # the parabola through the three squared distances (equal steps h): its
+        # minimum at s_k + h (f0 - f2) / (2 (f0 - 2 f1 + f2)), within one step
+        h = total / count
+        curve = f0 - 2.0 * f1 + f2
+        inside = (lo < k) & (k < hi) & (curve > 0.0)
+        shift = np.where(inside, 0.5 * (f0 - f2) / np.where(inside, curve, 1.0), 0.0)
+        foot = arcs[k] + np.clip(shift, -1.0, 1.0) * h
+        uv = uv_at(foot)
+        native_uv[lines[name]][1:-1] = uv
+        points[lines[name]][1:-1] = surface.evaluate(uv)
+    if layout.periodic:
+        points[-1], native_uv[-1] = points[0], native_uv[0]
+    return points, native_uv
 
 
 def even_shape(face: Any, points: int, *, name: str | None = None) -> tuple[int, int]:
@@ -126,9 +220,7 @@ def even_shape(face: Any, points: int, *, name: str | None = None) -> tuple[int,
     """
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 9:
         raise InputError(f"points must be an integer of at least 9, got {points!r}")
-    label = _label(name)
-    loop = _split_cap(face_loop(face, _surface(face, label), name=label))
-    layout = grid_layout(loop)
+    loop, layout = face_layout(face, name=name)
     length = [sum(loop.edges[k].length for k in side.edges) for side in layout.sides]
     return square_cells((max(length[0], length[2]), max(length[1], length[3])), int(points))
 
