@@ -400,7 +400,16 @@ def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndar
     return grid
 
 
-@jit(work=lambda s, t, bottom, right, top, left, grid: 7 * grid.size)
+def _coons_fill_vectorized(s, t, bottom, right, top, left, grid):
+    """:func:`_coons_fill` across the grid with numpy (its operations, its bits)."""
+    si, tj = s[:, None, None], t[None, :, None]
+    c00, c10, c01, c11 = bottom[0], bottom[-1], top[0], top[-1]
+    grid[:] = (
+        (1 - tj) * bottom[:, None] + tj * top[:, None] + (1 - si) * left[None] + si * right[None]
+    ) - ((1 - si) * (1 - tj) * c00 + si * (1 - tj) * c10 + (1 - si) * tj * c01 + si * tj * c11)
+
+
+@jit(work=lambda s, t, bottom, right, top, left, grid: 100 + grid.size // 20, vectorized=_coons_fill_vectorized)
 def _coons_fill(s, t, bottom, right, top, left, grid):
     """grid[i, j] = the Coons blend at (s[i], t[j]), each term in the order of
     ``(1 - t) B + t T + (1 - s) L + s R - ((1 - s)(1 - t) c00 + s (1 - t) c10 + (1 - s) t c01 + s t c11)``."""
@@ -444,7 +453,35 @@ def _corner_folds(e1u, e1v, s1, e2u, e2v, s2, norm, sign, limit):
     return sign * (cross / norm) < limit
 
 
-@jit(work=lambda u, v, sign, limit, bad: 15 * bad.size)
+def _fold_scan_vectorized(u, v, sign, limit, bad):
+    """:func:`_fold_scan` across the cells with numpy (its operations, its bits)."""
+    abu = u[1:, :-1] - u[:-1, :-1]
+    abv = v[1:, :-1] - v[:-1, :-1]
+    dcu = u[1:, 1:] - u[:-1, 1:]
+    dcv = v[1:, 1:] - v[:-1, 1:]
+    adu = u[:-1, 1:] - u[:-1, :-1]
+    adv = v[:-1, 1:] - v[:-1, :-1]
+    bcu = u[1:, 1:] - u[1:, :-1]
+    bcv = v[1:, 1:] - v[1:, :-1]
+    lab = np.sqrt(abu * abu + abv * abv)
+    ldc = np.sqrt(dcu * dcu + dcv * dcv)
+    lad = np.sqrt(adu * adu + adv * adv)
+    lbc = np.sqrt(bcu * bcu + bcv * bcv)
+
+    def folds(e1u, e1v, s1, e2u, e2v, s2, norm):
+        cross = (s1 * s2) * (e1u * e2v - e1v * e2u)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (norm > 0) & (sign * (cross / norm) < limit)
+
+    bad[:] = (
+        folds(abu, abv, 1.0, adu, adv, 1.0, lab * lad)
+        | folds(bcu, bcv, 1.0, abu, abv, -1.0, lbc * lab)
+        | folds(dcu, dcv, -1.0, bcu, bcv, -1.0, ldc * lbc)
+        | folds(adu, adv, -1.0, dcu, dcv, 1.0, lad * ldc)
+    )
+
+
+@jit(work=lambda u, v, sign, limit, bad: 200 + bad.size // 10, vectorized=_fold_scan_vectorized)
 def _fold_scan(u, v, sign, limit, bad):
     """bad[i, j]: cell (i, j) of the grid (u, v) has a folded corner (a, b, c, d =
     (i, j), (i+1, j), (i+1, j+1), (i, j+1)); a side of length 0 has no angle."""
@@ -540,7 +577,26 @@ def _inside_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     return inside
 
 
-@jit(work=lambda a, b, points, order, ys, inside: 5 * len(a) + 6 * len(points))
+def _crossings_vectorized(a, b, points, order, ys, inside):
+    """:func:`_crossings` with numpy: every (edge, point) pair of the loop's runs at once,
+    each point's crossings counted (the parity of toggles does not depend on their order)."""
+    lo = np.minimum(a[:, 1], b[:, 1])
+    hi = np.maximum(a[:, 1], b[:, 1])
+    first = np.searchsorted(ys, lo)
+    runs = np.searchsorted(ys, hi) - first
+    edge = np.repeat(np.arange(len(a)), np.maximum(runs, 0))
+    if edge.size == 0:
+        return
+    start = np.repeat(np.cumsum(np.maximum(runs, 0)) - np.maximum(runs, 0), np.maximum(runs, 0))
+    p = order[first[edge] + np.arange(edge.size) - start]
+    ax, ay, bx, by = a[edge, 0], a[edge, 1], b[edge, 0], b[edge, 1]
+    x, y = points[p, 0], points[p, 1]
+    right = x < ax + (y - ay) * (bx - ax) / (by - ay)
+    inside ^= np.bincount(p[right], minlength=len(inside)) % 2 == 1
+
+
+@jit(work=lambda a, b, points, order, ys, inside: 100 + len(a) // 5 + len(points) // 20,
+     vectorized=_crossings_vectorized)
 def _crossings(a, b, points, order, ys, inside):
     """inside[p] ^= each edge a -> b whose v-range holds point p's (lo <= v < hi) and
     that passes to the right of it (``ys``: the points' v in ``order``, increasing)."""
