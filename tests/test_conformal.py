@@ -56,6 +56,19 @@ def test_propagation_makes_opposite_sides_equal_with_the_least_counts():
     assert all(c >= s for cs, ss in zip(counts, start) for c, s in zip(cs, ss))
 
 
+def test_an_edge_s_least_count_is_kept_and_the_counts_still_agree():
+    """``Edge.least`` (the edges of a face whose grid folded): its count starts there,
+    and the propagation raises the opposite side to it, not the edge down."""
+    edges, blocks = _strip()
+    edges[1] = Edge(edges[1].length, 0, 0, least=7)
+    start = initial_counts(edges, 0.5)
+    assert start[1] == [7] and start[0] == [8]
+    counts = assign_counts(edges, blocks, 0.5, max_points=10**6).counts
+    assert counts[1] == [7] and counts[3] == [7]  # block a's east side and its west side
+    for n in _totals(blocks, [0, 0], counts):
+        assert n[0] == n[2] and n[1] == n[3]
+
+
 def test_a_pole_pair_takes_its_least_count():
     edges = [Edge(1.0, 0, 1), Edge(0.0, 1, 1, degenerate=True), Edge(1.0, 1, 0), Edge(0.0, 0, 0, degenerate=True)]
     blocks = [_quad("sphere", 1, 0, 3, 2, least=(7, 1))]

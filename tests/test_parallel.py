@@ -96,3 +96,14 @@ def test_a_dask_local_cluster_gives_the_serial_result(wing_with_skips):
         with distributed.Client(cluster) as client:
             parallel = ng.mesh_cad(wing_with_skips, (21, 21), executor=client.get_executor())
     assert_same(serial, parallel)
+
+
+def test_a_face_error_keeps_its_face_name_and_fold_across_processes():
+    import pickle
+
+    from nurbsgrid.errors import FaceError
+
+    error = pickle.loads(pickle.dumps(FaceError("f3: its 3x5 grid folds", face=3, name="f3", folded=True)))
+    assert (str(error), error.face, error.name, error.reason, error.folded) == (
+        "f3: its 3x5 grid folds", 3, "f3", "its 3x5 grid folds", True)
+    assert pickle.loads(pickle.dumps(FaceError("f", face=0, name="g"))).folded is False
