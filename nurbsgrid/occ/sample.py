@@ -54,7 +54,7 @@ from .._jit import jit
 from ..errors import FaceError, GridError, InputError
 from ..grid import BackgroundGrid
 from .surface import ABSURD, as_topods_face
-from .topology import _SHARP, FaceLoop, GridLayout, _label, _surface, face_loop, grid_layout, split_loop
+from .topology import SHARP, FaceLoop, GridLayout, face_label, face_loop, face_surface, grid_layout, split_loop
 
 __all__ = ["sample_face", "face_layout", "sample_layout", "onto_edges", "even_shape", "square_cells", "describe_face", "FaceInfo"]
 
@@ -116,8 +116,8 @@ def face_layout(face: Any, corners: Sequence[int] | None = None, *,
                 name: str | None = None) -> tuple[FaceLoop, GridLayout]:
     """The loop and layout :func:`sample_face` samples a face on (a cap bounded by
     one closed edge split in four); ``corners`` and ``name`` as there."""
-    label = _label(name)
-    loop = _split_cap(face_loop(face, _surface(face, label), name=label))
+    label = face_label(name)
+    loop = _split_cap(face_loop(face, face_surface(face, label), name=label))
     return loop, grid_layout(loop, corners)
 
 
@@ -345,7 +345,7 @@ def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
             out[sel] = e.at(f[sel] - m)
         return out
     ends = np.cumsum(lengths)
-    s = _arc_positions(ends, [abs(loop.turning[k]) >= _SHARP for k in side.edges[1:]], n)
+    s = _arc_positions(ends, [abs(loop.turning[k]) >= SHARP for k in side.edges[1:]], n)
     k = np.minimum(np.searchsorted(ends, s, side="left"), len(edges) - 1)
     out = np.empty((n, 2))
     for m, e in enumerate(edges):
@@ -746,7 +746,7 @@ def describe_face(
     InputError
         If ``face`` is not a face or ``shape`` is malformed.
     """
-    label = _label(name)
+    label = face_label(name)
     topo = as_topods_face(face)
     grid_shape = _validate.grid_shape("shape", shape)
     kind, rational, wires = "other", False, 0
@@ -760,7 +760,7 @@ def describe_face(
         if gtype in (GeomAbs_BSplineSurface, GeomAbs_BezierSurface):
             rational = bool(adaptor.IsURational() or adaptor.IsVRational())
         wires = _count(topo, TopAbs_WIRE)
-        surface = _surface(topo, label)
+        surface = face_surface(topo, label)
         bounds, size = tuple(float(b) for b in surface.bounds), float(surface.size)
         loop = _split_cap(face_loop(topo, surface, name=label))
         layout = grid_layout(loop, corners)

@@ -39,7 +39,7 @@ from .surface import ABSURD, FaceSurface
 
 __all__ = [
     "LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "split_loop", "grid_layout",
-    "alternative_layouts", "corner_angles",
+    "alternative_layouts", "corner_angles", "face_label", "face_surface", "SHARP",
 ]
 
 # Dense samples per edge for its arc-length table (twice this after refinement).
@@ -56,15 +56,16 @@ _GAP = 1e-3
 _HIDDEN_POLE = 100.0
 # Weight of the balance of opposite sides' lengths against the turning terms.
 _BALANCE = 0.05
-# A vertex turning by at least this much is a sharp corner.
-_SHARP = math.radians(30.0)
+#: A vertex turning by at least this much is a sharp corner.
+SHARP = math.radians(30.0)
 # A vertex turning by at least this much is a cusp, where a side may collapse.
 _CUSP = math.radians(160.0)
 # Above this many vertices, only the sharpest ones are tried as corners.
 _CANDIDATES = 14
 
 
-def _label(name: str | None) -> str:
+def face_label(name: str | None) -> str:
+    """The name messages give a face: its own, or ``"face"``."""
     return name if name else "face"
 
 
@@ -309,9 +310,9 @@ def face_loop(face: Any, surface: FaceSurface | None = None, *, name: str | None
         If the face has holes (more than one wire), collapses to a point, has
         unbounded (u, v), or a boundary that does not close in (u, v).
     """
-    label = _label(name)
+    label = face_label(name)
     if surface is None:
-        surface = _surface(face, label)
+        surface = face_surface(face, label)
     topo = surface.face
     wires = []
     ex = TopExp_Explorer(topo, TopAbs_WIRE)
@@ -393,7 +394,9 @@ def split_loop(loop: FaceLoop, pieces: dict[int, int]) -> FaceLoop:
     )
 
 
-def _surface(face: Any, label: str) -> FaceSurface:
+def face_surface(face: Any, label: str) -> FaceSurface:
+    """The face's :class:`~nurbsgrid.occ.surface.FaceSurface`; its errors name
+    ``label``."""
     try:
         return FaceSurface(face)
     except FaceError as exc:
@@ -874,7 +877,7 @@ def corner_angles(loop: FaceLoop) -> np.ndarray:
     counts at their vertices. NaN next to a degenerate edge.
     """
     theta = loop.turning
-    if np.sum(np.nan_to_num(theta) >= _SHARP) >= 3:
+    if np.sum(np.nan_to_num(theta) >= SHARP) >= 3:
         return theta.copy()
     half = 0.5 * np.clip(loop.edge_turning, -math.pi, math.pi)
     return theta + half + np.roll(half, 1)
