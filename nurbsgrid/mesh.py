@@ -202,7 +202,6 @@ def grid_face(
         The face cannot be gridded (its sampling, parameter space or grid fails, or
         the grid folds).
     """
-    from .metrics import fold_mask
     from .occ.sample import face_layout, onto_edges, sample_face, sample_layout
 
     if sides is None:
@@ -217,7 +216,7 @@ def grid_face(
         bg, flipped = sample_layout(loop, layout, background or BACKGROUND, name=name)
         grid = make_grid(bg, shape, replace(options, folds="mark"))
         pts, uv = onto_edges(loop, layout, flipped, grid.points, grid.native_uv)
-        folded = fold_mask(pts) if grid.folded is None else grid.folded | fold_mask(pts)
+        folded = _rim_folds(pts) if grid.folded is None else grid.folded | _rim_folds(pts)
         grid = replace(grid, points=pts, native_uv=uv, folded=folded if folded.any() else None)
         return FaceGrid(check_folds(grid, options.folds))
 
@@ -252,6 +251,23 @@ def grid_face(
     # the boundary moved by ``moved`` only (edge tolerance): the folds stand
     grid = check_folds(replace(grid, points=pts), options.folds)
     return FaceGrid(grid, side_runs, moved)
+
+
+def _rim_folds(points: np.ndarray, depth: int = 3) -> np.ndarray:
+    """:func:`nurbsgrid.metrics.fold_mask` of the cells a grid's boundary lines
+    touch, and of their neighbours: of the strips ``depth`` cells deep along its
+    sides (the whole grid when they would cover it); False elsewhere."""
+    from .metrics import fold_mask
+
+    nl, nm = points.shape[:2]
+    if min(nl, nm) <= 2 * (depth + 1):
+        return fold_mask(points)
+    mask = np.zeros((nl - 1, nm - 1), dtype=bool)
+    mask[:depth] |= fold_mask(points[: depth + 1])
+    mask[-depth:] |= fold_mask(points[-depth - 1 :])
+    mask[:, :depth] |= fold_mask(points[:, : depth + 1])
+    mask[:, -depth:] |= fold_mask(points[:, -depth - 1 :])
+    return mask
 
 
 def block_background(shape: tuple[int, int]) -> tuple[int, int]:
@@ -934,17 +950,18 @@ def grid_shell(
             return topo
         return replace(topo, edges=[replace(e, least=least.get(g, 1)) for g, e in enumerate(topo.edges)])
 
-    def shell_round(decompose: Mapping[int, str | None], least: Mapping[int, int]) -> tuple[ShellGrid, dict]:
+    def shell_round(decompose: dict[int, str | None], least: Mapping[int, int]) -> tuple[ShellGrid, dict]:
         """The shell with the faces of ``decompose`` cut into blocks and the edges of
         ``least`` given at least those counts, and the faces that could not be
-        gridded (see ``failed``)."""
+        gridded (see ``failed``). Faces whose one block's counts conflict with their
+        neighbours' are added to ``decompose``."""
         topo = topology(decompose, least)
         plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
         condition_of = {b: d for d in topo.decomposed for b in d.blocks}
         conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
         if conflicts:
             # faces whose one block's counts conflict with their neighbours': as blocks
-            decompose = {**decompose, **{n: None for n in conflicts}}
+            decompose.update({n: None for n in conflicts})
             topo = topology(decompose, least)
             plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
                                  skip=skip)

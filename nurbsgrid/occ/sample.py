@@ -160,24 +160,12 @@ def onto_edges(loop: FaceLoop, layout: GridLayout, flipped: bool, points: np.nda
         p = points[lines[name]]
         n = len(p)
         edges = [loop.edges[k] for k in side.edges]
-        lengths = np.array([e.length for e in edges])
-        total = float(lengths.sum())
+        total = float(np.array([e.length for e in edges]).sum())
         if n <= 2 or not total > 0.0:
             continue
-        ends = np.cumsum(lengths)
-
-        def uv_at(arc: np.ndarray) -> np.ndarray:
-            k = np.minimum(np.searchsorted(ends, arc, side="left"), len(edges) - 1)
-            out = np.empty((arc.size, 2))
-            for m, e in enumerate(edges):
-                sel = k == m
-                if sel.any():
-                    out[sel] = e.at(arc[sel] - (ends[m] - lengths[m]))
-            return out
-
         count = samples * (n - 1)
         arcs = np.linspace(0.0, total, count + 1)
-        xyz = surface.evaluate(uv_at(arcs))
+        xyz = surface.evaluate(_along_side(edges, arcs))
         # each point's place along the side, in the loop's direction: its chord share
         chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
         place = chord / chord[-1] if chord[-1] > 0 else np.linspace(0.0, 1.0, n)
@@ -201,7 +189,7 @@ def onto_edges(loop: FaceLoop, layout: GridLayout, flipped: bool, points: np.nda
         inside = (lo < k) & (k < hi) & (curve > 0.0)
         shift = np.where(inside, 0.5 * (f0 - f2) / np.where(inside, curve, 1.0), 0.0)
         foot = arcs[k] + np.clip(shift, -1.0, 1.0) * h
-        uv = uv_at(foot)
+        uv = _along_side(edges, foot)
         native_uv[lines[name]][1:-1] = uv
         points[lines[name]][1:-1] = surface.evaluate(uv)
     if layout.periodic:
@@ -344,16 +332,24 @@ def _side_uv(loop: FaceLoop, side, n: int) -> np.ndarray:
             sel = k == m
             out[sel] = e.at(f[sel] - m)
         return out
+    s = _arc_positions(np.cumsum(lengths), [abs(loop.turning[k]) >= SHARP for k in side.edges[1:]], n)
+    out = _along_side(edges, s)
+    out[0] = edges[0].start
+    out[-1] = edges[-1].end
+    return out
+
+
+def _along_side(edges: Sequence, arc: np.ndarray) -> np.ndarray:
+    """(n, 2) native (u, v) at 3-D arc lengths ``arc`` along a side's edges (of
+    nonzero total length), on their pcurves."""
+    lengths = np.array([e.length for e in edges])
     ends = np.cumsum(lengths)
-    s = _arc_positions(ends, [abs(loop.turning[k]) >= SHARP for k in side.edges[1:]], n)
-    k = np.minimum(np.searchsorted(ends, s, side="left"), len(edges) - 1)
-    out = np.empty((n, 2))
+    k = np.minimum(np.searchsorted(ends, arc, side="left"), len(edges) - 1)
+    out = np.empty((arc.size, 2))
     for m, e in enumerate(edges):
         sel = k == m
         if sel.any():
-            out[sel] = e.at(s[sel] - (ends[m] - lengths[m]))
-    out[0] = edges[0].start
-    out[-1] = edges[-1].end
+            out[sel] = e.at(arc[sel] - (ends[m] - lengths[m]))
     return out
 
 

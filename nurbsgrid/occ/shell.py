@@ -218,10 +218,14 @@ def shell_topology(
         TopExp.MapShapes_s(f, TopAbs_EDGE, emap)
         TopExp.MapShapes_s(f, TopAbs_VERTEX, vmap)
     vertices = np.array([_pnt(vmap.FindKey(k)) for k in range(1, vmap.Extent() + 1)]).reshape(-1, 3)
-    curves, edges = remember("edges", lambda: tuple(
-        map(list, zip(*[_make_edge(emap.FindKey(k), lambda v: vmap.FindIndex(v) - 1)
-                        for k in range(1, emap.Extent() + 1)])) if emap.Extent() else ([], [])))
-    curves, edges = list(curves), list(edges)
+    def make_edges() -> tuple[list[_Curve], list[Edge]]:
+        made = [_make_edge(emap.FindKey(k), lambda v: vmap.FindIndex(v) - 1) for k in range(1, emap.Extent() + 1)]
+        return [c for c, _ in made], [e for _, e in made]
+
+    def records_of(n: int) -> Any:
+        return remember(("records", n), lambda: face_records(topo[n], name=names[n]))
+
+    curves, edges = (list(x) for x in remember("edges", make_edges))
     size = max((e.length for e in edges), default=0.0)
     edges = [
         e if e.degenerate else _replace(e, tiny=e.length <= max(_TINY * size, 10.0 * BRep_Tool.Tolerance_s(c.edge)))
@@ -245,7 +249,7 @@ def shell_topology(
         if wires > 1 or n in decompose:
             later.append((n, decompose.get(n)))
             continue
-        if outer > 4 and remember(("decomposable", n), lambda: _decomposable(f, name, spacing)):
+        if outer > 4 and remember(("decomposable", n), lambda: _decomposable(lambda: records_of(n), spacing)):
             later.append((n, None))  # more than four real corners, and blocks that fit them
             continue
         try:
@@ -287,8 +291,7 @@ def shell_topology(
     decomposed, inner = [], []
     for n, why in sorted(later):
         try:
-            records = remember(("records", n), lambda: face_records(topo[n], name=names[n]))
-            d = _decomposed_face(n, records, names[n], emap, curves, edges, len(blocks), spacing, inner)
+            d = _decomposed_face(n, records_of(n), names[n], emap, curves, edges, len(blocks), spacing, inner)
         except GridError as exc:
             reason = str(exc) if why is None else f"{why}; as blocks: {_unlabel(names[n], str(exc))}"
             if not skip:
@@ -384,12 +387,12 @@ def _unlabel(name: str, message: str) -> str:
     return message[len(name) + 2:] if message.startswith(f"{name}: ") else message
 
 
-def _decomposable(face: Any, name: str, spacing: float) -> bool:
+def _decomposable(records_of: Callable[[], Any], spacing: float) -> bool:
     """A face of more than four real corners that can be cut into blocks (with counts
     of its own choosing); others are one block (their corners chosen among the real
-    ones)."""
+    ones). ``records_of()`` gives its records (:func:`nurbsgrid.occ.loops.face_records`)."""
     try:
-        records = face_records(face, name=name)
+        records = records_of()
         if records.real_corners() <= 4:
             return False
         plan_decomposition(records, None, spacing=spacing)
