@@ -130,6 +130,24 @@ def _index_derivative(
         simple = advancing & ~closed & (scale == "average")
         o[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
     rest = np.flatnonzero(~simple)
+    if rest.size and method == "cubic" and scale == "average":
+        # scipy's CubicSpline of the lines that closed or do not advance, its operations
+        # side by side (tests compare the two bit for bit); what it cannot take, below
+        done = np.zeros(f.shape[1], bool)
+        pole = rest[~advancing[rest]]
+        if pole.size and n >= 4:
+            xs = np.broadcast_to(index[:, None], (n, pole.size))
+            slopes, ok = _spline_slopes(xs, f[:, pole], periodic=False)
+            o[:, pole[ok]] = slopes[:, ok]
+            done[pole[ok]] = True
+        seam = rest[advancing[rest] & closed[rest]]
+        if seam.size:
+            y = f[:, seam].copy()
+            y[-1] = y[0]
+            slopes, ok = _spline_slopes(x[:, seam], y, periodic=True)
+            o[:, seam[ok]] = slopes[:, ok] * dedi[:, seam[ok], None]
+            done[seam[ok]] = True
+        rest = rest[~done[rest]]
     if not rest.size:
         return result
     # here: scipy.interpolate costs about 1 s to import, and most backgrounds never need it
@@ -150,6 +168,95 @@ def _index_derivative(
         scale_line = dedi[:, line] if scale == "average" else spline(index, E)(index, 1)
         o[:, line] = dfde * scale_line[:, None]
     return result
+
+
+def _spline_slopes(x: np.ndarray, y: np.ndarray, periodic: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``CubicSpline(x[:, l], y[:, l], axis=0, bc_type=bc)(x[:, l], 1)`` of every line l,
+    bc ``"periodic"`` or ``"not-a-knot"``, the lines side by side: scipy's operations in
+    its order (its bits), each line's tridiagonal system solved by the LAPACK routine
+    scipy's ``solve_banded`` calls (``gtsv``), without scipy.interpolate's checks and
+    objects (a tenth of the time).
+
+    x : (n, L), n >= 4; y : (n, L, k), ``y[-1] == y[0]`` for ``periodic``.
+
+    Returns
+    -------
+    slopes : (n, L, k) float64
+    ok : (L,) bool
+        The lines done; scipy refuses the others (non-finite data, x not increasing, a
+        singular system) or they have non-finite slopes: call scipy for its error.
+    """
+    from scipy.linalg.lapack import dgtsv
+
+    n, lines, k = y.shape
+    dx = x[1:] - x[:-1]
+    dxr = dx[..., None]
+    ok = np.isfinite(x).all(axis=0) & np.isfinite(y).all(axis=(0, 2)) & (dx > 0).all(axis=0)
+    with np.errstate(all="ignore"):  # lines not ok are not used
+        slope = (y[1:] - y[:-1]) / dxr
+        b = np.empty((n, lines, k))
+        b[1:-1] = 3 * (dxr[1:] * slope[:-1] + dxr[:-1] * slope[1:])
+    s = np.zeros((n, lines, k))
+    if periodic:
+        # (n - 1) unknowns (y[-1] = y[0]), condensed to (n - 2) by the last one
+        m = n - 2
+        d, du, dl = np.empty((m, lines)), np.empty((m - 1, lines)), np.empty((m - 1, lines))
+        d[0] = 2 * (dx[-1] + dx[0])
+        d[1:] = 2 * (dx[: m - 1] + dx[1:m])
+        du[0] = dx[-1]
+        du[1:] = dx[: m - 2]
+        dl[:] = dx[1:m]
+        b[0] = 3 * (dxr[0] * slope[-1] + dxr[-1] * slope[0])
+        b[n - 2] = 3 * (dxr[-1] * slope[-2] + dxr[-2] * slope[-1])
+        b2 = np.zeros((m, lines, k))
+        b2[0] = -dxr[0]
+        b2[-1] = -dxr[-3]
+        s1, s2 = np.zeros((m, lines, k)), np.zeros((m, lines, k))
+        for line in np.flatnonzero(ok):
+            for rhs, sol in ((b[:m, line], s1), (b2[:, line], s2)):
+                *_, solved, info = dgtsv(dl[:, line], d[:, line], du[:, line], rhs)
+                ok[line] &= info == 0
+                sol[:, line] = solved
+        a_m1_0, a_m1_m2 = dxr[-2], dxr[-1]
+        a_m1_m1 = 2 * (dxr[-1] + dxr[-2])
+        with np.errstate(all="ignore"):  # lines not ok are not used
+            s_m1 = (b[n - 2] - a_m1_0 * s1[0] - a_m1_m2 * s1[-1]) / (a_m1_m1 + a_m1_0 * s2[0] + a_m1_m2 * s2[-1])
+        s[:-2] = s1 + s_m1 * s2
+        s[-2] = s_m1
+        s[-1] = s[0]
+    else:
+        d, du, dl = np.empty((n, lines)), np.empty((n - 1, lines)), np.empty((n - 1, lines))
+        d[1:-1] = 2 * (dx[:-1] + dx[1:])
+        du[1:] = dx[:-1]
+        dl[:-1] = dx[1:]
+        d[0] = dx[1]
+        du[0] = x[2] - x[0]
+        e = (x[2] - x[0])[:, None]
+        b[0] = ((dxr[0] + 2 * e) * dxr[1] * slope[0] + dxr[0] ** 2 * slope[1]) / e
+        d[-1] = dx[-2]
+        dl[-1] = x[-1] - x[-3]
+        e = (x[-1] - x[-3])[:, None]
+        b[-1] = (dxr[-1] ** 2 * slope[-2] + (2 * e + dxr[-1]) * dxr[-2] * slope[-1]) / e
+        for line in np.flatnonzero(ok):
+            *_, solved, info = dgtsv(dl[:, line], d[:, line], du[:, line], b[:, line])
+            ok[line] &= info == 0
+            s[:, line] = solved
+    ok &= np.isfinite(s).all(axis=(0, 2))
+    # CubicHermiteSpline's coefficients, and PPoly's first derivative at the knots: the
+    # interval starting there at 0 (the last knot: the last interval at its end, or for a
+    # periodic spline the first knot, where it wraps)
+    with np.errstate(all="ignore"):
+        t = (s[:-1] + s[1:] - 2 * slope) / dxr
+        c0 = t / dxr
+        c1 = (slope - s[:-1]) / dxr - t
+        c2 = s[:-1]
+        out = np.empty((n, lines, k))
+        out[:-1] = ((0.0 + c2) + (c1 * 0.0) * 2.0) + (c0 * 0.0) * 3.0
+        if periodic:
+            out[-1] = out[0]
+        else:
+            out[-1] = ((0.0 + c2[-1]) + (c1[-1] * 1.0) * 2.0) + (c0[-1] * 1.0) * 3.0
+    return out, ok
 
 
 def evaluate(

@@ -79,3 +79,65 @@ def test_pchip_patches_keep_a_monotone_field_monotone_where_splines_overshoot():
         D = hermite_data(field, p, method)
         vals = np.concatenate([evaluate(D, np.full(50, i), np.zeros(50, int), s, np.zeros(50), "bicubic")[:, 0] for i in range(8)])
         assert (np.all(np.diff(vals) >= -1e-12)) == monotone, method
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_spline_slopes_are_scipy_cubic_spline_bit_for_bit(periodic):
+    from nurbsgrid.patches import _spline_slopes
+
+    rng = np.random.default_rng(7 if periodic else 8)
+    for trial in range(60):
+        n, lines, k = int(rng.integers(4, 60)), int(rng.integers(1, 6)), int(rng.integers(1, 4))
+        if periodic:
+            x = np.concatenate([np.zeros((1, lines)), np.cumsum(rng.random((n - 1, lines)) ** 3 + 1e-3, axis=0)])
+        else:
+            x = np.broadcast_to(np.arange(n, dtype=float)[:, None], (n, lines))
+        y = rng.normal(size=(n, lines, k)) * 10.0 ** float(rng.integers(-6, 6))
+        y[:, 0, 0] = 2.5  # a constant: zero slopes (their sign too)
+        if periodic:
+            y[-1] = y[0]
+        got, ok = _spline_slopes(x, y, periodic)
+        assert ok.all()
+        for line in range(lines):
+            bc = "periodic" if periodic else "not-a-knot"
+            ref = CubicSpline(x[:, line], y[:, line], axis=0, bc_type=bc)(x[:, line], 1)
+            assert got[:, line].tobytes() == ref.tobytes()
+
+
+def test_spline_slopes_leave_to_scipy_what_it_refuses():
+    from nurbsgrid.patches import _spline_slopes
+
+    x = np.cumsum(np.ones((6, 3)), axis=0) - 1.0
+    x[3, 1] = x[2, 1]  # not increasing
+    y = np.ones((6, 3, 2))
+    y[2, 2, 0] = np.nan
+    _, ok = _spline_slopes(x, y, True)
+    assert ok.tolist() == [True, False, False]
+
+
+def test_closed_and_pole_lines_take_scipy_cubic_spline_slopes():
+    rng = np.random.default_rng(11)
+    p = sphere_patch(12, 9, cluster=1.6)
+    p[:, 0] = p[0, 0]  # a pole: the i-line j = 0 does not advance
+    p[-1] = p[0]  # closed along i
+    f = p + 0.01 * rng.normal(size=p.shape)
+    f[-1] = f[0]
+    checked = 0
+    for axis, periodic in ((0, True), (0, False)):
+        arc = _arc(p, axis)
+        d = _index_derivative(f, arc, axis, "cubic", "average", periodic)
+        e, advancing, x = arc
+        g, dg = np.moveaxis(f, axis, 0), np.moveaxis(d, axis, 0)
+        index = np.arange(g.shape[0], dtype=float)
+        for line in range(g.shape[1]):
+            if not advancing[line]:
+                ref = CubicSpline(index, g[:, line], axis=0)(index, 1)
+            elif periodic:
+                ref = CubicSpline(x[:, line], g[:, line], axis=0, bc_type="periodic")(x[:, line], 1)
+                ref = ref * np.concatenate([[0.5 * (e[0, line] + e[-1, line])], 0.5 * (e[:-1, line] + e[1:, line]),
+                                            [0.5 * (e[0, line] + e[-1, line])]])[:, None]  # fmt: skip
+            else:
+                continue
+            assert dg[:, line].tobytes() == ref.tobytes()
+            checked += 1
+    assert checked == 2 * 1 + (9 - 1)  # the pole line twice, the closed lines once
