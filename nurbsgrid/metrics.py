@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _validate
+from ._jit import jit
 
 __all__ = ["Quality", "quality", "fold_mask", "folded_cells", "FOLD_COSINE"]
 
@@ -96,8 +97,117 @@ def fold_mask(points: Any) -> np.ndarray:
         ``(l + 1, m + 1)``. Cells of zero area are never marked.
     """
     p = _scaled(_validate.grid_array("points", _points_of(points), 3))
+    nl, nm = p.shape[:2]
+    mask = np.zeros((nl - 1, nm - 1), dtype=np.bool_)
+    unit = np.empty((3, nl - 1, nm - 1))
+    solid = np.empty((nl - 1, nm - 1), dtype=np.bool_)
+    open_j = np.empty((nl - 1, nm - 2), dtype=np.bool_)
+    open_i = np.empty((nl - 2, nm - 1), dtype=np.bool_)
+    if _fold_cells(p, mask, unit, solid, open_j, open_i):
+        return mask
+    # cells of zero area or sides of zero length: looked through, or not crossed
+    mask = _reversed_across(unit, solid, open_j)
+    mask |= _reversed_across(unit.transpose(0, 2, 1), solid.T, open_i.T).T
+    return mask
+
+
+def _fold_cells_vectorized(p, mask, unit, solid, open_j, open_i):
+    """:func:`_fold_cells` with numpy (its operations, its bits)."""
     _, _, li, lj, tiny = _edges(p)
-    return _fold_mask(p, li, lj, tiny)
+    d1, d2, normal = _diagonals(p)
+    size = np.sqrt(np.einsum("k...,k...->...", normal, normal))
+    reach = np.einsum("k...,k...->...", d1, d1) * np.einsum("k...,k...->...", d2, d2)
+    solid[:] = size > FLAT_SINE * np.sqrt(reach)
+    unit[:] = normal / np.where(solid, size, 1.0)
+    unit[:, ~solid] = 0.0
+    open_j[:] = li[:, 1:-1] > tiny
+    open_i[:] = lj[1:-1, :] > tiny
+    if not (solid.all() and open_j.all() and open_i.all()):
+        return False
+    # the common case: each cell against the next, along j and along i
+    rev = np.einsum("k...,k...->...", unit[:, :, 1:], unit[:, :, :-1]) < FOLD_COSINE
+    mask[:, 1:] |= rev
+    mask[:, :-1] |= rev
+    rev = np.einsum("k...,k...->...", unit[:, 1:], unit[:, :-1]) < FOLD_COSINE
+    mask[1:] |= rev
+    mask[:-1] |= rev
+    return True
+
+
+@jit(work=lambda p, mask, unit, solid, open_j, open_i: 300 + p.shape[0] * p.shape[1] // 4,
+     vectorized=_fold_cells_vectorized)
+def _fold_cells(p, mask, unit, solid, open_j, open_i):
+    """The cells' unit normals (zero where a cell has no area), which have an area
+    (``solid``), which sides between cells have a length (``open_j``: the i-edges at
+    j = 1 .. nm - 2, ``open_i``: the j-edges at i = 1 .. nl - 2), and where all do (True
+    is returned), ``mask``: the cells whose normal is reversed from a neighbour's.
+
+    The sums of three products are in numpy's order: ``einsum`` over a leading axis adds
+    them one after another; over a last axis of three (the edges' lengths) it adds the
+    first and the third first.
+    """
+    nl, nm = p.shape[0], p.shape[1]
+    scale = 0.0
+    for c in range(3):  # the largest extent of a coordinate
+        lo = p[0, 0, c]
+        hi = lo
+        for l in range(nl):
+            for m in range(nm):
+                x = p[l, m, c]
+                lo = min(lo, x)
+                hi = max(hi, x)
+        scale = max(scale, hi - lo)
+    tiny = 1e-12 * max(scale, 2.2250738585072014e-308)
+    common = True
+    for l in range(nl - 1):
+        for m in range(nm - 1):
+            d1x = p[l + 1, m + 1, 0] - p[l, m, 0]
+            d1y = p[l + 1, m + 1, 1] - p[l, m, 1]
+            d1z = p[l + 1, m + 1, 2] - p[l, m, 2]
+            d2x = p[l, m + 1, 0] - p[l + 1, m, 0]
+            d2y = p[l, m + 1, 1] - p[l + 1, m, 1]
+            d2z = p[l, m + 1, 2] - p[l + 1, m, 2]
+            n0 = d1y * d2z - d1z * d2y
+            n1 = d1z * d2x - d1x * d2z
+            n2 = d1x * d2y - d1y * d2x
+            size = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+            reach = (d1x * d1x + d1y * d1y + d1z * d1z) * (d2x * d2x + d2y * d2y + d2z * d2z)
+            if size > FLAT_SINE * np.sqrt(reach):
+                solid[l, m] = True
+                unit[0, l, m] = n0 / size
+                unit[1, l, m] = n1 / size
+                unit[2, l, m] = n2 / size
+            else:
+                solid[l, m] = False
+                unit[0, l, m] = unit[1, l, m] = unit[2, l, m] = 0.0
+                common = False
+    for l in range(nl - 1):
+        for m in range(1, nm - 1):
+            ex = p[l + 1, m, 0] - p[l, m, 0]
+            ey = p[l + 1, m, 1] - p[l, m, 1]
+            ez = p[l + 1, m, 2] - p[l, m, 2]
+            open_j[l, m - 1] = np.sqrt(ex * ex + ez * ez + ey * ey) > tiny
+            common = common and open_j[l, m - 1]
+    for l in range(1, nl - 1):
+        for m in range(nm - 1):
+            ex = p[l, m + 1, 0] - p[l, m, 0]
+            ey = p[l, m + 1, 1] - p[l, m, 1]
+            ez = p[l, m + 1, 2] - p[l, m, 2]
+            open_i[l - 1, m] = np.sqrt(ex * ex + ez * ez + ey * ey) > tiny
+            common = common and open_i[l - 1, m]
+    if not common:
+        return False
+    for l in range(nl - 1):
+        for m in range(nm - 1):
+            if m + 1 < nm - 1:
+                dot = unit[0, l, m + 1] * unit[0, l, m] + unit[1, l, m + 1] * unit[1, l, m] + unit[2, l, m + 1] * unit[2, l, m]
+                if dot < FOLD_COSINE:
+                    mask[l, m] = mask[l, m + 1] = True
+            if l + 1 < nl - 1:
+                dot = unit[0, l + 1, m] * unit[0, l, m] + unit[1, l + 1, m] * unit[1, l, m] + unit[2, l + 1, m] * unit[2, l, m]
+                if dot < FOLD_COSINE:
+                    mask[l, m] = mask[l + 1, m] = True
+    return True
 
 
 def folded_cells(points: Any) -> int:
@@ -149,8 +259,10 @@ def _norm(v: np.ndarray) -> np.ndarray:
 FLAT_SINE = 1e-8
 
 
-def _fold_mask(p: np.ndarray, li: np.ndarray, lj: np.ndarray, tiny: float) -> np.ndarray:
-    # coordinates first, (3, nl, nm): every array below is contiguous
+def _diagonals(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cells' diagonals d1 = p[l+1, m+1] - p[l, m], d2 = p[l, m+1] - p[l+1, m] and
+    their cross product d1 x d2 (``np.cross``'s bits), coordinates first: each
+    (3, nl - 1, nm - 1), contiguous."""
     c = np.ascontiguousarray(np.moveaxis(p, -1, 0))
     d1 = c[:, 1:, 1:] - c[:, :-1, :-1]
     d2 = c[:, :-1, 1:] - c[:, 1:, :-1]
@@ -159,6 +271,15 @@ def _fold_mask(p: np.ndarray, li: np.ndarray, lj: np.ndarray, tiny: float) -> np
         d1[2] * d2[0] - d1[0] * d2[2],
         d1[0] * d2[1] - d1[1] * d2[0],
     ])  # fmt: skip
+    return d1, d2, normal
+
+
+def _fold_mask(
+    p: np.ndarray, li: np.ndarray, lj: np.ndarray, tiny: float,
+    diagonals: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    # coordinates first, (3, nl, nm): every array below is contiguous
+    d1, d2, normal = _diagonals(p) if diagonals is None else diagonals
     size = np.sqrt(np.einsum("k...,k...->...", normal, normal))
     reach = np.einsum("k...,k...->...", d1, d1) * np.einsum("k...,k...->...", d2, d2)
     solid = size > FLAT_SINE * np.sqrt(reach)

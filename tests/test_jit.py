@@ -152,6 +152,64 @@ def test_patch_corners_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch)
     assert kinds == {"convex", "concave", "folds"}, kinds
 
 
+def _fold_grids() -> list[np.ndarray]:
+    """Grids for the fold checks: smooth, folded, with a pole, a collapsed row, a
+    repeated point, at random."""
+    rng = np.random.default_rng(12)
+    smooth = _background(17, 13)
+    folded = smooth.copy()
+    folded[8:11, 5:8, 2] += 0.8  # a spike: its cells turn over
+    pole = smooth.copy()
+    pole[0] = pole[0, 6]  # the line i = 0 collapsed to a point
+    flat = smooth.copy()
+    flat[6] = flat[5]  # a row of cells of zero area
+    repeat = smooth.copy()
+    repeat[4, 3] = repeat[4, 4]  # a side of zero length
+    noisy = rng.normal(size=(9, 11, 3))
+    big = smooth * 2.0**80  # scaled to near 1 first
+    return [smooth, folded, pole, flat, repeat, noisy, big, smooth[:2], smooth[:, :2], smooth[:3, :3]]
+
+
+def test_fold_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.metrics import _edges, _fold_cells, _fold_mask, _scaled, fold_mask
+    from nurbsgrid.pipeline import _turned
+
+    rng = np.random.default_rng(13)
+    background = _background(12, 10)
+    seen = set()
+    for p in _fold_grids():
+        masks = _modes(monkeypatch, lambda: fold_mask(p))
+        _same(*masks)
+        q = _scaled(p)
+        _same(masks[0], _fold_mask(q, *_edges(q)[2:]))  # the arrays of quality() give the same
+
+        def parts():
+            nl, nm = q.shape[:2]
+            out = (np.zeros((nl - 1, nm - 1), bool), np.empty((3, nl - 1, nm - 1)), np.empty((nl - 1, nm - 1), bool),
+                   np.empty((nl - 1, nm - 2), bool), np.empty((nl - 2, nm - 1), bool))  # fmt: skip
+            common = _fold_cells(q, *out)
+            return (np.array(common),) + (out if common else out[1:])
+
+        _same(*_modes(monkeypatch, parts))
+        i = rng.integers(0, 11, (p.shape[0] - 1, p.shape[1] - 1)).astype(np.int32)
+        j = rng.integers(0, 9, (p.shape[0] - 1, p.shape[1] - 1)).astype(np.int32)
+
+        def turned():
+            out = np.empty(i.shape, bool)
+            _turned(np.ascontiguousarray(p), background, i, j, out)
+            return out
+
+        result = _modes(monkeypatch, turned)
+        _same(*result)
+        b = background  # the patches' normals cell by cell, as grid_folds had them
+        cell = np.cross(p[1:, 1:] - p[:-1, :-1], p[:-1, 1:] - p[1:, :-1])
+        patch = np.cross(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
+        dot = np.einsum("...k,...k->...", cell, patch)
+        _same(result[0], dot < -0.5 * np.linalg.norm(cell, axis=-1) * np.linalg.norm(patch, axis=-1))
+        seen.update({"folds"} if masks[0].any() else set(), {"turned"} if result[0].any() else set())
+    assert seen == {"folds", "turned"}
+
+
 def test_bspline_points_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
     from nurbsgrid.occ.read import read_cad
     from nurbsgrid.occ.surface import FaceSurface
