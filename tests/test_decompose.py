@@ -53,6 +53,9 @@ OUTLINES = {
     "pentagon": [(np.cos(a), np.sin(a)) for a in np.linspace(0, 2 * np.pi, 6)[:-1] + np.pi / 2],
     "fillet pentagon": [(0, 0), (2, 0), (2, 1), (1.5, 1.6), (0, 2)],
     "triangle": [(0, 0), (1, 0), (0.5, 0.9)],
+    # a wedge between a tip of 18 degrees and a vertex of 346 (a boolean's cut at a
+    # shallow angle): cut off as a block with a pole
+    "spike": [(0, 0), (1.6, 0), (2.3, 0.05), (2.15, 0), (3, 0), (3, 0.6), (0, 0.6)],
 }
 
 
@@ -106,6 +109,7 @@ CASES = {
     "pentagon": ("polar", 5, 0.25),
     "fillet pentagon": ("submap", 1, 0.6),  # one block skews less than five
     "triangle": ("polar", 3, 0.4),
+    "spike": ("spike", 3, 0.5),
     "disc": ("butterfly", 5, 0.4),
     "disc of two edges": ("butterfly", 5, 0.4),
     "half disc": ("half", 4, 0.55),  # 135 degrees where three blocks meet: 0.51
@@ -444,3 +448,40 @@ def test_auto_keeps_the_less_skewed_of_submap_and_polar():
 def test_a_reflex_face_cannot_be_split_polar():
     with pytest.raises(FaceError, match="without reflex vertices"):
         decompose(face_of("L"), spacing=0.05, method="polar")
+
+
+def _ring_area(dec, k: int) -> float:
+    imin, imax, jmin, jmax = dec.block_sides(k)
+    ring = np.concatenate([jmin[:-1], imax[:-1], jmax[::-1][:-1], imin[::-1][:-1]])
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def test_a_spike_is_cut_off_as_a_block_with_a_pole_at_its_tip():
+    """The wedge between the tip (18 degrees) and the reflex vertex (346) is one block
+    whose side at the tip is collapsed, across from the cut off it; the rest is
+    submapped with the reflex vertex as a corner, and the blocks cover the face."""
+    face = face_of("spike")
+    dec = decompose(face, spacing=0.05)
+    assert dec.method == "spike" and dec.classes[2:4] == ("corner", "end")
+    (k,) = [k for k, b in enumerate(dec.blocks) if b.role == "pole"]
+    sides = dec.blocks[k].sides
+    (s,) = [s for s in range(4) if any(p.kind == "pole" for p in sides[s])]
+    assert [p.kind for p in sides[s]] == ["pole"] and [p.kind for p in sides[(s + 2) % 4]] == ["cut"]
+    tip = np.array(OUTLINES["spike"][3], dtype=float)
+    np.testing.assert_array_equal(dec.piece_points(sides[s][0]), np.tile(tip, (sides[s][0].count + 1, 1)))
+    assert sides[s][0].count == sides[(s + 2) % 4][0].count >= 1
+    # the other two sides run along the tip's two edges, equal counts
+    assert {p.id for q in (1, 3) for p in sides[(s + q) % 4]} == {"e2", "e3"}
+    outline = np.asarray(OUTLINES["spike"], dtype=float)
+    area = 0.5 * float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1) - np.roll(outline[:, 0], -1) * outline[:, 1]))
+    assert sum(_ring_area(dec, b) for b in range(len(dec.blocks))) == pytest.approx(area, rel=1e-12)
+    assert all(_ring_area(dec, b) > 0 for b in range(len(dec.blocks)))
+
+
+def test_a_spike_whose_rest_closes_no_lattice_is_refused_with_its_angles():
+    """The tip's other edge ends before the foot of the perpendicular: the cut goes to
+    that edge's far vertex, and what is left (319 and 45 degrees there) is no lattice."""
+    v = [(0, 0), (1.6, 0), (2.3, 0.05), (2.15, 0), (2.25, 0), (3, 0), (3, 0.6), (0, 0.6)]
+    with pytest.raises(FaceError, match=r"with its spikes cut off, its outer loop \(angles \[ 90\. +175\.9 319\.1"):
+        decompose(FaceLoops((polygon_loop(v, "e"),), "x"), spacing=0.05)

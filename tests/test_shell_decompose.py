@@ -9,6 +9,7 @@ import pytest
 import trimesh
 from OCP.BRepGProp import BRepGProp
 from OCP.GProp import GProp_GProps
+from scipy.spatial import cKDTree
 
 import nurbsgrid as ng
 from nurbsgrid.conformal import edge_mismatch
@@ -129,7 +130,8 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     """The outer skin of the Onshape 777 (its touching solids' union): with the counts
     its edges get, face 49's one block folds in its parameter space. The face is cut
     into blocks, and the shell's counts solved again with their conditions: its three
-    blocks meet the shell's points, and every face kept is unfolded."""
+    blocks meet the shell's points, and every face kept is unfolded. The merged mesh
+    is open only on the shell's open edges (beside the faces skipped)."""
     path = corpus_file("afem/777-200LR_Onshape.step")  # skips without the corpus
     model = ng.read_cad(path)
     diagonal = cq.Compound.makeCompound(list(model)).BoundingBox().DiagonalLength
@@ -137,9 +139,24 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     assert len(skin.blocks_of(49)) == 3 and 49 not in [k for k, _ in skin.skipped]
     assert edge_mismatch(skin.shell) == 0.0
     assert all(g.folded is None and quality(g.points).folded == 0 for g in skin.grids)
+    # faces 23 and 27, where the fuselage cuts the wing's root at a shallow angle, have
+    # a sliver spike (tips of 13.5 degrees beside 342.8): cut off as a block whose side
+    # at the tip is collapsed (its cells fan out from one point), and the rest
+    for k in (23, 27):
+        blocks = skin.blocks_of(k)
+        assert len(blocks) == 3 and k not in [n for n, _ in skin.skipped]
+        assert sum(quality(g.points).degenerate > 0 for g in blocks) == 1
     # a face whose one block failed and whose blocks cannot be made says both why;
     # faces 24 and 26 (more than four real corners) were blocks from the start
-    assert sorted(k for k, _ in skin.skipped) == [23, 24, 25, 26, 27, 30, 50]
+    assert sorted(k for k, _ in skin.skipped) == [24, 25, 26, 30, 50]
+    points, tris = merged_triangles(as_blocks(skin.grids))
+    edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    edges = edges[edges[:, 0] != edges[:, 1]]  # the collapsed cells' sides
+    unique, uses = np.unique(edges, axis=0, return_counts=True)
+    assert uses.max() == 2
+    rim = np.concatenate([skin.shell.edge_points[g] for g in skin.shell.open_edges])
+    ends = points[unique[uses == 1]].reshape(-1, 3)
+    assert cKDTree(rim).query(ends)[0].max() == 0.0
     for k, reason in skin.skipped:
         assert reason.startswith(f"{model.names[k]}: ")
         assert ("; as blocks: " in reason) == (k not in (24, 26)), reason

@@ -10,6 +10,9 @@ and whose neighbours share their points on every cut:
   each side;
 - caps: a butterfly (O-H), a central block and four around it; a half disc (two
   corners): a central block on its diameter and three around it;
+- sliver spikes (a tip of a few degrees beside a near-reversal, where a boolean's
+  intersection meets an edge at a shallow angle): the wedge cut off as a block whose
+  side at the tip is collapsed (a pole), the rest submapped;
 - holes: each in a block of its own, with an O-grid ring around it;
 - an annulus (a smooth outer loop around one smooth hole: a washer, a flange around a
   bolt hole): four ring sectors.

@@ -16,12 +16,15 @@ from ._annulus import annulus
 from ._holes import _Hole, ring_holes
 from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
+from ._spike import cut_spikes, spikes
 from ._submap import submap
 
-Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus"]
-_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus")
+Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike"]
+_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike")
 _REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for polar / butterfly
 _TOPOLOGY_INTERVALS = 240
+# what is left of a face with its spikes cut off is submapped within this of its classes
+_SPIKE_DEVIATION = np.radians(45.0)
 # relative weights of the deviations from target counts: an edge's total (shared with
 # other faces, set by the user's spacing), a piece of an edge (1), a cut (most cut
 # counts follow from the edges'; the weight decides the free ones, across rings: at 0.1
@@ -157,17 +160,21 @@ def decompose(
     equal : sequence of (edge id, edge id)
         Edges that must get equal counts: one curve met twice by the loop (the two
         sides of a seam).
-    method : {"auto", "submap", "polar", "butterfly", "half", "annulus"}
+    method : {"auto", "submap", "polar", "butterfly", "half", "annulus", "spike"}
         How the outer loop is cut (``"half"``: a cap of two real corners, a half disc,
         in four blocks standing on its shorter side). ``"annulus"``: a face of one hole whose loops
         have no real corner (all vertices within 20 degrees of straight), cut into
         four ring sectors (the first thing ``"auto"`` tries on such a face).
+        ``"spike"``: each tip sharper than 30 degrees beside a vertex of more than 300
+        (a sliver wedge) is cut off as a block with a pole at the tip, and the rest
+        submapped (see ``_spike``).
         ``"auto"``: submapping when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160
         degrees) and none reflex (when submapping closes too, the one of the two whose
         blocks' Coons patches are the less skewed); else, with two real corners and
-        none reflex, the half disc; else the butterfly of a cap.
+        none reflex, the half disc; else the butterfly of a cap; else, with spikes,
+        ``"spike"``.
     ring : float or None
         Each hole gets a ring of blocks at this fraction of its clearance to the
         surrounding block's boundary; None: the joining blocks reach the hole itself.
@@ -224,6 +231,8 @@ def decompose(
             method = "half"
         elif len(corners) <= 1 and convex:
             method = "butterfly"
+        elif spikes(angles):
+            method = "spike"
         else:
             raise FaceError(f"face {name!r}: its outer loop (angles {np.round(np.degrees(angles), 1)} degrees) "
                             "is neither submappable, nor convex with three or more corners, nor a cap")
@@ -295,8 +304,26 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
     g = Graph(face, prov)
     obstacles = [_Hole(g, i + 1, ori, ang).poly for i, (ori, ang) in enumerate(holes)]
     if method == "submap":
-        submap(g, outer, classes, density * scale, obstacles, name)
+        submap(g, g.loop_run(outer), classes, density * scale, obstacles, name)
         used = tuple(CLASS_NAMES[c - 1] for c in classes)
+    elif method == "spike":
+        run, rest, vertices = cut_spikes(g, outer, angles, density * scale, name)
+        left = closed_classes(rest, 4)
+        if left is None or np.any(left == 4) or deviation(rest, left).max() > _SPIKE_DEVIATION:
+            raise FaceError(f"face {name!r}: with its spikes cut off, its outer loop (angles "
+                            f"{np.round(np.degrees(rest), 1)} degrees) is not submappable")
+        # provisional counts of what is left that close its lattice
+        want = np.array(_chain_targets(g, t, density)) * scale
+        eqs = _loop_terms(run, left, {c: i for i, (c, _) in enumerate(run)})
+        x = solve_counts(len(run), [({i: 1.0}, want[c], 1.0 / want[c]) for i, (c, _) in enumerate(run)], eqs,
+                         name=name)
+        for i, (c, _) in enumerate(run):
+            g.chains[c].count = int(x[i])
+        for pole, cut in g.poles.items():
+            g.chains[pole].count = g.chains[cut].count
+        submap(g, run, left, density * scale, obstacles, name)
+        of_vertex = {v: CLASS_NAMES[c - 1] for v, c in zip(vertices, left) if v >= 0}
+        used = tuple(of_vertex.get(k, "end") for k in range(len(angles)))  # a tip: a pole block's
     elif method == "polar":
         if len(corners) < 3:
             raise FaceError(f"face {name!r}: the polar split needs 3 or more corners, the loop has {len(corners)}")
@@ -363,6 +390,8 @@ def _chain_targets(g: Graph, t, density) -> list[float]:
         else:
             tc = density * float(np.linalg.norm(np.diff(g.chain_points(c), axis=0), axis=1).sum())
         out.append(max(float(tc), 1.0))
+    for pole, cut in g.poles.items():
+        out[pole] = out[cut]  # a collapsed side takes the count across from it
     return out
 
 
@@ -424,9 +453,13 @@ def count_system(
 def _assemble(g: Graph, method: str, classes) -> Decomposition:
     n_edges = len(g.edges)
     cut_of: dict[int, int] = {}
-    cuts = []
+    pole_of: dict[int, int] = {}
+    cuts, poles = [], []
     for c, ch in enumerate(g.chains):
-        if ch.line >= n_edges:
+        if c in g.poles:
+            pole_of[c] = len(poles)
+            poles.append(_frozen(g.chain_points(c)))
+        elif ch.line >= n_edges:
             cut_of[c] = len(cuts)
             cuts.append(Cut(len(cuts), _frozen(g.chain_points(c))))
 
@@ -436,7 +469,8 @@ def _assemble(g: Graph, method: str, classes) -> Decomposition:
             i = g.chain_start_index(c)
             a, b = i, i + ch.count
             return Piece("edge", g.edges[ch.line].id, a if fwd else b, b if fwd else a)
-        return Piece("cut", cut_of[c], 0 if fwd else ch.count, ch.count if fwd else 0)
+        kind, ident = ("pole", pole_of[c]) if c in pole_of else ("cut", cut_of[c])
+        return Piece(kind, ident, 0 if fwd else ch.count, ch.count if fwd else 0)
 
     blocks = []
     for blk, role in zip(g.blocks, g.roles):
@@ -451,7 +485,7 @@ def _assemble(g: Graph, method: str, classes) -> Decomposition:
     counts = {g.edges[e].id: sum(g.chains[c].count for c in g.lines[e].chains) for e in range(n_edges)}
     points = {g.edges[e].id: _frozen(g.line_points(e)) for e in range(n_edges)}
     params = {g.edges[e].id: _frozen(g.line_params(e)) for e in range(n_edges)}
-    return Decomposition(method, tuple(blocks), tuple(cuts), counts, points, params, tuple(classes))
+    return Decomposition(method, tuple(blocks), tuple(cuts), counts, points, params, tuple(classes), tuple(poles))
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

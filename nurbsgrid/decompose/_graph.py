@@ -61,6 +61,8 @@ class Graph:
         self.blocks: list[list[Run] | None] = []
         self.roles: list[str] = []
         self.vertex_nodes: list[list[int]] = []  # per loop, per vertex (the loop's own order)
+        self.tracked: list[Run] = []  # runs kept current when a chain on them is split
+        self.poles: dict[int, int] = {}  # a block's collapsed side (its chain) -> the cut opposite it
         self._cache: dict = {}
         e = 0
         for loop in face.loops:
@@ -89,6 +91,18 @@ class Graph:
         self._cache.clear()
         return c
 
+    def add_pole(self, node: int, opposite: int) -> int:
+        """A collapsed side at ``node`` (a chain from the node to itself, all its points
+        there) for the block whose side across from it is chain ``opposite``; its chain."""
+        c = self.add_cut(node, node, self.chains[opposite].count)
+        self.poles[c] = opposite
+        return c
+
+    def track(self, run: Run) -> Run:
+        """Keep ``run`` current (in place) when a chain on it is split; ``run``."""
+        self.tracked.append(run)
+        return run
+
     def add_block(self, sides: list[Run], role: str) -> int:
         self.blocks.append([list(s) for s in sides])
         self.roles.append(role)
@@ -97,14 +111,17 @@ class Graph:
     def remove_block(self, b: int) -> None:
         self.blocks[b] = None
 
-    def split(self, c: int, k: int) -> int:
-        """Split chain c at k intervals from its start; the new node."""
+    def split(self, c: int, k: int, fraction: float | None = None) -> int:
+        """Split chain c at k intervals from its start (the node there, or at that
+        ``fraction`` of the line, between the chain's ends); the new node."""
         ch = self.chains[c]
         if not 0 < k < ch.count:
             raise ValueError(f"cannot split a chain of {ch.count} intervals at {k}")
         if self.lines[ch.line].kind == "derived":
             raise ValueError("a derived line is not split")
-        fm = ch.fa + (ch.fb - ch.fa) * k / ch.count
+        fm = ch.fa + (ch.fb - ch.fa) * k / ch.count if fraction is None else float(fraction)
+        if not min(ch.fa, ch.fb) < fm < max(ch.fa, ch.fb):
+            raise ValueError(f"cannot split a chain from {ch.fa} to {ch.fb} at {fm}")
         self.nodes.append(("line", ch.line, fm))
         m = len(self.nodes) - 1
         self.chains.append(_Chain(ch.line, ch.count - k, m, ch.b, fm, ch.fb))
@@ -112,7 +129,7 @@ class Graph:
         ch.count, ch.b, ch.fb = k, m, fm
         line = self.lines[ch.line]
         line.chains.insert(line.chains.index(c) + 1, c2)
-        runs = [s for blk in self.blocks if blk is not None for s in blk] + [ln.base for ln in self.lines]
+        runs = [s for blk in self.blocks if blk is not None for s in blk] + [ln.base for ln in self.lines] + self.tracked
         for run in runs:
             for i in range(len(run) - 1, -1, -1):
                 if run[i][0] == c:

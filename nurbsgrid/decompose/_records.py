@@ -36,12 +36,18 @@ class LoopEdge:
         Normalized 3-D arc length (0 to 1, increasing) at each polyline point. Grid
         points of the edge are placed at equal steps of it. None: the polyline's own
         chord length in the plane.
+    metric : (n, 2, 2) float or None
+        The surface's first fundamental form in the plane's coordinates at each
+        polyline point (``G = J^T J``, J the surface's derivatives along the plane's
+        axes): angles between directions in the plane are measured on the surface
+        with it. None: the plane's own (the identity).
     """
 
     id: Hashable
     length: float
     points: np.ndarray
     param: np.ndarray | None = None
+    metric: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         p = np.array(self.points, dtype=np.float64)
@@ -58,6 +64,13 @@ class LoopEdge:
             s = np.array(self.param, dtype=np.float64)
             if s.shape != (p.shape[0],) or abs(s[0]) > 1e-12 or abs(s[-1] - 1) > 1e-12 or np.any(np.diff(s) <= 0):
                 raise InputError(f"edge {self.id!r}: param must increase from 0 to 1 at each of its {p.shape[0]} points")
+        if self.metric is not None:
+            g = np.array(self.metric, dtype=np.float64)
+            if g.shape != (p.shape[0], 2, 2) or not np.isfinite(g).all():
+                raise InputError(f"edge {self.id!r}: metric must be a finite ({p.shape[0]}, 2, 2) array; "
+                                 f"got shape {g.shape}")
+            g.flags.writeable = False
+            object.__setattr__(self, "metric", g)
         p.flags.writeable = False
         s.flags.writeable = False
         object.__setattr__(self, "points", p)
@@ -135,13 +148,15 @@ class FaceLoops:
 
 @dataclass(frozen=True)
 class Piece:
-    """A run along one edge or one cut, from interval index ``start`` to ``stop``.
+    """A run along one edge, one cut or one pole, from interval index ``start`` to ``stop``.
 
     Indices count intervals along the edge's polyline as given (0 to the edge's
-    count) or along the cut's points; ``stop < start`` runs against that direction.
+    count) or along the cut's points; ``stop < start`` runs against that direction. A
+    pole is a block's collapsed side: all its points are one point (a sharp tip of the
+    face, see :attr:`Decomposition.poles`).
     """
 
-    kind: Literal["edge", "cut"]
+    kind: Literal["edge", "cut", "pole"]
     id: Hashable
     start: int
     stop: int
@@ -234,7 +249,8 @@ class Decomposition:
     Attributes
     ----------
     method : str
-        How the outer loop was cut: ``"submap"``, ``"polar"`` (an n-sided face from
+        How the outer loop was cut: ``"submap"``, ``"spike"`` (its sharp wedges cut off as
+        blocks with a pole, the rest submapped), ``"polar"`` (an n-sided face from
         its centre to the middle of each side), ``"butterfly"`` (a cap), ``"half"`` (a
         cap of two corners: a half disc) or
         ``"annulus"`` (a smooth loop around one smooth hole, four ring sectors); ``"+holes"``
@@ -254,6 +270,9 @@ class Decomposition:
     classes : tuple of str
         The outer loop's vertex classes (``"end"``, ``"side"``, ``"corner"``,
         ``"reversal"``) as the decomposition used them.
+    poles : tuple of (count + 1, 2) float
+        The collapsed sides of blocks (``"spike"``: the tip of a cut-off wedge), each
+        its one point repeated; a block's side across from its pole is a cut.
     """
 
     method: str
@@ -263,10 +282,14 @@ class Decomposition:
     edge_points: Mapping[Hashable, np.ndarray] = field(repr=False)
     edge_params: Mapping[Hashable, np.ndarray] = field(repr=False)
     classes: tuple[str, ...] = ()
+    poles: tuple[np.ndarray, ...] = field(default=(), repr=False)
 
     def piece_points(self, piece: Piece) -> np.ndarray:
         """(count + 1, 2) float: the points of one piece, in its direction."""
-        pts = self.edge_points[piece.id] if piece.kind == "edge" else self.cuts[piece.id].points
+        if piece.kind == "edge":
+            pts = self.edge_points[piece.id]
+        else:
+            pts = self.cuts[piece.id].points if piece.kind == "cut" else self.poles[piece.id]
         if piece.stop >= piece.start:
             return pts[piece.start : piece.stop + 1]
         return pts[piece.stop : piece.start + 1][::-1]

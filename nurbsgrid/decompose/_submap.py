@@ -15,17 +15,23 @@ import numpy as np
 
 from ..errors import FaceError
 from . import _geometry as geo
-from ._graph import Graph
+from ._graph import Graph, Run
 
 _DIRS = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)])
 
 
-def submap(g: Graph, oriented: list[tuple[int, bool]], classes: np.ndarray, density: float,
-           obstacles: list[np.ndarray], name: str) -> None:
-    """Cut the outer loop (already counted so that it closes) into lattice rectangles."""
+def submap(g: Graph, outer: Run, classes: np.ndarray, density: float, obstacles: list[np.ndarray],
+           name: str) -> None:
+    """Cut a loop (already counted so that it closes) into lattice rectangles.
+
+    ``outer`` runs once around it, one chain a vertex (``classes[j]`` is the class of
+    the start of ``outer[j]``): the outer loop's edges, or what is left of them after
+    cuts (see ``_spike``).
+    """
     if np.any(classes == 4):
         raise FaceError(f"face {name!r}: a reversal vertex (360 degrees) cannot be submapped")
-    run = g.loop_run(oriented)
+    run = list(outer)
+    g.track(outer)  # the boundary's chains as the cuts below split them
     lat: dict[int, tuple[int, int]] = {}
     d = 0
     p = np.array([0, 0])
@@ -81,7 +87,7 @@ def submap(g: Graph, oriented: list[tuple[int, bool]], classes: np.ndarray, dens
         if classes[j] != 3:
             continue
         v = g.start(piece)
-        if any(g.lines[g.chains[c].line].kind != "edge" and v in (g.chains[c].a, g.chains[c].b) for c in lattice_chains):
+        if any(c not in boundary and v in (g.chains[c].a, g.chains[c].b) for c in lattice_chains):
             continue  # an earlier cut ended here and already split the reflex angle
         d_in, d_out = vertex_dir[v]
         options = []
@@ -105,7 +111,7 @@ def submap(g: Graph, oriented: list[tuple[int, bool]], classes: np.ndarray, dens
         cut = g.add_cut(v, node, t)
         lattice_chains.append(cut)
 
-    _blocks_from_lattice(g, lat, lattice_chains, boundary, g.loop_run(oriented), name)
+    _blocks_from_lattice(g, lat, lattice_chains, boundary, outer, name)
 
 
 def _blocks_from_lattice(g: Graph, lat, lattice_chains, boundary, outer_run, name) -> None:

@@ -210,6 +210,10 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
     if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
         raise FaceError(f"{label}: its surface has no (u, v) metric along its edges")
     origin = lo.copy()
+    # the surface's first fundamental form in the plane's coordinates, at every point
+    jac = np.stack([d[:, 1, 0] / scale[0], d[:, 0, 1] / scale[1]], axis=-1)  # (n, 3, 2)
+    forms = np.split(np.einsum("nki,nkj->nij", jac, jac), np.cumsum([len(e.uv) for e in every])[:-1])
+    form_of = {id(e): f for e, f in zip(every, forms)}
     edges: list[OccEdge] = []
     loops = []
     for k, loop in enumerate(raw):
@@ -226,7 +230,7 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
                 pts[0] = recs[-1].points[-1]  # pcurves meet within tolerance: one vertex
             if e is loop[-1]:
                 pts[-1] = recs[0].points[0] if recs else pts[0]  # the loop closes
-            recs.append(dc.LoopEdge(ident, e.length, pts, par))
+            recs.append(dc.LoopEdge(ident, e.length, pts, par, form_of[id(e)][keep]))
         try:
             loops.append(dc.Loop(tuple(recs), angles))
         except GridError as exc:
@@ -753,12 +757,18 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
         uv_of[("edge", e_id)] = _edge_uv(records.edges[e_id], params[e_id])
     for cut in dec.cuts:
         uv_of[("cut", cut.id)] = records.to_uv(cut_points[cut.id])
+    for k, pole in enumerate(dec.poles):
+        uv_of[("pole", k)] = records.to_uv(pole)
     xyz_of = {key: surface.evaluate(uv) for key, uv in uv_of.items()}
     for e_id, (xyz, _) in (shared or {}).items():
         xyz_of[("edge", e_id)] = np.array(xyz, dtype=np.float64)
     for a, b in records.seams:
         xyz_of[("edge", b)] = xyz_of[("edge", a)][::-1].copy()
     _unify_ends(records, uv_of, xyz_of)
+    for k in range(len(dec.poles)):
+        # a collapsed side is one point: the vertex its ends met, bitwise
+        uv_of[("pole", k)][:] = uv_of[("pole", k)][0]
+        xyz_of[("pole", k)][:] = xyz_of[("pole", k)][0]
 
     out = []
     outward = -1.0 if surface.reversed else 1.0
@@ -909,7 +919,7 @@ def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
     allx = np.concatenate([xyz_of[k] for k in keys])
     tol = _NODE * max(float(np.ptp(allp, axis=0).max()), 1e-300)
     tol3 = 1e-9 * records.surface.size + 1e-3 * float(
-        min(np.linalg.norm(np.diff(xyz_of[k], axis=0), axis=1).min() for k in keys))
+        min(np.linalg.norm(np.diff(xyz_of[k], axis=0), axis=1).min() for k in keys if k[0] != "pole"))
     which = np.concatenate([np.full(len(p), n) for n, p in enumerate(plane)])
     index = np.concatenate([np.arange(len(p)) for p in plane])
     last = np.concatenate([np.full(len(p), len(p) - 1) for p in plane])

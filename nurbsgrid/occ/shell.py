@@ -390,15 +390,17 @@ def _unlabel(name: str, message: str) -> str:
 def _decomposable(records_of: Callable[[], Any], spacing: float) -> bool:
     """A face of more than four real corners that can be cut into blocks (with counts
     of its own choosing); others are one block (their corners chosen among the real
-    ones). ``records_of()`` gives its records (:func:`nurbsgrid.occ.loops.face_records`)."""
+    ones). ``records_of()`` gives its records (:func:`nurbsgrid.occ.loops.face_records`).
+    A face whose decomposition cuts spikes off is one block first (its blocks change
+    the counts of its neighbours: it is cut only where that block fails)."""
     try:
         records = records_of()
         if records.real_corners() <= 4:
             return False
-        plan_decomposition(records, None, spacing=spacing)
+        dec = plan_decomposition(records, None, spacing=spacing)
     except GridError:
         return False
-    return True
+    return not dec.method.startswith("spike")
 
 
 def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve], edges: list[Edge], first_block: int,

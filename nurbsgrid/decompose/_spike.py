@@ -1,0 +1,280 @@
+"""Sliver spikes: a sharp tip beside a near-reversal, cut off as a block with a pole.
+
+Where a boolean's intersection curve meets an edge of the face at a shallow angle (a
+wing's root cut by the fuselage), the outline gets a tip of 5 to 15 degrees next to
+a vertex of 340 to 350: a thin wedge of the face between the tip's two edges. No
+lattice closes on those angles (the pair is a step whose walls are 75 degrees off
+their lattice directions), and a 4-sided block with the tip for a corner is a sliver.
+
+The wedge is cut off along the perpendicular from the reflex vertex to the tip's
+other edge: a triangle with the tip, the reflex vertex and the foot of the cut,
+gridded as one block whose side at the tip is collapsed (a pole; its rays fan out
+from the tip), and the rest of the face, where the reflex vertex is now near 270
+degrees and the foot near 90: a corner and an end of a submap lattice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import FaceError
+from ._classify import closed_classes, deviation
+from ._graph import Graph, Run
+
+# A tip sharper than this beside a vertex of more than _REVERSAL is a spike.
+_TIP = np.radians(30.0)
+_REVERSAL = np.radians(300.0)
+
+
+def spikes(angles: np.ndarray) -> list[tuple[int, int]]:
+    """(tip, reflex) vertex pairs of a loop's interior angles (in loop order), each
+    vertex in one pair at most."""
+    a = np.asarray(angles, dtype=np.float64)
+    m, used, out = len(a), set(), []
+    for j in range(m):
+        if a[j] >= _TIP or j in used:
+            continue
+        for r in ((j + 1) % m, (j - 1) % m):
+            if a[r] > _REVERSAL and r not in used:
+                out.append((j, r))
+                used |= {j, r}
+                break
+    return out
+
+
+def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, density: float,
+               name: str) -> tuple[Run, np.ndarray, list[int]]:
+    """Cut the spikes of the outer loop off as pole blocks (added to ``g``).
+
+    A spike's cut runs from its reflex vertex to the tip's other edge: to the foot of
+    the perpendicular on it, or to that edge's far vertex, whichever leaves the rest
+    of the loop nearer a lattice (the least largest deviation of its vertices from
+    their classes); on a tie the foot, whose block has no sharp corner but the tip.
+
+    Parameters
+    ----------
+    g : Graph
+        Fresh (one chain an edge), at provisional counts.
+    outer : list of (edge, forward)
+        The outer loop, counter-clockwise; ``angles[j]`` is the interior angle at the
+        start of ``outer[j]``.
+    density : float
+        Intervals per unit length in the plane, for the cuts' provisional counts.
+
+    Returns
+    -------
+    run : Run
+        The rest of the loop, one chain a vertex.
+    angles : (m',) float
+        Its interior angles (where a cut changed them, measured on the surface with
+        the edges' metric; see ``_rest_angles``).
+    vertices : list of int
+        Per vertex of ``run``, the outer loop's vertex it is, or -1 (a cut's foot).
+
+    Raises
+    ------
+    FaceError
+        No spike, two spikes on one edge, or a cut that leaves the face.
+    """
+    run = g.loop_run(outer)
+    m = len(run)
+    pairs = spikes(angles)
+    if not pairs:
+        raise FaceError(f"face {name!r}: its outer loop has no spike (a tip beside a near-reversal)")
+    # per slot (a vertex of the rest): its piece, angle and vertex; None once removed
+    slots: list[list | None] = [[run[j], float(angles[j]), j] for j in range(m)]
+    polygon = np.concatenate([g.run_points([p])[:-1] for p in run])
+    for t, r in pairs:
+        ahead = r == (t + 1) % m  # the loop runs tip -> reflex along the edge between them
+        before, after = (t - 1) % m, (t + 1) % m
+        tip_piece, other = (run[t], run[before]) if ahead else (run[before], run[t])
+        if any(slots[k] is None or slots[k][0] != run[k] for k in (before, t, after)):
+            raise FaceError(f"face {name!r}: two spikes share an edge")
+        r_node = g.start(run[r])
+        p_r = g.position(r_node)
+        far = g.start(other) if ahead else g.end(other)  # the other edge's vertex away from the tip
+        foot_i, foot = _foot(g, other, p_r)
+        options = []
+        for to_vertex in (False, True):
+            q = g.position(far) if to_vertex else foot
+            if q is None or _crosses(p_r, q, polygon):
+                continue
+            k = (before if ahead else after) if to_vertex else t
+            at_r, at_k = _rest_angles(g, run, angles, t, r, ahead, q, to_vertex, foot_i)
+            rest = [None if x is None else x[1] for x in slots]
+            rest[r], rest[k] = at_r, at_k
+            if to_vertex:
+                rest[t] = None
+            left = np.array([x for x in rest if x is not None])
+            classes = closed_classes(left, 4)
+            worst = np.inf if classes is None else float(deviation(left, classes).max())
+            options.append((worst, to_vertex, q, k, at_r, at_k))
+        if not options:
+            raise FaceError(f"face {name!r}: the cut off the spike at vertex {t} leaves the face")
+        _, to_vertex, q, k, at_r, at_k = min(options, key=lambda o: o[0])
+        count = max(1, int(round(density * np.linalg.norm(q - p_r))))
+        if to_vertex:
+            cut = g.add_cut(r_node, far, count)
+            head = tail = [other]
+        else:
+            c_node, head, tail = _split(g, other, foot_i)
+            cut = g.add_cut(r_node, c_node, count)
+        pole = g.add_pole(g.start(tip_piece) if ahead else g.end(tip_piece), cut)
+        if ahead:
+            # (foot or far) -> tip along the other edge, tip -> r, r -> back along the cut
+            along = tail
+            g.add_block([[tip_piece], [(cut, True)], along, [(pole, True)]], "pole")
+            slots[before][0] = (cut, False) if to_vertex else _one(head, name)
+            if not to_vertex:
+                slots[t][0] = (cut, False)
+        else:
+            # r -> tip, tip -> (foot or far) along the other edge, back to r along the cut
+            along = head
+            g.add_block([along, [(cut, False)], [tip_piece], [(pole, True)]], "pole")
+            slots[before][0] = (cut, True)
+            if not to_vertex:
+                slots[t][0] = _one(tail, name)
+        slots[r][1], slots[k][1] = at_r, at_k
+        if to_vertex:
+            slots[t] = None
+        else:
+            slots[t][2] = -1
+        # the pole block's sides along the edges: equal provisional counts
+        n = max(g.chains[tip_piece[0]].count, g.chains[along[0][0]].count)
+        g.chains[tip_piece[0]].count = g.chains[along[0][0]].count = n
+        g.chains[pole].count = g.chains[cut].count
+    kept = [x for x in slots if x is not None]
+    return [x[0] for x in kept], np.array([x[1] for x in kept]), [x[2] for x in kept]
+
+
+def _foot(g: Graph, piece: tuple[int, bool], p: np.ndarray) -> tuple[tuple[int, float], np.ndarray | None]:
+    """Where the perpendicular from ``p`` meets a chain of an edge (on the edge's own
+    polyline): the intervals from the chain's start (its node a) nearest to it at the
+    provisional counts, the fraction of the line there, and the point; None for the
+    point when it is at (or within one interval of) an end."""
+    c, _ = piece
+    ch = g.chains[c]
+    e = g.edges[g.lines[ch.line].edge]
+    a, b = e.points[:-1], e.points[1:]
+    d = b - a
+    s = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
+    near = a + s[:, None] * d
+    k = int(np.argmin(np.linalg.norm(near - p, axis=1)))
+    f = float(e.param[k] + s[k] * (e.param[k + 1] - e.param[k]))  # of the edge, as its nodes are
+    i = int(round((f - ch.fa) / (ch.fb - ch.fa) * ch.count))
+    if not (0 < i < ch.count and min(ch.fa, ch.fb) < f < max(ch.fa, ch.fb)):
+        return (i, f), None
+    return (i, f), near[k]
+
+
+def _rest_angles(g: Graph, run: Run, angles: np.ndarray, t: int, r: int, ahead: bool, q: np.ndarray,
+                 to_vertex: bool, foot_i: tuple[int, float]) -> tuple[float, float]:
+    """The interior angles the rest of the loop has at the reflex vertex and at the
+    cut's other end, once the wedge up to ``q`` is cut off.
+
+    Measured on the surface (with the edges' metric, where the records have it) and,
+    at a vertex, as its share of the vertex's own angle; at the foot of a
+    perpendicular the edge runs straight on (180 degrees).
+    """
+    m = len(run)
+    r_node = g.start(run[r])
+    p_r = g.position(r_node)
+    at_r = _share(g, run, r, angles, q, keep_first=ahead)
+    if not to_vertex:
+        c, fwd = run[(t - 1) % m] if ahead else run[t]
+        ch = g.chains[c]
+        f = foot_i[1]
+        e = g.edges[g.lines[ch.line].edge]
+        metric = _metric(e, f)
+        # along the loop: back toward where the other edge comes from, on toward where it goes
+        back, on = _beyond(e, f, up=not fwd), _beyond(e, f, up=fwd)
+        at_k = _ccw(q, p_r, back, metric) if ahead else _ccw(q, on, p_r, metric)
+        return at_r, at_k
+    k = (t - 1) % m if ahead else (t + 1) % m
+    return at_r, _share(g, run, k, angles, p_r, keep_first=not ahead)
+
+
+def _share(g: Graph, run: Run, k: int, angles: np.ndarray, q: np.ndarray, *, keep_first: bool) -> float:
+    """The part of vertex ``k``'s angle on one side of the line from it to ``q``: from
+    its outgoing edge to that line (``keep_first``), or from the line to its
+    incoming edge, as a share of the whole angle measured alike."""
+    m = len(run)
+    node = g.start(run[k])
+    p = g.position(node)
+    on = _along(g, run[k], from_start=True)
+    back = _along(g, run[(k - 1) % m], from_start=False)
+    line, f = g.nodes[node][1], g.nodes[node][2]
+    metric = _metric(g.edges[g.lines[line].edge], f) if g.lines[line].kind == "edge" else None
+    whole = _ccw(p, on, back, metric)
+    part = _ccw(p, on, q, metric) if keep_first else _ccw(p, q, back, metric)
+    return float(angles[k]) * part / whole
+
+
+def _along(g: Graph, piece: tuple[int, bool], *, from_start: bool) -> np.ndarray:
+    """A point just along a piece from its start (or back from its end): the edge's
+    next polyline point, or a cut's next point."""
+    c, fwd = piece
+    ch = g.chains[c]
+    ln = g.lines[ch.line]
+    if ln.kind != "edge":
+        pts = g.run_points([piece])
+        return pts[1] if from_start else pts[-2]
+    if from_start:
+        f, up = (ch.fa, True) if fwd else (ch.fb, False)
+    else:
+        f, up = (ch.fb, False) if fwd else (ch.fa, True)
+    return _beyond(g.edges[ln.edge], f, up=up)
+
+
+def _beyond(e, f: float, *, up: bool) -> np.ndarray:
+    """The edge's first polyline point past the fraction ``f`` of it, going up (or
+    down) its parameter."""
+    n = len(e.param)
+    i = int(np.searchsorted(e.param, f, side="right")) if up else int(np.searchsorted(e.param, f, side="left")) - 1
+    return e.points[min(max(i, 0), n - 1)]
+
+
+def _metric(e, f: float) -> np.ndarray | None:
+    """The edge's metric at the fraction ``f`` of it (interpolated), or None."""
+    if e.metric is None:
+        return None
+    return np.array([[np.interp(f, e.param, e.metric[:, i, j]) for j in range(2)] for i in range(2)])
+
+
+def _ccw(at: np.ndarray, p: np.ndarray, q: np.ndarray, metric: np.ndarray | None = None) -> float:
+    """The angle at ``at`` turning counter-clockwise from ``p`` to ``q``, in (0, 2 pi],
+    measured with ``metric`` (a 2x2 first fundamental form; None: the plane's)."""
+    u, v = p - at, q - at
+    if metric is not None:
+        try:
+            root = np.linalg.cholesky(metric).T  # |root x|^2 = x^T metric x; keeps orientation
+            u, v = root @ u, root @ v
+        except np.linalg.LinAlgError:
+            pass  # a degenerate metric (a pole): the plane's angles
+    a = float(np.arctan2(u[0] * v[1] - u[1] * v[0], np.dot(u, v)))
+    return a if a > 0 else a + 2.0 * np.pi
+
+
+def _split(g: Graph, piece: tuple[int, bool], at: tuple[int, float]):
+    """Split a chain at ``at`` (intervals from its start, fraction of its line): the
+    node, and the parts before and after it in the piece's direction (as runs)."""
+    c, fwd = piece
+    ch = g.chains[c]
+    node = g.split(c, at[0], at[1])
+    c2 = g.lines[ch.line].chains[g.lines[ch.line].chains.index(c) + 1]
+    first, second = [(c, True)], [(c2, True)]
+    if not fwd:
+        first, second = [(c2, False)], [(c, False)]
+    return node, first, second
+
+
+def _one(part: Run, name: str) -> tuple[int, bool]:
+    if len(part) != 1:
+        raise FaceError(f"face {name!r}: internal error, a spike's edge split twice")
+    return part[0]
+
+
+def _crosses(p: np.ndarray, q: np.ndarray, polygon: np.ndarray) -> bool:
+    from ._geometry import segment_crosses
+
+    return segment_crosses(p, q, polygon, closed=True)
