@@ -230,6 +230,41 @@ def test_a_slender_thread_flank_is_one_block_of_square_cells():
     assert 1 / 3 < along / across < 3
 
 
+def test_a_thread_flank_with_a_spike_is_a_block_with_a_pole_and_the_rest():
+    """The screw's face 12, a thread's flank, narrows to a tip of 7.4 degrees beside a
+    vertex of 343: no block lattice closes on it, and its one block and its square
+    cells fold. The wedge at the tip is cut off as a block whose side there is
+    collapsed (one point, bitwise), the rest is one block; both unfolded, on the
+    surface, their outer sides on the face's edges."""
+    path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
+    face = read_cad(path)[12]
+    result = mesh_cad(path, SHAPE, faces=[12], exact=True)
+    assert result.skipped == []
+    blocks = result.blocks_of(12)
+    assert len(blocks) == 2
+    sides = lambda g: (g.points[:, 0], g.points[-1], g.points[:, -1], g.points[0])  # noqa: E731
+    collapsed = [[bool((s == s[0]).all()) for s in sides(g)] for g in blocks]
+    assert sorted(sum(c) for c in collapsed) == [0, 1]  # the pole block's one side
+    for g in blocks:
+        assert g.folded is None and quality(g.points).folded == 0
+        np.testing.assert_allclose(g.surface.evaluate(g.native_uv), g.points, rtol=0, atol=1e-9)
+    # the pole block: its sides along the tip's edges on them, the side across from its
+    # pole the cut, whose points the rest has bitwise; every other point of the rest's
+    # boundary on the edges
+    tol = max_edge_tolerance(face) + 1e-9
+    (p,) = [k for k, c in enumerate(collapsed) if any(c)]
+    pole, rest = blocks[p], blocks[1 - p]
+    s = collapsed[p].index(True)
+    cut = sides(pole)[(s + 2) % 4]
+    for q in (1, 3):
+        assert edge_distance(sides(pole)[(s + q) % 4], face).max() <= tol
+    rim = np.concatenate(sides(rest))
+    shared = (rim[:, None, :] == cut[None, :, :]).all(axis=2)
+    assert shared.any(axis=0).all()  # every point of the cut, bitwise
+    assert edge_distance(rim[~shared.any(axis=1)], face).max() <= tol
+    assert edge_distance(cut[1:-1], face).min() > 10 * tol  # the cut runs inside the face
+
+
 def test_a_slot_across_the_seam_is_a_hole_of_a_face_cut_along_a_new_seam():
     """The tube's side holds its seam twice (the slot cuts it in two); its records are
     the band cut along the iso-line opposite the slot (a vertex of both rims there):
