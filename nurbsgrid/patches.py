@@ -128,7 +128,10 @@ def _index_derivative(
         _not_a_knot_slopes(x, f, dedi, simple, o)
     if method == "pchip":
         simple = advancing & ~closed & (scale == "average")
-        o[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
+        if simple.all():  # every line: no copies of the chosen ones
+            o[:] = _pchip_slopes(x, f) * dedi[..., None]
+        else:
+            o[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
     rest = np.flatnonzero(~simple)
     if rest.size and method == "cubic" and scale == "average":
         # scipy's CubicSpline of the lines that closed or do not advance, its operations

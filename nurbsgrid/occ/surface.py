@@ -561,14 +561,28 @@ def _de_boor_vectorized(tu, tv, pu, pv, coef, uv, out):
     with np.errstate(all="ignore"):  # quiet, as compiled (non-finite parameters)
         bu = _basis_vectorized(tu, pu, ku, x)
         bv = _basis_vectorized(tv, pv, kv, y)
-        acc = np.zeros((coef.shape[2], uv.shape[0]))
-        flat = coef.reshape(-1, coef.shape[2]).T  # (d, nu * nv)
-        nv = coef.shape[1]
-        for a in range(pu + 1):
-            row = (ku - pu + a) * nv
-            for b in range(pv + 1):
-                acc += (bu[a] * bv[b]) * flat[:, row + (kv - pv + b)]
-    out[:] = acc.T
+        terms = _control_points(coef, ku - pu, kv - pv, pu, pv)  # (d, terms, n)
+        terms *= (bu[:, None] * bv[None, :]).reshape(terms.shape[1:])
+        out[:] = _sum_in_order(terms).T
+
+
+def _control_points(coef: np.ndarray, iu: np.ndarray, iv: np.ndarray, pu: int, pv: int) -> np.ndarray:
+    """(d, (pu + 1)(pv + 1), n): the control points coef[iu + a, iv + b] of each point,
+    a major and b minor as the de Boor loops take them (one gather: ``np.take``)."""
+    nv, d = coef.shape[1], coef.shape[2]
+    rows = (iu + np.arange(pu + 1)[:, None]) * nv  # (pu + 1, n)
+    index = rows[:, None, :] + (iv + np.arange(pv + 1)[:, None])[None, :, :]  # (pu + 1, pv + 1, n)
+    flat = np.ascontiguousarray(coef.reshape(-1, d).T)  # (d, nu * nv)
+    return np.take(flat, index.reshape(-1, len(iu)), axis=1)
+
+
+def _sum_in_order(terms: np.ndarray) -> np.ndarray:
+    """(d, t, n) -> (d, n): 0.0 plus ``terms[:, q]`` for q in order, as the loops add
+    them (a sequential sum, from 0.0: -0.0 terms give 0.0 there too)."""
+    total = np.zeros((terms.shape[0], terms.shape[2]))
+    for q in range(terms.shape[1]):
+        total += terms[:, q]
+    return total
 
 
 def _de_boor_work(tu, tv, pu, pv, coef, uv, out):
@@ -668,33 +682,52 @@ def _intervals_vectorized(t, p, x):
     return k
 
 
-def _basis_d_vectorized(t, p, ell, x, m):
-    """:func:`_basis_d` of every x: (p + 1, n), the same operations in the same order."""
+def _basis_d_vectorized(t, p, ell, x, top):
+    """:func:`_basis_d` of every x for each m up to ``top``: a list of (p + 1, n), the
+    same operations in the same order. The first loop's steps that several m share
+    (j up to p - m) are done once."""
     h = np.empty((p + 1, x.size))
-    hh = np.empty((p + 1, x.size))
     h[0] = 1.0
-    # where knots coincide (same), the division's result is not used
-    for j in range(1, p - m + 1):
-        hh[:j] = h[:j]
-        h[0] = 0.0
-        for n in range(1, j + 1):
-            xb = t[ell + n]
-            xa = t[ell + n - j]
-            same = xb == xa
+    out = [None] * (top + 1)
+    for j in range(1, p - top + 1):
+        h = _basis_d_step(t, ell, x, j, h, None)
+    for m in range(top, -1, -1):  # h: the first loop done up to j = p - m
+        g = h.copy()
+        for j in range(p - m + 1, p + 1):
+            g = _basis_d_step(t, ell, x, j, g, m)
+        out[m] = g
+        if m > 0:
+            h = _basis_d_step(t, ell, x, p - m + 1, h, None)
+    return out
+
+
+def _basis_d_step(t, ell, x, j, h, m):
+    """One step j of :func:`_basis_d`'s first loop (``m`` None) or its second (the m-th
+    derivative's), on every x; where knots coincide (same) the division is not used."""
+    hh = h[:j].copy()
+    h[0] = 0.0
+    for n in range(1, j + 1):
+        xb = t[ell + n]
+        xa = t[ell + n - j]
+        same = xb == xa
+        some = same.any()
+        if m is None:
             w = hh[n - 1] / (xb - xa)
-            h[n - 1] = np.where(same, h[n - 1], h[n - 1] + w * (xb - x))
-            h[n] = np.where(same, 0.0, w * (x - xa))
-    for j in range(p - m + 1, p + 1):
-        hh[:j] = h[:j]
-        h[0] = 0.0
-        for n in range(1, j + 1):
-            xb = t[ell + n]
-            xa = t[ell + n - j]
-            same = xb == xa
+            if some:
+                h[n - 1] = np.where(same, h[n - 1], h[n - 1] + w * (xb - x))
+                h[n] = np.where(same, 0.0, w * (x - xa))
+            else:
+                h[n - 1] = h[n - 1] + w * (xb - x)
+                h[n] = w * (x - xa)
+        else:
             w = j * hh[n - 1] / (xb - xa)
-            h[n - 1] = np.where(same, h[n - 1], h[n - 1] - w)
-            h[n] = np.where(same, h[n], w)
-            h[m] = np.where(same, 0.0, h[m])  # sic: scipy's
+            if some:
+                h[n - 1] = np.where(same, h[n - 1], h[n - 1] - w)
+                h[n] = np.where(same, h[n], w)
+                h[m] = np.where(same, 0.0, h[m])  # sic: scipy's
+            else:
+                h[n - 1] = h[n - 1] - w
+                h[n] = w
     return h
 
 
@@ -706,20 +739,14 @@ def _de_boor_derivatives_vectorized(tu, tv, pu, pv, coef, uv, order, out):
     bad = (ku < 0) | (kv < 0)
     # NaN points: any span for the arithmetic, their derivatives NaN at the end
     su, sv = np.where(bad, pu, ku), np.where(bad, pv, kv)
-    d = coef.shape[2]
-    flat = coef.reshape(-1, d).T  # (d, nu * nv)
-    nv = coef.shape[1]
     out[:] = 0.0
     with np.errstate(all="ignore"):  # quiet, as compiled (non-finite parameters)
-        bu = [_basis_d_vectorized(tu, pu, su, x, m) for m in range(min(order, pu) + 1)]
-        bv = [_basis_d_vectorized(tv, pv, sv, y, m) for m in range(min(order, pv) + 1)]
+        bu = _basis_d_vectorized(tu, pu, su, x, min(order, pu))
+        bv = _basis_d_vectorized(tv, pv, sv, y, min(order, pv))
+        points = _control_points(coef, su - pu, sv - pv, pu, pv)  # (d, terms, n)
         for k in range(min(order, pu) + 1):
             for l in range(min(order, pv) + 1):
-                acc = np.zeros((d, uv.shape[0]))
-                for a in range(pu + 1):
-                    row = (su - pu + a) * nv
-                    for b in range(pv + 1):
-                        acc += flat[:, row + (sv - pv + b)] * (bu[k][a] * bv[l][b])
+                acc = _sum_in_order(points * (bu[k][:, None] * bv[l][None, :]).reshape(points.shape[1:]))
                 acc[:, bad] = np.nan
                 out[:, k, l] = acc.T
 
