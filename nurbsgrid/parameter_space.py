@@ -214,7 +214,6 @@ def _patch_corners(U, V, reflex, bad):
     corners, or no positive area): (ni - 1, nj - 1) each."""
     eu = np.empty(4)
     ev = np.empty(4)
-    length = np.empty(4)
     for i in range(reflex.shape[0]):
         for j in range(reflex.shape[1]):
             u00, u10, u11, u01 = U[i, j], U[i + 1, j], U[i + 1, j + 1], U[i, j + 1]
@@ -224,20 +223,23 @@ def _patch_corners(U, V, reflex, bad):
             b_u, b_v = u11 - u10, v11 - v10  # side 1: j-edge at i + 1
             c_u, c_v = u11 - u01, v11 - v01  # side 2 reversed: i-edge at j + 1
             d_u, d_v = u01 - u00, v01 - v00  # side 3 reversed: j-edge at i
-            eu[0], ev[0], length[0] = a_u, a_v, np.hypot(a_u, a_v)
-            eu[1], ev[1], length[1] = b_u, b_v, np.hypot(b_u, b_v)
-            eu[2], ev[2], length[2] = -c_u, -c_v, np.hypot(c_u, c_v)
-            eu[3], ev[3], length[3] = -d_u, -d_v, np.hypot(d_u, d_v)
+            eu[0], ev[0] = a_u, a_v
+            eu[1], ev[1] = b_u, b_v
+            eu[2], ev[2] = -c_u, -c_v
+            eu[3], ev[3] = -d_u, -d_v
             count = 0
             first = -1
             for k in range(4):
                 q = (k + 3) % 4
                 cross = ev[k] * eu[q] - eu[k] * ev[q]
-                norms = length[k] * length[q]
-                if norms > 0 and cross / norms < -1e-12:
-                    count += 1
-                    if first < 0:
-                        first = k
+                # cross / norms < -1e-12 needs cross < 0 (norms > 0): the lengths (hypot,
+                # the slow part) only then
+                if cross < 0:
+                    norms = np.hypot(eu[k], ev[k]) * np.hypot(eu[q], ev[q])
+                    if norms > 0 and cross / norms < -1e-12:
+                        count += 1
+                        if first < 0:
+                            first = k
             ru = (u00, u10, u11, u01)
             rv = (v00, v10, v11, v01)
             area = 0.0
