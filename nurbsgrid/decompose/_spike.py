@@ -83,7 +83,7 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
         raise FaceError(f"face {name!r}: its outer loop has no spike (a tip beside a near-reversal)")
     # per slot (a vertex of the rest): its piece, angle and vertex; None once removed
     slots: list[list | None] = [[run[j], float(angles[j]), j] for j in range(m)]
-    polygon = np.concatenate([g.run_points([p])[:-1] for p in run])
+    polygon = np.concatenate([(g.edges[e].points if fwd else g.edges[e].points[::-1])[:-1] for e, fwd in outer])
     for t, r in pairs:
         ahead = r == (t + 1) % m  # the loop runs tip -> reflex along the edge between them
         before, after = (t - 1) % m, (t + 1) % m
@@ -101,6 +101,8 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
                 continue
             k = (before if ahead else after) if to_vertex else t
             at_r, at_k = _rest_angles(g, run, angles, t, r, ahead, q, to_vertex, foot_i)
+            if not (0 < at_r < 2 * np.pi and 0 < at_k < 2 * np.pi):
+                continue  # the cut leaves along an edge (a degenerate direction)
             rest = [None if x is None else x[1] for x in slots]
             rest[r], rest[k] = at_r, at_k
             if to_vertex:
@@ -207,7 +209,7 @@ def _share(g: Graph, run: Run, k: int, angles: np.ndarray, q: np.ndarray, *, kee
     metric = _metric(g.edges[g.lines[line].edge], f) if g.lines[line].kind == "edge" else None
     whole = _ccw(p, on, back, metric)
     part = _ccw(p, on, q, metric) if keep_first else _ccw(p, q, back, metric)
-    return float(angles[k]) * part / whole
+    return float(angles[k]) * part / whole if part < whole else float("nan")
 
 
 def _along(g: Graph, piece: tuple[int, bool], *, from_start: bool) -> np.ndarray:
@@ -245,6 +247,8 @@ def _ccw(at: np.ndarray, p: np.ndarray, q: np.ndarray, metric: np.ndarray | None
     """The angle at ``at`` turning counter-clockwise from ``p`` to ``q``, in (0, 2 pi],
     measured with ``metric`` (a 2x2 first fundamental form; None: the plane's)."""
     u, v = p - at, q - at
+    if not (np.any(u) and np.any(v)):
+        return float("nan")  # no direction
     if metric is not None:
         try:
             root = np.linalg.cholesky(metric).T  # |root x|^2 = x^T metric x; keeps orientation
