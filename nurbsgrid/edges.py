@@ -97,17 +97,18 @@ def boundary_sides(
     """
     nl, nm = shape
     dists = side_distributions(distribution)
-    W = np.stack([U, V], axis=-1)
     phys = _boundary_lines(points)
-    par = _boundary_lines(W)
+    # the boundary lines of the parameter space (the background's whole (U, V) is not needed)
+    par = {side: np.stack([u, v], axis=-1) for (side, u), v in zip(_boundary_lines(U).items(), _boundary_lines(V).values())}
     count = {"imin": nm, "imax": nm, "jmin": nl, "jmax": nl}
     # the coordinate that runs along each side in the parameter space
     along = {"imin": 1, "imax": 1, "jmin": 0, "jmax": 0}
     sides = {}
     for side in SIDES:
-        length = _chord(phys[side])[-1]
+        chord = _chord(phys[side])
+        length = chord[-1]
         if edge_measure == "arclength":
-            measure = _chord(phys[side])
+            measure = chord
             if not length > 0:
                 # a collapsed side (a pole): spread its points in the parameter space
                 measure = par[side][:, along[side]].copy()
@@ -118,10 +119,10 @@ def boundary_sides(
         t = dists[side](count[side], length if length > 0 else 1.0)
         sides[side] = _interpolate_polyline(measure, par[side], t)
     # corners belong to two sides: make them identical
-    sides["imin"][0] = sides["jmin"][0] = W[0, 0]
-    sides["imin"][-1] = sides["jmax"][0] = W[0, -1]
-    sides["imax"][0] = sides["jmin"][-1] = W[-1, 0]
-    sides["imax"][-1] = sides["jmax"][-1] = W[-1, -1]
+    sides["imin"][0] = sides["jmin"][0] = par["imin"][0]
+    sides["imin"][-1] = sides["jmax"][0] = par["imin"][-1]
+    sides["imax"][0] = sides["jmin"][-1] = par["imax"][0]
+    sides["imax"][-1] = sides["jmax"][-1] = par["imax"][-1]
     return sides
 
 

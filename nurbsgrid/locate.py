@@ -38,7 +38,7 @@ from ._jit import jit
 from .grid import SearchStats
 from .parameter_space import check_unfolded
 
-__all__ = ["Location", "locate"]
+__all__ = ["Location", "locate", "locate_in"]
 
 
 class Location(NamedTuple):
@@ -99,8 +99,15 @@ def locate(U: np.ndarray, V: np.ndarray, w: np.ndarray, reflex: np.ndarray | Non
     """
     if reflex is None:
         reflex = check_unfolded(U, V)
+    return locate_in(np.stack([U, V], axis=-1), w, reflex)
+
+
+def locate_in(W: np.ndarray, w: np.ndarray, reflex: np.ndarray) -> Location:
+    """:func:`locate` in the background's parameter space as one (ni, nj, 2) array
+    ``W = stack([U, V], -1)`` (for a caller that locates many times in it), with its
+    ``reflex`` corners."""
     reflex = np.ascontiguousarray(reflex, dtype=np.int8)
-    W = np.ascontiguousarray(np.stack([U, V], axis=-1), dtype=np.float64)
+    W = np.ascontiguousarray(W, dtype=np.float64)
     w = np.asarray(w, dtype=np.float64)
     grid_shape = w.shape[:-1]
     if w.ndim == 2:

@@ -12,7 +12,7 @@ from ._jit import jit
 from .edges import DistributionSpec, boundary_sides
 from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
-from .locate import Location, locate
+from .locate import Location, locate_in
 from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
 from .parameter_space import check_unfolded, parameterize
 from .patches import evaluate, hermite_data
@@ -49,6 +49,7 @@ class Mapper:
         self.exact = exact
         self.U, self.V = parameterize(bg.points, space)
         self.reflex = check_unfolded(self.U, self.V)
+        self.W = np.stack([self.U, self.V], axis=-1)  # located in five times and more
         if interpolation == "bicubic" and exact:
             # native (u, v) by monotone patches: see nurbsgrid.patches, "pchip"
             self.data = hermite_data(bg.uv, bg.points, "pchip", "average", periodic=bg.periodic)
@@ -59,7 +60,7 @@ class Mapper:
 
     def locate(self, w: np.ndarray) -> Location:
         """Locate (n, 2) or (nl, nm, 2) parameter-space points; raise if any is off."""
-        loc = locate(self.U, self.V, w, self.reflex)
+        loc = locate_in(self.W, w, self.reflex)
         if not loc.found.all():
             bad = np.argwhere(~loc.found)
             first = tuple(int(x) for x in bad[0])
