@@ -538,7 +538,7 @@ def _fold_reason(exc: FoldedGridError) -> str:
     cells = mask.size
     return (
         f"its {grid.shape[0]}x{grid.shape[1]} grid folds: {int(mask.sum())} of {cells} cells turn "
-        f"over, the first at (l, m) = {exc.cells[0]}; a finer grid or background may help"
+        f"over, the first at (l, m) = {exc.cells[0]}{_FINER_HINT}"
     )
 
 
@@ -845,7 +845,9 @@ def grid_shell(
     most), and a face whose one block still fails is cut into blocks
     (:mod:`nurbsgrid.decompose`); the counts are then solved again, at most five
     rounds in all (faces whose blocks and edges' points are those of an earlier round
-    are not gridded again), and the round that skips fewest faces is returned.
+    are not gridded again), and the round that skips fewest faces is returned. A face
+    skipped says what each try gave it (the counts of the spacing, twice and four times
+    them, as blocks).
 
     Parameters
     ----------
@@ -1130,15 +1132,21 @@ def grid_shell(
     decompose: dict[int, str | None] = {}
     finer: dict[int, dict[int, int]] = {}  # per face refined, its edges' counts asked
     doubled: dict[int, int] = {}
-    best = None
+    # per face skipped in a round: how it was tried then (its counts' doublings, cut
+    # into blocks or not) -> the reason, so that the reason kept says the other tries
+    tries: dict[int, dict[tuple[int, bool], str]] = {}
+    best, best_tries = None, {}
     for _ in range(_SHELL_ROUNDS):
         least: dict[int, int] = {}
         for counts in finer.values():
             for g, c in counts.items():
                 least[g] = max(least.get(g, 1), c)
         shell, failed = shell_round(decompose, least)
+        level = {n: (doubled.get(n, 0) if finer.get(n) else 0, n in decompose) for n, _ in shell.skipped}
+        for n, reason in shell.skipped:
+            tries.setdefault(n, {}).setdefault(level[n], reason)
         if best is None or len(shell.skipped) < len(best.skipped):
-            best = shell
+            best, best_tries = shell, level
         again = False
         for n, (error, alone, counts) in failed.items():
             if error.folded and doubled.get(n, 0) < _DOUBLINGS:
@@ -1154,11 +1162,40 @@ def grid_shell(
                 again = True
         if not again:
             break
-    shell = best
+    shell = replace(best, skipped=[(n, _with_tries(names[n], reason, best_tries[n], tries[n]))
+                                   for n, reason in best.skipped])
     if shell.skipped and not skip:
         n, reason = shell.skipped[0]
         raise FaceError(reason, face=n, name=names[n])
     return shell
+
+
+_FINER_HINT = "; a finer grid or background may help"
+
+
+def _with_tries(name: str, reason: str, tried: tuple[int, bool], tries: Mapping[tuple[int, bool], str]) -> str:
+    """A shell face's skip reason, with what the face gave when it was tried otherwise in
+    other rounds (``tried`` and the keys of ``tries``: its edges' counts doubled that
+    many times, and whether it was cut into blocks): ``"...; with twice its edges'
+    counts: ...; as blocks: ..."``. Once finer counts were tried, the hint that a
+    finer grid may help is left out."""
+    def times(level: int) -> str:
+        return {0: "", 1: "twice its edges' counts"}.get(level, f"{2 ** level} times its edges' counts")
+
+    seen = {_unlabel(name, reason)}
+    parts = [reason if not tried[0] else _label(name, f"with {times(tried[0])}: {_unlabel(name, reason)}")]
+    for level, cut in sorted(tries):
+        why = _unlabel(name, tries[level, cut])
+        if (level, cut) == tried or why in seen:
+            continue
+        seen.add(why)
+        what = times(level)
+        if cut and "; as blocks: " in why:
+            parts.append(f"as blocks{f' ({what})' if what else ''}: {why.split('; as blocks: ', 1)[1]}")
+        else:
+            parts.append(f"with {what or 'the counts of the spacing'}: {why}")
+    text = "; ".join(parts)
+    return text.replace(_FINER_HINT, "") if any(level for level, _ in tries) else text
 
 
 def _fingerprint(layout: int, sides: BlockSides) -> bytes:

@@ -130,13 +130,16 @@ GRIDDED = {
     "occt/linkrods.step": 37,
     "tmr/ucrm_final_surface.igs": 11,
 }
-GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\); ")
+GRID_REASONS = dict(REASONS, grid_folds=r"its \d+x\d+ grid folds: \d+ of \d+ cells turn over, the first at \(l, m\) = \(\d+, \d+\)(; |$)")
 # conformal mode: a face cut into blocks with the counts its neighbours give its edges
 SHELL_REASONS = dict(
     GRID_REASONS,
     decomposition=r"cannot be decomposed: ",
     blocks=r"the counts the faces around it force on its edges cannot be met by the blocks of its decomposition",
     duplicate=r"the same surface as \S+ \(face \d+\), on the same vertices: the file holds it twice",
+    # a face whose grid folded with its edges' counts doubled too (the try its reason
+    # names first, then the others)
+    finer=r"with (twice|\d+ times) its edges' counts: its \d+x\d+ grid folds: ",
 )
 
 
@@ -218,7 +221,7 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
             name = model.names[k]
             assert reason.startswith(f"{name}: "), reason
             kind = _kind(reason[len(name) + 2:])
-            if kind != "grid_folds":
+            if kind not in ("grid_folds", "finer"):  # a fold: its grid's own
                 own[k] = kind
         kinds.append(own)
     assert all(kinds[1].get(k) == kind for k, kind in kinds[0].items())

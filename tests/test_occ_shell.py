@@ -253,14 +253,21 @@ def test_a_spacing_too_coarse_for_the_leading_edge_gives_that_face_twice_the_cou
 def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_they_do_not():
     """777-200LR_nosplit.stp at 1/40 of its diagonal: the root faces 6 and 8 fold at
     the root's leading edge (a section of zero thickness) with the counts of the
-    spacing, and with twice them; with four times them they do not. Face 10 still
-    folds, and is skipped with that reason."""
+    spacing, and with twice them; with four times them they do not. Face 10 (its
+    surface closes on itself along an edge) still folds, and is skipped with what each
+    try gave: the counts of the spacing, twice and four times them, and as blocks."""
     path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
     model = read_cad(path)
     result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
     assert {6, 8} <= set(result.indices)
     skipped = dict(result.skipped)
     assert 10 in skipped and "grid folds" in skipped[10]
+    why = skipped[10]
+    assert why.startswith(f"{model.names[10]}: with 4 times its edges' counts: its ")
+    for tried in ("; with the counts of the spacing: its ", "; with twice its edges' counts: its ",
+                  "; as blocks: edge 0 of wire 0 runs along a line and back onto itself"):
+        assert why.count(tried) == 1, (tried, why)
+    assert "finer grid" not in why  # finer counts were tried
     assert edge_mismatch(result.shell) == 0.0
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
 
