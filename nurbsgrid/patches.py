@@ -129,7 +129,9 @@ def _index_derivative(
     if method == "pchip":
         simple = advancing & ~closed & (scale == "average")
         if simple.all():  # every line: no copies of the chosen ones
-            o[:] = _pchip_slopes(x, f) * dedi[..., None]
+            slopes = _pchip_slopes(x, f)
+            for q in range(f.shape[2]):  # a component at a time (a short last axis is slow)
+                np.multiply(slopes[:, :, q], dedi, out=o[:, :, q])
         else:
             o[:, simple] = _pchip_slopes(x[:, simple], f[:, simple]) * dedi[:, simple, None]
     rest = np.flatnonzero(~simple)
@@ -494,27 +496,34 @@ def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
     x : (n, L) strictly increasing along axis 0; y : (n, L, k). The formulas of
     ``PchipInterpolator`` (Fritsch-Butland weighted harmonic means, shape-preserving
-    three-point ends), with a different x per line; tests compare the two.
+    three-point ends), with a different x per line; tests compare the two. A component
+    at a time (numpy is slow over a short last axis).
     """
-    h = np.diff(x, axis=0)[..., None]
-    m = np.diff(y, axis=0) / h
-    if y.shape[0] == 2:
-        return np.broadcast_to(m[0], y.shape).copy()
+    h = np.diff(x, axis=0)
     d = np.zeros_like(y)
+    if y.shape[0] == 2:
+        for q in range(y.shape[2]):
+            d[:, :, q] = (y[1, :, q] - y[0, :, q]) / h[0]
+        return d
     w1 = 2 * h[1:] + h[:-1]
     w2 = h[1:] + 2 * h[:-1]
-    flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0) | (m[:-1] == 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        mean = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
-        d[1:-1] = np.where(flat, 0.0, 1.0 / mean)
+    w12 = w1 + w2
 
     def end(h0, h1, m0, m1):
         e = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
         e = np.where(np.sign(e) != np.sign(m0), 0.0, e)
         return np.where((np.sign(m0) != np.sign(m1)) & (np.abs(e) > 3 * np.abs(m0)), 3 * m0, e)
 
-    d[0] = end(h[0], h[1], m[0], m[1])
-    d[-1] = end(h[-1], h[-2], m[-1], m[-2])
+    for q in range(y.shape[2]):
+        yq = y[:, :, q]
+        m = (yq[1:] - yq[:-1]) / h
+        sign = np.sign(m)
+        flat = (sign[1:] != sign[:-1]) | (m[1:] == 0) | (m[:-1] == 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mean = (w1 / m[:-1] + w2 / m[1:]) / w12
+            d[1:-1, :, q] = np.where(flat, 0.0, 1.0 / mean)
+        d[0, :, q] = end(h[0], h[1], m[0], m[1])
+        d[-1, :, q] = end(h[-1], h[-2], m[-1], m[-2])
     return d
 
 

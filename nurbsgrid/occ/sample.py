@@ -398,11 +398,23 @@ def _coons(bottom: np.ndarray, right: np.ndarray, top: np.ndarray, left: np.ndar
 
 def _coons_fill_vectorized(s, t, bottom, right, top, left, grid):
     """:func:`_coons_fill` across the grid with numpy (its operations, its bits)."""
-    si, tj = s[:, None, None], t[None, :, None]
-    c00, c10, c01, c11 = bottom[0], bottom[-1], top[0], top[-1]
-    grid[:] = (
-        (1 - tj) * bottom[:, None] + tj * top[:, None] + (1 - si) * left[None] + si * right[None]
-    ) - ((1 - si) * (1 - tj) * c00 + si * (1 - tj) * c10 + (1 - si) * tj * c01 + si * tj * c11)
+    si, tj = s[:, None], t[None, :]
+    # a coordinate at a time (numpy is slow over a last axis of two), the terms left to
+    # right into one buffer
+    term = np.empty(grid.shape[:2])
+    corner = np.empty(grid.shape[:2])
+    for c in range(grid.shape[2]):
+        c00, c10, c01, c11 = bottom[0, c], bottom[-1, c], top[0, c], top[-1, c]
+        out = np.multiply(1 - tj, bottom[:, c, None])
+        out += np.multiply(tj, top[:, c, None], out=term)
+        out += np.multiply(1 - si, left[None, :, c], out=term)
+        out += np.multiply(si, right[None, :, c], out=term)
+        np.multiply((1 - si) * (1 - tj), c00, out=corner)
+        corner += np.multiply(si * (1 - tj), c10, out=term)
+        corner += np.multiply((1 - si) * tj, c01, out=term)
+        corner += np.multiply(si * tj, c11, out=term)
+        out -= corner
+        grid[..., c] = out
 
 
 @jit(work=lambda s, t, bottom, right, top, left, grid: 100 + grid.size // 20, vectorized=_coons_fill_vectorized)
