@@ -251,7 +251,8 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     """
     from .metrics import fold_mask
 
-    a = _cross2(w[1:, 1:] - w[:-1, :-1], w[:-1, 1:] - w[1:, :-1])
+    u, v = w[..., 0], w[..., 1]  # a coordinate at a time: numpy is slow over a last axis of two
+    a = (u[1:, 1:] - u[:-1, :-1]) * (v[:-1, 1:] - v[1:, :-1]) - (v[1:, 1:] - v[:-1, :-1]) * (u[:-1, 1:] - u[1:, :-1])
     scale = float(np.abs(a).max()) if a.size else 0.0
     sign = 1.0 if a.sum() >= 0 else -1.0
     reversed_uv = sign * a < -1e-12 * scale
@@ -324,10 +325,6 @@ def _norm3(v: np.ndarray) -> np.ndarray:
     in its order), a coordinate at a time."""
     x, y, z = v[..., 0], v[..., 1], v[..., 2]
     return np.sqrt(x * x + y * y + z * z)
-
-
-def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 def check_size(points: int, background: int, limit: int, *, what: str) -> None:
