@@ -41,11 +41,19 @@ def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.nd
         ``U[:, j]`` runs from 0 to 1 along every i-line, ``V[i, :]`` along every
         j-line; both are non-decreasing (strictly increasing where the points differ).
     """
+    U, V, _ = _parameterize(points, method)
+    return U, V
+
+
+def _parameterize(points: np.ndarray, method: Space) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """:func:`parameterize`, and the segment lengths along i and along j it measured
+    (:func:`segment_lengths` of the lines, (ni - 1, nj) and (nj - 1, ni)), which the
+    bicubic patches use again."""
     _validate.option("method", method, SPACES)
     points = _validate.grid_array("points", points, 3)
-    U = line_parameter(points, method, axis=0)
-    V = line_parameter(points, method, axis=1)
-    return U, V
+    U, e_i = _line_parameter(points, method, 0)
+    V, e_j = _line_parameter(points, method, 1)
+    return U, V, (e_i, e_j)
 
 
 def line_parameter(points: np.ndarray, method: Space, axis: int = 0) -> np.ndarray:
@@ -64,6 +72,11 @@ def line_parameter(points: np.ndarray, method: Space, axis: int = 0) -> np.ndarr
     (n, ...) float64
         0 at the first point of every line and 1 at the last.
     """
+    return _line_parameter(points, method, axis)[0]
+
+
+def _line_parameter(points: np.ndarray, method: Space, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`line_parameter` and the segment lengths (n - 1, ...) along the lines."""
     p = np.moveaxis(np.asarray(points, dtype=np.float64), axis, 0)
     n = p.shape[0]
     e = segment_lengths(p)  # (n-1, ...)
@@ -85,7 +98,7 @@ def line_parameter(points: np.ndarray, method: Space, axis: int = 0) -> np.ndarr
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.where(pole, uniform, t / np.where(pole, 1.0, total))
     t[-1] = 1.0  # exactly, whatever the rounding of the sum
-    return np.moveaxis(t, 0, axis)
+    return np.moveaxis(t, 0, axis), e
 
 
 def segment_lengths(p: np.ndarray) -> np.ndarray:
@@ -190,11 +203,18 @@ def _patch_corners_vectorized(U, V, reflex, bad):
     du_j, dv_j = U[:, 1:] - U[:, :-1], V[:, 1:] - V[:, :-1]  # (ni, nj-1): along j
     eu = [du_i[:, :-1], du_j[1:], -du_i[:, 1:], -du_j[:-1]]
     ev = [dv_i[:, :-1], dv_j[1:], -dv_i[:, 1:], -dv_j[:-1]]
-    along_i, along_j = np.hypot(du_i, dv_i), np.hypot(du_j, dv_j)
-    length = [along_i[:, :-1], along_j[1:], along_i[:, 1:], along_j[:-1]]
+    crosses = [ev[k] * eu[k - 1] - eu[k] * ev[k - 1] for k in range(4)]
+    # cross / norms < -1e-12 needs cross < 0: the lengths (hypot, the slow part) only
+    # where some corner turns that way (none in a convex space)
+    if any((cross < 0).any() for cross in crosses):
+        along_i, along_j = np.hypot(du_i, dv_i), np.hypot(du_j, dv_j)
+        length = [along_i[:, :-1], along_j[1:], along_i[:, 1:], along_j[:-1]]
     corner = []
     for k in range(4):
-        cross = ev[k] * eu[k - 1] - eu[k] * ev[k - 1]
+        cross = crosses[k]
+        if not (cross < 0).any():
+            corner.append(np.zeros(cross.shape, dtype=bool))
+            continue
         norms = length[k] * length[k - 1]
         with np.errstate(invalid="ignore", divide="ignore"):
             # a corner with a side of no length has no angle (its sine counts as 0)

@@ -44,6 +44,7 @@ def hermite_data(
     derivatives: Derivatives = "cubic",
     scale: Scale = "average",
     periodic: bool = False,
+    lengths: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Corner values and index derivatives of a field, for bicubic patches.
 
@@ -59,6 +60,9 @@ def hermite_data(
     periodic : bool
         The background closes on itself along i (its last i-line is its first):
         lines along i whose field closes too are differentiated as periodic.
+    lengths : ((ni - 1, nj), (nj - 1, ni)) float, optional
+        The points' segment lengths along i and along j, where the caller has them
+        (:func:`nurbsgrid.parameter_space.segment_lengths` of the lines).
 
     Returns
     -------
@@ -71,18 +75,23 @@ def hermite_data(
     data = np.empty(field.shape[:2] + (4,) + field.shape[2:])
     data[:, :, 0] = field
     # the arc lengths along j serve fj and the twist alike
-    arc_i, arc_j = (None, None) if derivatives == "central" else (_arc(points, 0), _arc(points, 1))
+    if derivatives == "central":
+        arc_i = arc_j = None
+    else:
+        e_i, e_j = (None, None) if lengths is None else lengths
+        arc_i, arc_j = _arc(points, 0, e_i), _arc(points, 1, e_j)
     _index_derivative(field, arc_i, 0, derivatives, scale, periodic, out=data[:, :, 1])
     _index_derivative(field, arc_j, 1, derivatives, scale, False, out=data[:, :, 2])
     _index_derivative(data[:, :, 1], arc_j, 1, derivatives, scale, False, out=data[:, :, 3])
     return data
 
 
-def _arc(points: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Along ``axis``: the lengths of the intervals (n-1, m), which lines strictly
-    advance (m,), and what each line is splined against (n, m): its arc length, or
-    its index where it does not advance."""
-    e = segment_lengths(np.moveaxis(points, axis, 0))  # (n-1, m)
+def _arc(points: np.ndarray, axis: int, e: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Along ``axis``: the lengths of the intervals (n-1, m) (``e``, where given), which
+    lines strictly advance (m,), and what each line is splined against (n, m): its arc
+    length, or its index where it does not advance."""
+    if e is None:
+        e = segment_lengths(np.moveaxis(points, axis, 0))  # (n-1, m)
     n = points.shape[axis]
     index = np.arange(n, dtype=np.float64)
     advancing = np.all(e > 0, axis=0)  # lines splined against arc length

@@ -14,7 +14,7 @@ from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, Op
 from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate_in
 from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
-from .parameter_space import check_unfolded, parameterize
+from .parameter_space import _parameterize, check_unfolded
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
@@ -47,14 +47,14 @@ class Mapper:
         self.bg = bg
         self.interpolation = interpolation
         self.exact = exact
-        self.U, self.V = parameterize(bg.points, space)
+        self.U, self.V, lengths = _parameterize(bg.points, space)
         self.reflex = check_unfolded(self.U, self.V)
         self.W = np.stack([self.U, self.V], axis=-1)  # located in five times and more
         if interpolation == "bicubic" and exact:
             # native (u, v) by monotone patches: see nurbsgrid.patches, "pchip"
-            self.data = hermite_data(bg.uv, bg.points, "pchip", "average", periodic=bg.periodic)
+            self.data = hermite_data(bg.uv, bg.points, "pchip", "average", periodic=bg.periodic, lengths=lengths)
         elif interpolation == "bicubic":
-            self.data = hermite_data(bg.points, bg.points, derivatives, scale, periodic=bg.periodic)
+            self.data = hermite_data(bg.points, bg.points, derivatives, scale, periodic=bg.periodic, lengths=lengths)
         else:
             self.data = bg.uv if exact else bg.points
 
