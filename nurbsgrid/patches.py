@@ -81,8 +81,17 @@ def hermite_data(
         e_i, e_j = (None, None) if lengths is None else lengths
         arc_i, arc_j = _arc(points, 0, e_i), _arc(points, 1, e_j)
     _index_derivative(field, arc_i, 0, derivatives, scale, periodic, out=data[:, :, 1])
-    _index_derivative(field, arc_j, 1, derivatives, scale, False, out=data[:, :, 2])
-    _index_derivative(data[:, :, 1], arc_j, 1, derivatives, scale, False, out=data[:, :, 3])
+    if derivatives in ("central", "cubic", "pchip") and scale == "average" and field.shape[1] >= 4:
+        # dF/dj and the twist d(dF/di)/dj in one pass: the same lines, each component
+        # on its own (scipy's n = 3 solve, which is not, is left out)
+        both = data[:, :, :2].view()
+        both.shape = field.shape[:2] + (-1,)  # (ni, nj, 2k), a view (raises if it cannot be)
+        out = data[:, :, 2:].view()
+        out.shape = both.shape
+        _index_derivative(both, arc_j, 1, derivatives, scale, False, out=out)
+    else:
+        _index_derivative(field, arc_j, 1, derivatives, scale, False, out=data[:, :, 2])
+        _index_derivative(data[:, :, 1], arc_j, 1, derivatives, scale, False, out=data[:, :, 3])
     return data
 
 

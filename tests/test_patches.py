@@ -141,3 +141,19 @@ def test_closed_and_pole_lines_take_scipy_cubic_spline_slopes():
             assert dg[:, line].tobytes() == ref.tobytes()
             checked += 1
     assert checked == 2 * 1 + (9 - 1)  # the pole line twice, the closed lines once
+
+
+@pytest.mark.parametrize("derivatives", ["cubic", "pchip", "central", "akima"])
+def test_j_derivative_and_twist_of_one_pass_are_those_of_two(derivatives):
+    from nurbsgrid.patches import _arc, _index_derivative
+
+    p = sphere_patch(14, 11, cluster=1.7)
+    p[:, 0] = p[0, 0]  # a pole along j = 0: its i-line does not advance
+    for field in (p, p[..., :2] * 3.0 + 1.0):
+        d = hermite_data(field, p, derivatives)
+        arc = _arc(p, 1)
+        fi = _index_derivative(field, _arc(p, 0), 0, derivatives, "average", False)
+        fj = _index_derivative(field, arc, 1, derivatives, "average", False)
+        twist = _index_derivative(fi, arc, 1, derivatives, "average", False)
+        for got, expected in ((d[:, :, 1], fi), (d[:, :, 2], fj), (d[:, :, 3], twist)):
+            assert got.tobytes() == np.ascontiguousarray(expected).tobytes()
