@@ -10,7 +10,10 @@ The wedge is cut off along the perpendicular from the reflex vertex to the tip's
 other edge: a triangle with the tip, the reflex vertex and the foot of the cut,
 gridded as one block whose side at the tip is collapsed (a pole; its rays fan out
 from the tip), and the rest of the face, where the reflex vertex is now near 270
-degrees and the foot near 90: a corner and an end of a submap lattice.
+degrees and the foot near 90: a corner and an end of a submap lattice. Where the
+wedge is about as long as the tip's other edge (the foot would fall at its end, or
+the rest is nearer a lattice so), the cut goes to that edge's far vertex instead, and
+the reflex vertex becomes a side of the rest.
 """
 
 from __future__ import annotations
