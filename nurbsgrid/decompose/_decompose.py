@@ -323,7 +323,7 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
             g.chains[pole].count = g.chains[cut].count
         submap(g, run, left, density * scale, obstacles, name)
         of_vertex = {v: CLASS_NAMES[c - 1] for v, c in zip(vertices, left) if v >= 0}
-        used = tuple(of_vertex.get(k, "end") for k in range(len(angles)))  # a tip: a pole block's
+        used = tuple(of_vertex.get(k, "end") for k in range(len(angles)))  # a tip: its block's pole, an end
     elif method == "polar":
         if len(corners) < 3:
             raise FaceError(f"face {name!r}: the polar split needs 3 or more corners, the loop has {len(corners)}")
