@@ -14,7 +14,10 @@ Each file holds one face (millimetres), decomposed into 4-sided blocks by
 - ``disc_cap.step``: a flat disc bounded by one closed edge (a cylinder's end cap);
 - ``half_disc.step``: a flat half disc (an arc on its diameter: a cap of two corners);
 - ``tube_seam_slot.step``: the side of a tube with a slot across its seam (its outer
-  loop holds the seam twice, the slot's halves at both ends of its (u, v) rectangle).
+  loop holds the seam twice, the slot's halves at both ends of its (u, v) rectangle);
+- ``spike_plate.step``: a flat 60 x 20 plate whose edge a sliver notch cuts at a
+  shallow angle, as a fuselage's intersection cuts a wing root: a tip of 26.6 degrees
+  beside a vertex of 338.
 
 Deterministic: the same bytes on every run.
 
@@ -33,7 +36,11 @@ import cadquery as cq
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from make_models import MODELS, write_step  # noqa: E402
 
-__all__ = ["MODELS", "models", "main"]
+__all__ = ["MODELS", "SPIKE_PLATE", "models", "main"]
+
+
+# the notch rises from (30, 0) to (42, 1) and falls back to the edge at (40, 0)
+SPIKE_PLATE = [(0, 0), (30, 0), (42, 1), (40, 0), (60, 0), (60, 20), (0, 20)]
 
 
 def _plane_face(outline: list[tuple[float, float]], holes=()) -> cq.Face:
@@ -103,6 +110,7 @@ def models() -> dict[str, cq.Face]:
         "disc_cap.step": cq.Face.makeFromWires(cq.Wire.makeCircle(20.0, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1))),
         "tube_seam_slot.step": _tube_seam_slot(),
         "half_disc.step": _half_disc(),
+        "spike_plate.step": _plane_face(SPIKE_PLATE),
     }
 
 

@@ -1,7 +1,8 @@
 """Faces one block cannot grid well, decomposed into 4-sided blocks on CAD (shape mode).
 
 Models: ``examples/make_decomposition_models.py`` (plates with holes, a fuselage panel
-trimmed by a wing root, L, T and U flanges, a curved 5-sided patch, a disc cap) and
+trimmed by a wing root, L, T and U flanges, a curved 5-sided patch, a disc cap, a plate
+with a sliver spike) and
 the corpus' ``occt/linkrods.step``.
 """
 
@@ -40,6 +41,7 @@ CASES = {
     "fuselage_wing_root.step": ("submap+holes", 9, 0.61),
     "tube_seam_slot.step": ("submap+holes", 9, 0.85),
     "half_disc.step": ("half", 4, 0.55),
+    "spike_plate.step": ("spike", 3, 0.1),  # 0.035 (the pole block's collapsed cell aside)
 }
 
 

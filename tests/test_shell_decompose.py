@@ -28,6 +28,11 @@ SOLIDS = {
                     .close().extrude(1.0).val(), 0.1, 2, 0.05),
     "T extrusion": (lambda: cq.Workplane().polyline([(0, 0), (3, 0), (3, 1), (2, 1), (2, 2.5), (1, 2.5), (1, 1),
                                                      (0, 1)]).close().extrude(0.5).val(), 0.1, 2, 0.05),
+    # the outline of models/spike_plate.step: a sliver notch leaves a tip of 26.6 degrees
+    # beside 338; the shell cuts the top's and the bottom's spike off when their one block
+    # fails, each a pole block and two more
+    "spike extrusion": (lambda: cq.Workplane().polyline([(0, 0), (30, 0), (42, 1), (40, 0), (60, 0), (60, 20),
+                                                         (0, 20)]).close().extrude(5.0).val(), 1.0, 2, 0.3),
     "tube": (lambda: cq.Workplane().circle(1.0).circle(0.4).extrude(1.0).val(), 0.1, 2, 0.1),
     "cylinder": (lambda: cq.Workplane().cylinder(1.0, 0.5).val(), 0.05, 2, 0.4),
     # a cross bore through the side and its seam: the side is cut along a new seam that
