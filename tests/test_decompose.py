@@ -485,3 +485,26 @@ def test_a_spike_whose_rest_closes_no_lattice_is_refused_with_its_angles():
     v = [(0, 0), (1.6, 0), (2.3, 0.05), (2.15, 0), (2.25, 0), (3, 0), (3, 0.6), (0, 0.6)]
     with pytest.raises(FaceError, match=r"with its spikes cut off, its outer loop \(angles \[ 90\. +175\.9 319\.1"):
         decompose(FaceLoops((polygon_loop(v, "e"),), "x"), spacing=0.05)
+
+
+def test_a_spike_on_a_stretched_surface_is_cut_with_the_surface_s_angles():
+    """The notched outline on a surface that stretches the plane's x by 4 (metric
+    diag(16, 1)): its tip is 4.8 degrees on the surface (18.4 in the plane), and the
+    spike is cut off all the same, its rest a lattice of the surface's angles. A metric
+    of the wrong shape is refused."""
+    v = np.asarray(OUTLINES["spike"], dtype=float)
+    plane = polygon_loop(v, "e")
+    stretch = np.diag([16.0, 1.0])
+    edges, angles = [], []
+    m = len(v)
+    for k, e in enumerate(plane.edges):
+        edges.append(LoopEdge(e.id, 4.0 * e.length, e.points, metric=np.broadcast_to(stretch, (len(e.points), 2, 2))))
+        d1, d2 = (v[k - 1] - v[k]) * [4.0, 1.0], (v[(k + 1) % m] - v[k]) * [4.0, 1.0]
+        angles.append((np.arctan2(d1[1], d1[0]) - np.arctan2(d2[1], d2[0])) % (2 * np.pi))
+    face = FaceLoops((Loop(tuple(edges), np.array(angles)),), "stretched")
+    assert np.degrees(angles[3]) == pytest.approx(4.76, abs=0.01) and np.degrees(plane.angles[3]) > 18
+    dec = decompose(face, spacing=0.2)
+    assert dec.method == "spike" and dec.classes[2:4] == ("corner", "end")
+    assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
+    with pytest.raises(InputError, match="metric"):
+        LoopEdge("e", 1.0, np.array([[0.0, 0.0], [1.0, 0.0]]), metric=np.eye(2))
