@@ -8,7 +8,8 @@ sections with cadquery), writes it to STEP, and at each grid size times, in one 
 - Gmsh (PyPI ``gmsh``): the STEP face with transfinite curves of the same node
   counts, a transfinite surface, recombined into quads: ``mesh.generate(2)``.
 
-Each time is the median of --repeat runs. Printed: seconds, microseconds per grid
+Each time is the median of --repeat runs, Gmsh's and each mode's taking turns (after one
+untimed run of each mode at that size). Printed: seconds, microseconds per grid
 point, the ratio to Gmsh, mean patches searched and Newton iterations per point, and
 the peak memory nurbsgrid allocated (tracemalloc: numpy arrays and Python objects).
 Then the peak resident memory of a fresh process meshing the largest grid, and the
@@ -56,29 +57,32 @@ def median_time(fn, repeat):
     return statistics.median(times), out
 
 
-def gmsh_time(step: str, n: int, repeat: int) -> float:
+def gmsh_once(step: str, n: int) -> float:
+    """Seconds of one ``mesh.generate(2)`` of the STEP face, transfinite n x n."""
     import gmsh
 
-    times = []
-    for _ in range(repeat):
-        gmsh.initialize()
-        try:
-            gmsh.option.setNumber("General.Terminal", 0)
-            gmsh.model.occ.importShapes(step)
-            gmsh.model.occ.synchronize()
-            for _, c in gmsh.model.getEntities(1):
-                gmsh.model.mesh.setTransfiniteCurve(c, n)
-            for _, s in gmsh.model.getEntities(2):
-                gmsh.model.mesh.setTransfiniteSurface(s)
-                gmsh.model.mesh.setRecombine(2, s)
-            t = time.perf_counter()
-            gmsh.model.mesh.generate(2)
-            times.append(time.perf_counter() - t)
-            nodes = len(gmsh.model.mesh.getNodes()[0])
-            assert nodes == n * n, f"gmsh made {nodes} nodes, expected {n * n}"
-        finally:
-            gmsh.finalize()
-    return statistics.median(times)
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.occ.importShapes(step)
+        gmsh.model.occ.synchronize()
+        for _, c in gmsh.model.getEntities(1):
+            gmsh.model.mesh.setTransfiniteCurve(c, n)
+        for _, s in gmsh.model.getEntities(2):
+            gmsh.model.mesh.setTransfiniteSurface(s)
+            gmsh.model.mesh.setRecombine(2, s)
+        t = time.perf_counter()
+        gmsh.model.mesh.generate(2)
+        seconds = time.perf_counter() - t
+        nodes = len(gmsh.model.mesh.getNodes()[0])
+        assert nodes == n * n, f"gmsh made {nodes} nodes, expected {n * n}"
+    finally:
+        gmsh.finalize()
+    return seconds
+
+
+def gmsh_time(step: str, n: int, repeat: int) -> float:
+    return statistics.median(gmsh_once(step, n) for _ in range(repeat))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -115,13 +119,24 @@ def main(argv: list[str] | None = None) -> int:
         f"{'patches':>7} {'newton':>6} {'peak MB':>8}"
     )
     for n in (int(s) for s in args.sizes.split(",")):
-        tg = gmsh_time(step, n, args.repeat)
+        runs = {name: (lambda opts=opts: ng.generate(ng.sample_face(face, shape=nb), (n, n), **opts))
+                for name, opts in modes.items()}  # fmt: skip
+        for run in runs.values():
+            run()  # the kernels this size compiles or loads, and first-touch allocations: not timed
+        # runs alternating, Gmsh and each mode in turn, so that a slower or faster spell of
+        # a shared machine falls on all of them
+        times: dict[str, list[float]] = {"gmsh": [], **{name: [] for name in modes}}
+        grids = {}
+        for _ in range(args.repeat):
+            times["gmsh"].append(gmsh_once(step, n))
+            for name, run in runs.items():
+                t = time.perf_counter()
+                grids[name] = run()
+                times[name].append(time.perf_counter() - t)
+        tg = statistics.median(times["gmsh"])
         print(f"{f'{n}x{n}':>10} {'gmsh':<9} {tg:8.3f} {tg / n**2 * 1e6:7.3f} {n**2 / tg / 1e6:6.2f} {1.0:6.2f}")
-        for name, opts in modes.items():
-            def run():
-                return ng.generate(ng.sample_face(face, shape=nb), (n, n), **opts)
-
-            tn, grid = median_time(run, args.repeat)
+        for name, run in runs.items():
+            tn, grid = statistics.median(times[name]), grids[name]
             tracemalloc.start()
             run()
             peak = tracemalloc.get_traced_memory()[1] / 2**20
