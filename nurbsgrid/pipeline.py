@@ -269,10 +269,15 @@ def _turned_vectorized(points, b, i, j, out):
     """:func:`_turned` with numpy (its operations, its bits): each background patch's
     normal once, each cell taking that of its patch."""
     cell = _cross3(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
-    patches = _cross3(b[1:, 1:] - b[:-1, :-1], b[:-1, 1:] - b[1:, :-1])
-    k = (i.astype(np.intp) * (b.shape[1] - 1) + j).ravel()
-    dot = np.einsum("...k,...k->...", cell, patches.reshape(-1, 3)[k].reshape(cell.shape))
-    size = _norm3(cell) * _norm3(patches).ravel()[k].reshape(dot.shape)
+    if out.size < (b.shape[0] - 1) * (b.shape[1] - 1):  # fewer cells than patches: cell by cell
+        patch = _cross3(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
+        dot = np.einsum("...k,...k->...", cell, patch)
+        size = _norm3(cell) * _norm3(patch)
+    else:
+        patches = _cross3(b[1:, 1:] - b[:-1, :-1], b[:-1, 1:] - b[1:, :-1])
+        k = (i.astype(np.intp) * (b.shape[1] - 1) + j).ravel()
+        dot = np.einsum("...k,...k->...", cell, patches.reshape(-1, 3)[k].reshape(cell.shape))
+        size = _norm3(cell) * _norm3(patches).ravel()[k].reshape(dot.shape)
     out[:] = dot < -0.5 * size
 
 
