@@ -161,15 +161,9 @@ def _fold_cells(p, mask, unit, solid, open_j, open_i):
     common = True
     for l in range(nl - 1):
         for m in range(nm - 1):
-            d1x = p[l + 1, m + 1, 0] - p[l, m, 0]
-            d1y = p[l + 1, m + 1, 1] - p[l, m, 1]
-            d1z = p[l + 1, m + 1, 2] - p[l, m, 2]
-            d2x = p[l, m + 1, 0] - p[l + 1, m, 0]
-            d2y = p[l, m + 1, 1] - p[l + 1, m, 1]
-            d2z = p[l, m + 1, 2] - p[l + 1, m, 2]
-            n0 = d1y * d2z - d1z * d2y
-            n1 = d1z * d2x - d1x * d2z
-            n2 = d1x * d2y - d1y * d2x
+            d1x, d1y, d1z = _diagonal(p, l, m, l + 1, m + 1)
+            d2x, d2y, d2z = _diagonal(p, l + 1, m, l, m + 1)
+            n0, n1, n2 = _cross(d1x, d1y, d1z, d2x, d2y, d2z)
             size = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
             reach = (d1x * d1x + d1y * d1y + d1z * d1z) * (d2x * d2x + d2y * d2y + d2z * d2z)
             if size > FLAT_SINE * np.sqrt(reach):
@@ -208,6 +202,77 @@ def _fold_cells(p, mask, unit, solid, open_j, open_i):
                 if dot < FOLD_COSINE:
                     mask[l, m] = mask[l + 1, m] = True
     return True
+
+
+@jit(inline="always")
+def _cell_normal(p, l, m):
+    """Kernel helper: d1 x d2 of cell (l, m) of a grid (nl, nm, 3), its diagonals
+    d1 = p[l+1, m+1] - p[l, m] and d2 = p[l, m+1] - p[l+1, m] (``np.cross``'s bits)."""
+    d1x, d1y, d1z = _diagonal(p, l, m, l + 1, m + 1)
+    d2x, d2y, d2z = _diagonal(p, l + 1, m, l, m + 1)
+    return _cross(d1x, d1y, d1z, d2x, d2y, d2z)
+
+
+@jit(inline="always")
+def _cross(ax, ay, az, bx, by, bz):
+    """Kernel helper: a x b, as three numbers."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@jit(inline="always")
+def _diagonal(p, la, ma, lb, mb):
+    """Kernel helper: p[lb, mb] - p[la, ma], as three numbers."""
+    return p[lb, mb, 0] - p[la, ma, 0], p[lb, mb, 1] - p[la, ma, 1], p[lb, mb, 2] - p[la, ma, 2]
+
+
+def _cells_turned_vectorized(points, b, i, j, out):
+    """:func:`cells_turned` with numpy (its operations, its bits): each background patch's
+    normal once, each cell taking that of its patch."""
+    cell = _cross3(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
+    if out.size < (b.shape[0] - 1) * (b.shape[1] - 1):  # fewer cells than patches: cell by cell
+        patch = _cross3(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
+        dot = np.einsum("...k,...k->...", cell, patch)
+        size = _norm3(cell) * _norm3(patch)
+    else:
+        patches = _cross3(b[1:, 1:] - b[:-1, :-1], b[:-1, 1:] - b[1:, :-1])
+        k = (i.astype(np.intp) * (b.shape[1] - 1) + j).ravel()
+        dot = np.einsum("...k,...k->...", cell, patches.reshape(-1, 3)[k].reshape(cell.shape))
+        size = _norm3(cell) * _norm3(patches).ravel()[k].reshape(dot.shape)
+    out[:] = dot < -0.5 * size
+
+
+@jit(work=lambda points, b, i, j, out: 200 + out.size // 8, vectorized=_cells_turned_vectorized)
+def cells_turned(points, b, i, j, out):
+    """out[l, m]: cell (l, m) of the grid ``points`` turns by more than 120 degrees from
+    the background patch (i[l, m], j[l, m]): the angle between the normals of their
+    diagonals (d1 x d2, d1 from the first corner to the third, d2 from the fourth to
+    the second). The dot product in numpy's order (``einsum`` over a last axis of three
+    adds the first and the third product first)."""
+    for l in range(out.shape[0]):
+        for m in range(out.shape[1]):
+            c0, c1, c2 = _cell_normal(points, l, m)
+            q0, q1, q2 = _cell_normal(b, i[l, m], j[l, m])
+            dot = c0 * q0 + c2 * q2 + c1 * q1
+            size = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2) * np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+            out[l, m] = dot < -0.5 * size
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of (..., 3) arrays, bit for bit, a coordinate at a time."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def _norm3(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=-1)`` of a (..., 3) array, bit for bit (the squares summed
+    in its order), a coordinate at a time."""
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
 
 
 def folded_cells(points: Any) -> int:

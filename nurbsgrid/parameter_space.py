@@ -22,7 +22,7 @@ from ._jit import jit
 from .errors import FoldedParameterSpaceError
 from .options import SPACES, Space
 
-__all__ = ["SPACES", "parameterize", "line_parameter", "segment_lengths", "check_unfolded"]
+__all__ = ["SPACES", "parameterize", "parameterize_lengths", "line_parameter", "segment_lengths", "check_unfolded"]
 
 
 def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.ndarray, np.ndarray]:
@@ -41,11 +41,11 @@ def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.nd
         ``U[:, j]`` runs from 0 to 1 along every i-line, ``V[i, :]`` along every
         j-line; both are non-decreasing (strictly increasing where the points differ).
     """
-    U, V, _ = _parameterize(points, method)
+    U, V, _ = parameterize_lengths(points, method)
     return U, V
 
 
-def _parameterize(points: np.ndarray, method: Space) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+def parameterize_lengths(points: np.ndarray, method: Space) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """:func:`parameterize`, and the segment lengths along i and along j it measured
     (:func:`segment_lengths` of the lines, (ni - 1, nj) and (nj - 1, ni)), which the
     bicubic patches use again."""

@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 
 from . import _validate
-from ._jit import jit
 from .edges import DistributionSpec, boundary_sides
 from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate_in
+from .metrics import cells_turned, fold_mask
 from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
-from .parameter_space import _parameterize, check_unfolded
+from .parameter_space import check_unfolded, parameterize_lengths
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
@@ -47,7 +47,7 @@ class Mapper:
         self.bg = bg
         self.interpolation = interpolation
         self.exact = exact
-        self.U, self.V, lengths = _parameterize(bg.points, space)
+        self.U, self.V, lengths = parameterize_lengths(bg.points, space)
         self.reflex = check_unfolded(self.U, self.V)
         self.W = np.stack([self.U, self.V], axis=-1)  # located in five times and more
         if interpolation == "bicubic" and exact:
@@ -249,8 +249,6 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     -------
     (nl - 1, nm - 1) bool
     """
-    from .metrics import fold_mask
-
     u, v = w[..., 0], w[..., 1]  # a coordinate at a time: numpy is slow over a last axis of two
     a = (u[1:, 1:] - u[:-1, :-1]) * (v[:-1, 1:] - v[1:, :-1]) - (v[1:, 1:] - v[:-1, :-1]) * (u[:-1, 1:] - u[1:, :-1])
     scale = float(np.abs(a).max()) if a.size else 0.0
@@ -260,76 +258,9 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     i = np.ascontiguousarray(loc.i[:-1, :-1])
     j = np.ascontiguousarray(loc.j[:-1, :-1])
     turned = np.empty(a.shape, dtype=np.bool_)
-    _turned(np.ascontiguousarray(points, dtype=np.float64), b, i, j, turned)
+    cells_turned(np.ascontiguousarray(points, dtype=np.float64), b, i, j, turned)
     doubled = fold_mask(background)[i, j]
     return reversed_uv | turned | doubled | fold_mask(points)
-
-
-def _turned_vectorized(points, b, i, j, out):
-    """:func:`_turned` with numpy (its operations, its bits): each background patch's
-    normal once, each cell taking that of its patch."""
-    cell = _cross3(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
-    if out.size < (b.shape[0] - 1) * (b.shape[1] - 1):  # fewer cells than patches: cell by cell
-        patch = _cross3(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
-        dot = np.einsum("...k,...k->...", cell, patch)
-        size = _norm3(cell) * _norm3(patch)
-    else:
-        patches = _cross3(b[1:, 1:] - b[:-1, :-1], b[:-1, 1:] - b[1:, :-1])
-        k = (i.astype(np.intp) * (b.shape[1] - 1) + j).ravel()
-        dot = np.einsum("...k,...k->...", cell, patches.reshape(-1, 3)[k].reshape(cell.shape))
-        size = _norm3(cell) * _norm3(patches).ravel()[k].reshape(dot.shape)
-    out[:] = dot < -0.5 * size
-
-
-@jit(work=lambda points, b, i, j, out: 200 + out.size // 8, vectorized=_turned_vectorized)
-def _turned(points, b, i, j, out):
-    """out[l, m]: cell (l, m) of the grid ``points`` turns by more than 120 degrees from
-    the background patch (i[l, m], j[l, m]): the angle between the normals of their
-    diagonals (d1 x d2, d1 from the first corner to the third, d2 from the fourth to
-    the second). The dot product in numpy's order (``einsum`` over a last axis of three
-    adds the first and the third product first)."""
-    for l in range(out.shape[0]):
-        for m in range(out.shape[1]):
-            d1x = points[l + 1, m + 1, 0] - points[l, m, 0]
-            d1y = points[l + 1, m + 1, 1] - points[l, m, 1]
-            d1z = points[l + 1, m + 1, 2] - points[l, m, 2]
-            d2x = points[l, m + 1, 0] - points[l + 1, m, 0]
-            d2y = points[l, m + 1, 1] - points[l + 1, m, 1]
-            d2z = points[l, m + 1, 2] - points[l + 1, m, 2]
-            c0 = d1y * d2z - d1z * d2y
-            c1 = d1z * d2x - d1x * d2z
-            c2 = d1x * d2y - d1y * d2x
-            pi, pj = i[l, m], j[l, m]
-            e1x = b[pi + 1, pj + 1, 0] - b[pi, pj, 0]
-            e1y = b[pi + 1, pj + 1, 1] - b[pi, pj, 1]
-            e1z = b[pi + 1, pj + 1, 2] - b[pi, pj, 2]
-            e2x = b[pi, pj + 1, 0] - b[pi + 1, pj, 0]
-            e2y = b[pi, pj + 1, 1] - b[pi + 1, pj, 1]
-            e2z = b[pi, pj + 1, 2] - b[pi + 1, pj, 2]
-            q0 = e1y * e2z - e1z * e2y
-            q1 = e1z * e2x - e1x * e2z
-            q2 = e1x * e2y - e1y * e2x
-            dot = c0 * q0 + c2 * q2 + c1 * q1
-            size = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2) * np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
-            out[l, m] = dot < -0.5 * size
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``np.cross`` of (..., 3) arrays, bit for bit, a coordinate at a time."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out[..., 0] = a1 * b2 - a2 * b1
-    out[..., 1] = a2 * b0 - a0 * b2
-    out[..., 2] = a0 * b1 - a1 * b0
-    return out
-
-
-def _norm3(v: np.ndarray) -> np.ndarray:
-    """``np.linalg.norm(v, axis=-1)`` of a (..., 3) array, bit for bit (the squares summed
-    in its order), a coordinate at a time."""
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    return np.sqrt(x * x + y * y + z * z)
 
 
 def check_size(points: int, background: int, limit: int, *, what: str) -> None:

@@ -172,7 +172,7 @@ def _fold_grids() -> list[np.ndarray]:
 
 def test_fold_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
     from nurbsgrid.metrics import _edges, _fold_cells, _fold_mask, _scaled, fold_mask
-    from nurbsgrid.pipeline import _turned
+    from nurbsgrid.metrics import cells_turned
 
     rng = np.random.default_rng(13)
     background = _background(12, 10)
@@ -196,7 +196,7 @@ def test_fold_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
 
         def turned():
             out = np.empty(i.shape, bool)
-            _turned(np.ascontiguousarray(p), background, i, j, out)
+            cells_turned(np.ascontiguousarray(p), background, i, j, out)
             return out
 
         result = _modes(monkeypatch, turned)
