@@ -1051,13 +1051,13 @@ def grid_shell(
             if isinstance(spans, FaceError):
                 made[d.face] = spans
                 continue
-            fixed = ShellFace(
-                float(spacing),
-                planned[d.face],
-                {rid: _shared(points[g][a : b + 1], arcs[g][a : b + 1] - arcs[g][a], forward)
-                 for rid, (g, forward, a, b) in spans.items()},
-                {rid: (g, forward, a if forward else b) for rid, (g, forward, a, b) in spans.items()},
-            )  # fmt: skip
+            shared = {rid: _shared(points[g][a : b + 1], arcs[g][a : b + 1] - arcs[g][a], forward)
+                      for rid, (g, forward, a, b) in spans.items()}  # fmt: skip
+            for rid, g in d.poles.items():  # a collapsed edge: its one point, as many times as its blocks ask
+                k = planned[d.face][rid]
+                shared[rid] = (np.repeat(points[g][:1], k + 1, axis=0), np.linspace(0.0, 1.0, k + 1))
+            fixed = ShellFace(float(spacing), planned[d.face], shared,
+                              {rid: (g, forward, a if forward else b) for rid, (g, forward, a, b) in spans.items()})
             out = attempt(d.face, names[d.face],
                           lambda: list(grid_decomposed(d.records, names[d.face], opts, None, d.method, shell=fixed)))
             if isinstance(out, FaceError) and decompose.get(d.face):

@@ -420,8 +420,9 @@ def test_mesh_skips_faces_it_cannot_grid_and_says_why(tmp_path, capsys):
     out = tmp_path / "ball.x"
     code, _, err = run(["mesh", path, "-o", out, "--shape", "5x5", "--background", "21x21"], capsys)
     assert code == 0
-    # four faces gridded: three in one block, the cap of two corners in four (half a butterfly)
-    assert len(ng.read_plot3d(out)) == len(ng.mesh_cad(path, (5, 5), background=(21, 21)).grids) == 7
+    # four faces gridded: two in one block, the cap of two corners in four (half a
+    # butterfly), the half of the sphere with the pole and the bite in three
+    assert len(ng.read_plot3d(out)) == len(ng.mesh_cad(path, (5, 5), background=(21, 21)).grids) == 9
     skipped = err.strip().splitlines()
     assert len(skipped) == 1 and "skipped" in skipped[0] and "the background folds in (u, v)" in skipped[0]
 

@@ -67,7 +67,55 @@ def half_disc_loop(r: float = 1.0, n: int = 64) -> Loop:
     return Loop((diameter, arc), np.full(2, np.pi / 2))
 
 
+# a fuselage's nose panel notched by a wing root, its edge at the nose one point of
+# the surface (a collapsed edge: no length, any count)
+NOSE_PANEL = [(0, 0), (1.4, 0), (1.4, 0.8), (1.7, 0.8), (1.7, 0), (3, 0), (3, 1), (0, 1)]
+
+
+def collapsed_loop(verts, prefix: str, collapsed: int) -> Loop:
+    """``polygon_loop`` with edge ``collapsed`` of length 0 (a pole in the plane)."""
+    loop = polygon_loop(verts, prefix)
+    e = loop.edges[collapsed]
+    edges = list(loop.edges)
+    edges[collapsed] = LoopEdge(e.id, 0.0, e.points, collapsed=True)
+    return Loop(tuple(edges), loop.angles)
+
+
+def rounded_slot_loop() -> Loop:
+    """A 3 x 1 plate with a slot up from its bottom edge whose end is a half circle:
+    the circle's ends are smooth vertices (180 degrees), the loop turns by -180
+    degrees along it."""
+    th = np.linspace(np.pi, 0.0, 33)
+    arc = np.column_stack([1.5 + 0.2 * np.cos(th), 0.6 + 0.2 * np.sin(th)])
+    pts = [np.array([[0, 0], [1.3, 0]]), np.array([[1.3, 0], [1.3, 0.6]]), arc, np.array([[1.7, 0.6], [1.7, 0]]),
+           np.array([[1.7, 0], [3, 0]]), np.array([[3, 0], [3, 1]]), np.array([[3, 1], [0, 1]]),
+           np.array([[0, 1], [0, 0]])]
+    edges = tuple(LoopEdge(f"e{k}", float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum()), np.asarray(q, float))
+                  for k, q in enumerate(pts))
+    return Loop(edges, np.radians([90, 90, 180, 180, 90, 90, 90, 90]))
+
+
+def bitten_disc_loop() -> Loop:
+    """A unit disc with a square bite out of its right side: one arc of 315 degrees
+    between corners of 67.5 beside two reflex corners of 270."""
+    y = np.sin(np.radians(22.5))
+    x0 = np.cos(np.radians(22.5))
+    th = np.linspace(np.radians(22.5), np.radians(337.5), 129)
+    arc = np.column_stack([np.cos(th), np.sin(th)])
+    pts = [arc, np.array([[x0, -y], [x0 - 0.4, -y]]), np.array([[x0 - 0.4, -y], [x0 - 0.4, y]]),
+           np.array([[x0 - 0.4, y], [x0, y]])]
+    edges = tuple(LoopEdge(f"e{k}", float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum()), np.asarray(q, float))
+                  for k, q in enumerate(pts))
+    return Loop(edges, np.radians([67.5, 67.5, 270, 270]))
+
+
 def _face(name: str) -> FaceLoops:
+    if name == "nose panel":
+        return FaceLoops((collapsed_loop(NOSE_PANEL, "e", 7),), name)
+    if name == "rounded slot":
+        return FaceLoops((rounded_slot_loop(),), name)
+    if name == "bitten disc":
+        return FaceLoops((bitten_disc_loop(),), name)
     if name == "half disc":
         return FaceLoops((half_disc_loop(),), name)
     if name == "washer":
@@ -110,6 +158,11 @@ CASES = {
     "fillet pentagon": ("submap", 1, 0.6),  # one block skews less than five
     "triangle": ("polar", 3, 0.4),
     "spike": ("spike", 3, 0.5),
+    # its cuts' feet on the top edge are nodes of the topology's provisional counts,
+    # a fraction of an interval off vertical (so too with a real edge at the nose)
+    "nose panel": ("submap", 3, 0.05),
+    # vertices where the loop turns by quarter turns along its edges
+    "rounded slot": ("bends", 3, 0.6),
     "disc": ("butterfly", 5, 0.4),
     "disc of two edges": ("butterfly", 5, 0.4),
     "half disc": ("half", 4, 0.55),  # 135 degrees where three blocks meet: 0.51
@@ -508,3 +561,66 @@ def test_a_spike_on_a_stretched_surface_is_cut_with_the_surface_s_angles():
     assert all(_cell_areas(G).min() > 0 for G in _grids(dec))
     with pytest.raises(InputError, match="metric"):
         LoopEdge("e", 1.0, np.array([[0.0, 0.0], [1.0, 0.0]]), metric=np.eye(2))
+
+
+# ---------------------------------------------------------------- collapsed edges and bends
+def test_a_collapsed_edge_takes_its_count_from_the_side_across_its_block():
+    """The nose panel's edge at the nose has no length: no target pulls its count, the
+    side across its block (the slot's wall and the cut above it) sets it, and its
+    points run along it in the plane (the blocks are gridded there)."""
+    face = face_of("nose panel")
+    for spacing in (0.05, 0.1):
+        dec = decompose(face, spacing=spacing)
+        (k,) = [k for k, b in enumerate(dec.blocks) if any(p.id == "e7" for s in b.sides for p in s)]
+        sides = dec.blocks[k].sides
+        (s,) = [s for s in range(4) if [p.id for p in sides[s]] == ["e7"]]
+        across = sum(p.count for p in sides[(s + 2) % 4])
+        assert dec.edge_counts["e7"] == across == round(1.0 / spacing)
+        np.testing.assert_allclose(dec.edge_points["e7"][:, 1], np.linspace(1.0, 0.0, across + 1), atol=1e-12)
+
+
+def test_a_zero_length_is_an_edge_s_only_if_it_is_collapsed():
+    pts = np.array([[0.0, 0.0], [0.0, 1.0]])
+    with pytest.raises(InputError, match="length must be > 0"):
+        LoopEdge("a", 0.0, pts)
+    assert LoopEdge("a", 0.0, pts, collapsed=True).param.tolist() == [0.0, 1.0]
+    with pytest.raises(InputError, match="length must be > 0"):
+        LoopEdge("a", -1.0, pts, collapsed=True)
+
+
+def test_edge_turning_is_measured_with_the_metric():
+    """A polyline turning from (1, 0) to (1, 1): 45 degrees in the plane, atan(1/2) on
+    a surface that stretches x by 2 (metric diag(4, 1)), the plane's where the metric
+    is degenerate (a pole); a half circle of 64 chords turns by pi less one chord's
+    share."""
+    from nurbsgrid.decompose._bends import edge_turning
+
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]])
+    assert edge_turning(pts, None)[-1] == pytest.approx(np.pi / 4, abs=1e-15)
+    stretched = np.broadcast_to(np.diag([4.0, 1.0]), (3, 2, 2))
+    assert edge_turning(pts, stretched)[-1] == pytest.approx(np.arctan(0.5), abs=1e-15)
+    assert edge_turning(pts, np.zeros((3, 2, 2)))[-1] == pytest.approx(np.pi / 4, abs=1e-15)
+    assert edge_turning(pts[::-1], None)[-1] == pytest.approx(-np.pi / 4, abs=1e-15)
+    th = np.linspace(0.0, np.pi, 65)
+    assert edge_turning(np.column_stack([np.cos(th), np.sin(th)]), None)[-1] == pytest.approx(np.pi * 63 / 64)
+
+
+def test_a_slot_with_a_rounded_end_gets_corners_where_its_end_turns():
+    """The rounded slot's loop turns by 180 degrees along its half circle, whose ends
+    are smooth: two corners of 270 are put on the circle where its turning reaches 45
+    and 135 degrees, and the cuts of the submap leave from them."""
+    face = face_of("rounded slot")
+    dec = decompose(face, spacing=0.05)
+    assert dec.method == "bends" and len(dec.blocks) == 3
+    on_arc = np.array([[1.5 + 0.2 * np.cos(a), 0.6 + 0.2 * np.sin(a)] for a in np.radians([135.0, 45.0])])
+    starts = np.array([c.points[0] for c in dec.cuts] + [c.points[-1] for c in dec.cuts])
+    near = np.linalg.norm(starts[:, None] - on_arc[None], axis=2).min(axis=0)
+    assert near.max() <= 0.2 * np.pi / 64 + 1e-9  # one chord of the circle's polyline
+
+
+def test_a_bitten_disc_is_not_cut_at_smooth_points_of_its_arc():
+    """The disc's arc turns left by 315 degrees between the bite's corners: vertices
+    there would be blocks' corners of 180 degrees, so none is made, and no lattice
+    closes on the bite's corners alone."""
+    with pytest.raises(FaceError, match="is neither submappable, nor convex"):
+        decompose(face_of("bitten disc"), spacing=0.05)

@@ -316,10 +316,15 @@ def test_a_face_that_cannot_be_decomposed_says_why():
 
     from nurbsgrid.occ.loops import describe_decomposition
 
-    # a sphere has collapsed edges at its poles: one block, no records to decompose
+    # a blind hole's flat bottom in a ball: a disc bitten by the sphere, its arc
+    # turning left by 290 degrees between two sharp corners beside two reflex ones
+    ball = cq.Solid.makeSphere(1.0).cut(cq.Solid.makeCylinder(0.3, 2, cq.Vector(0.5, 0, 0), cq.Vector(1, 0, 0)))
+    line = describe_decomposition(ball.Faces()[2], name="bottom")
+    assert line == "one block; not decomposable: bottom: cannot be decomposed: its outer loop (angles [ 72.5 72.5 " \
+                   "270. 270. ] degrees) is neither submappable, nor convex with three or more corners, nor a cap"
+    # a sphere's collapsed edges at its poles are sides of its one block
     line = describe_decomposition(cq.Solid.makeSphere(1.0).Faces()[0], name="ball")
-    assert line == "one block; not decomposable: ball: wire 0 has a collapsed (degenerate) edge; " \
-                   "decomposition needs real edges"
+    assert line.startswith("one block; else submap, 1 block (")
 
 
 def test_plot_blocks_draws_each_block_in_its_own_colour(results, tmp_path):

@@ -15,6 +15,7 @@ from OCP.gp import gp_Pnt
 import nurbsgrid as ng
 from nurbsgrid.errors import CADError, InputError, OptionError
 from nurbsgrid.mesh import MeshResult, mesh_cad
+from nurbsgrid.occ.loops import describe_decomposition
 from nurbsgrid.occ.read import read_cad
 from nurbsgrid.occ.surface import FaceSurface
 from occ_helpers import REPO, corpus_file
@@ -122,6 +123,27 @@ def test_faces_that_cannot_be_gridded_are_skipped_with_the_reason(tmp_path):
     for k, reason in result.skipped:
         assert reason.startswith(f"face{k}: the background folds in (u, v)")
         assert "; as blocks: cannot be decomposed: " in reason
+
+
+def test_a_sphere_with_a_pole_and_a_bite_is_cut_where_its_loop_bends(tmp_path):
+    """A blind hole in a ball: the half of the sphere the hole cuts has a collapsed
+    edge (its pole) and a bite whose rim turns right along its edges (smooth
+    vertices). It is cut into blocks at two new corners on the rim (``"bends"``), the
+    pole a collapsed side of a block: bitwise one point wherever it is."""
+    path = tmp_path / "ball.step"
+    ball = cq.Solid.makeSphere(1.0).cut(cq.Solid.makeCylinder(0.3, 2, cq.Vector(0.5, 0, 0), cq.Vector(1, 0, 0)))
+    ball.exportStep(str(path))
+    result = mesh_cad(path, (5, 5), faces=[0], **SMALL)
+    assert result.skipped == [] and "bends, 3 blocks" in describe_decomposition(read_cad(path).occ_faces[0], (5, 5))
+    blocks = result.blocks_of(0)
+    assert len(blocks) == 3 and all(g.folded is None and g.quality().folded == 0 for g in blocks)
+    poles = []
+    for g in blocks:
+        for line in (g.points[:, 0], g.points[:, -1], g.points[0, :], g.points[-1, :]):
+            if np.ptp(line, axis=0).max() <= 1e-9:
+                assert (line == line[0]).all()
+                poles.append(line[0])
+    assert len(poles) == 3 and all((p == poles[0]).all() for p in poles)
 
 
 def test_a_cylinder_grids_with_butterfly_caps(tmp_path):

@@ -90,7 +90,9 @@ def test_a_face_that_cannot_be_gridded_raises_unless_skipped():
     with pytest.raises(FaceError, match=r"face\d: the background folds in \(u, v\).*; as blocks: cannot be decomposed"):
         ball.surfaceGrid((5, 5), **SMALL)
     grids = ball.surfaceGrid((5, 5), skip=True, **SMALL)
-    assert len(grids) == 7  # four faces: three in one block, the cap of two corners in four
+    # four faces: two in one block, the cap of two corners in four, the half of the
+    # sphere with its pole and the hole's bite in three
+    assert len(grids) == 9
 
 
 def test_edges_are_not_faces():

@@ -132,16 +132,20 @@ def test_linkrods_is_watertight_solid_by_solid_its_seam_crossing_cylinders_inclu
 
 @pytest.mark.corpus
 def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_counts_solved_again():
-    """The outer skin of the Onshape 777 (its touching solids' union): with the counts
-    its edges get, face 49's one block folds in its parameter space. The face is cut
-    into blocks, and the shell's counts solved again with their conditions: its three
-    blocks meet the shell's points, and every face kept is unfolded. The merged mesh
-    is open only on the shell's open edges (beside the faces skipped)."""
+    """The outer skin of the Onshape 777 (its touching solids' union): the fuselage
+    panels 25 and 30, where the wing's root cuts a slot with a rounded end into them,
+    have a collapsed edge at the nose, and their one block folds in (u, v). Each is cut
+    into blocks where its slot bends (``"bends"``), the nose a collapsed side of a
+    block, and the shell's counts solved again with their conditions: the blocks meet
+    the shell's points, and every face kept is unfolded. The merged mesh is open only
+    on the shell's open edges (beside the faces skipped)."""
     path = corpus_file("afem/777-200LR_Onshape.step")  # skips without the corpus
     model = ng.read_cad(path)
     diagonal = cq.Compound.makeCompound(list(model)).BoundingBox().DiagonalLength
     skin = ng.mesh_cad(path, spacing=diagonal / 40, solids="skin")
-    assert len(skin.blocks_of(49)) == 3 and 49 not in [k for k, _ in skin.skipped]
+    for k in (25, 30):
+        assert len(skin.blocks_of(k)) == 3 and k not in [n for n, _ in skin.skipped]
+        assert sum(quality(g.points).degenerate > 0 for g in skin.blocks_of(k)) == 1  # the nose
     assert edge_mismatch(skin.shell) == 0.0
     assert all(g.folded is None and quality(g.points).folded == 0 for g in skin.grids)
     # faces 23 and 27, where the fuselage cuts the wing's root at a shallow angle, have
@@ -151,9 +155,10 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
         blocks = skin.blocks_of(k)
         assert len(blocks) == 3 and k not in [n for n, _ in skin.skipped]
         assert sum(quality(g.points).degenerate > 0 for g in blocks) == 1
-    # a face whose one block failed and whose blocks cannot be made says both why;
-    # faces 24 and 26 (more than four real corners) were blocks from the start
-    assert sorted(k for k, _ in skin.skipped) == [24, 25, 26, 30, 50]
+    # a face whose one block failed and whose blocks cannot be made says both why
+    # (49, a sliver beside 25, folds in its parameter space at the counts 25's blocks
+    # give their shared edge, as one block and as blocks)
+    assert sorted(k for k, _ in skin.skipped) == [24, 26, 49, 50]
     points, tris = merged_triangles(as_blocks(skin.grids))
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
     edges = edges[edges[:, 0] != edges[:, 1]]  # the collapsed cells' sides
@@ -164,4 +169,28 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     assert cKDTree(rim).query(ends)[0].max() == 0.0
     for k, reason in skin.skipped:
         assert reason.startswith(f"{model.names[k]}: ")
-        assert ("; as blocks: " in reason) == (k not in (24, 26)), reason
+        assert "; as blocks: " in reason, reason
+
+
+def test_a_slotted_cone_is_watertight_its_apex_one_point_of_every_block(tmp_path):
+    """A slot through a cone: its side is a face with two holes (the slot's windows)
+    and a collapsed edge (the apex, long in (u, v)). The side is cut into blocks whose
+    sides along the apex take their counts from the sides across them, all their
+    points the apex itself (bitwise), so that the shell is watertight; its volume
+    converges on OpenCASCADE's at second order."""
+    solid = cq.Solid.makeCone(1, 0, 2).cut(cq.Solid.makeBox(0.4, 3, 0.6, pnt=cq.Vector(-0.2, -1.5, 0.6)))
+    path = tmp_path / "slotted_cone.step"
+    solid.exportStep(str(path))
+    errors = []
+    for spacing in (0.1, 0.05):
+        result = ng.mesh_cad(path, spacing=spacing)
+        assert result.skipped == [] and len(result.blocks_of(0)) > 10
+        assert edge_mismatch(result.shell) == 0.0 and result.shell.open_edges == []
+        assert all(quality(g.points).folded == 0 for g in result.grids)
+        apex = [p for g in result.blocks_of(0) for p in g.points.reshape(-1, 3) if np.linalg.norm(p - (0, 0, 2)) < 1e-6]
+        assert len(apex) > 10 and all((p == apex[0]).all() for p in apex)
+        points, tris = merged_triangles(as_blocks(result.grids))
+        mesh = trimesh.Trimesh(points, tris, process=False)
+        assert mesh.is_watertight
+        errors.append(abs(mesh.volume / _volume(solid) - 1.0))
+    assert errors[0] < 5e-3 and errors[1] < errors[0] / 3  # measured 4.4e-3, 1.3e-3

@@ -16,15 +16,17 @@ from ._annulus import annulus
 from ._holes import _Hole, ring_holes
 from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
+from ._bends import bend_run, bends
 from ._spike import cut_spikes, spikes
 from ._submap import submap
 
-Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike"]
-_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike")
+Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends"]
+_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends")
 _REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for polar / butterfly
 _TOPOLOGY_INTERVALS = 240
-# what is left of a face with its spikes cut off is submapped within this of its classes
-_SPIKE_DEVIATION = np.radians(45.0)
+# what is left of a face with its spikes cut off (or its bends made vertices) is
+# submapped within this of its classes
+_REST_DEVIATION = np.radians(45.0)
 # relative weights of the deviations from target counts: an edge's total (shared with
 # other faces, set by the user's spacing), a piece of an edge (1), a cut (most cut
 # counts follow from the edges'; the weight decides the free ones, across rings: at 0.1
@@ -128,7 +130,7 @@ def assign_intervals(
         cls = closed_classes(ang, 4 if i == 0 else -4)
         if cls is not None:
             eqs += _loop_terms(ori, cls, list(range(len(edges))))
-    terms = [({k: 1.0}, t[k], 1.0 / t[k]) for k, e in enumerate(edges) if e.id not in fixed]
+    terms = [({k: 1.0}, t[k], 1.0 / t[k]) for k, e in enumerate(edges) if e.id not in fixed and not e.collapsed]
     fx = [({ids[i]: 1.0}, int(n)) for i, n in fixed.items()]
     x = solve_counts(len(edges), terms, eqs, fx, name=face.name)
     return {e.id: int(x[k]) for k, e in enumerate(edges)}
@@ -167,14 +169,18 @@ def decompose(
         four ring sectors (the first thing ``"auto"`` tries on such a face).
         ``"spike"``: each tip sharper than 30 degrees beside a vertex of more than 300
         (a sliver wedge) is cut off as a block with a pole at the tip, and the rest
-        submapped (see ``_spike``).
+        submapped (see ``_spike``). ``"bends"``: the loop turns by quarter turns along
+        its edges between its corners (a slot with a rounded end, a disc with a bite
+        out of it); new vertices are put where it does, and the loop submapped with
+        them (see ``_bends``).
         ``"auto"``: submapping when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160
         degrees) and none reflex (when submapping closes too, the one of the two whose
         blocks' Coons patches are the less skewed); else, with two real corners and
-        none reflex, the half disc; else the butterfly of a cap; else, with spikes,
-        ``"spike"``.
+        none reflex, the half disc; else the butterfly of a cap (a loop with a bend
+        of more than 200 degrees is not convex); else, with spikes, ``"spike"``; else,
+        with bends, ``"bends"``.
     ring : float or None
         Each hole gets a ring of blocks at this fraction of its clearance to the
         surrounding block's boundary; None: the joining blocks reach the hole itself.
@@ -233,6 +239,8 @@ def decompose(
             method = "butterfly"
         elif spikes(angles):
             method = "spike"
+        elif job["bent"]:
+            method = "bends"
         else:
             raise FaceError(f"face {name!r}: its outer loop (angles {np.round(np.degrees(angles), 1)} degrees) "
                             "is neither submappable, nor convex with three or more corners, nor a cap")
@@ -252,11 +260,14 @@ def _job(face: FaceLoops, loops, t: np.ndarray, fixed: dict, ring: float | None,
         raise InputError(f"face {face.name!r}: equal counts for edges not on it: {sorted(map(str, strangers))}")
     (outer, angles), holes = loops[0], loops[1:]
     plane_len = np.array([np.linalg.norm(np.diff(e.points, axis=0), axis=1).sum() for e in edges])
-    density = float(t.sum() / plane_len.sum())  # intervals per unit plane length, for cuts
+    real = np.array([not e.collapsed for e in edges])  # a collapsed edge's length in the plane has no count
+    density = float(t[real].sum() / plane_len[real].sum())  # intervals per unit plane length, for cuts
     scale = max(1.0, _TOPOLOGY_INTERVALS / sum(t[e] for e, _ in outer))
+    bent = bends(edges, outer, angles)
+    convex = bool(np.all(angles < np.pi + np.radians(20))) and all(b < np.pi + np.radians(20) for _, _, b in bent)
     return dict(t=t, fixed=fixed, ids=ids, equal=tuple(equal), ring=ring, classes=closed_classes(angles, 4),
                 angles=angles, corners=[k for k in range(len(angles)) if angles[k] < _REAL_CORNER],
-                convex=bool(np.all(angles < np.pi + np.radians(20))), outer=outer, holes=holes, density=density,
+                convex=convex, outer=outer, holes=holes, density=density, bent=bent,
                 scale=scale, prov=np.maximum(2, np.rint(t * scale)).astype(int))
 
 
@@ -282,7 +293,7 @@ def _build(face, method, **job) -> Decomposition:
 
 
 def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corners, convex, outer, holes, density,
-              scale, prov) -> tuple[Graph, str, tuple[str, ...]]:
+              bent, scale, prov) -> tuple[Graph, str, tuple[str, ...]]:
     """The blocks and cuts of a face (at the topology resolution's provisional counts),
     the method's name and the outer loop's vertex classes."""
     name = face.name
@@ -297,7 +308,8 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         # provisional counts that close the lattice, at the topology resolution
         order = [e for e, _ in outer]
         eqs = _loop_terms(outer, classes, {e: i for i, e in enumerate(order)})
-        terms = [({i: 1.0}, t[e] * scale, 1.0 / (t[e] * scale)) for i, e in enumerate(order)]
+        terms = [({i: 1.0}, t[e] * scale, 1.0 / (t[e] * scale)) for i, e in enumerate(order)
+                 if not face.edges[e].collapsed]
         x = solve_counts(len(order), terms, eqs, name=name)
         for i, e in enumerate(order):
             prov[e] = x[i]
@@ -306,17 +318,25 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
     if method == "submap":
         submap(g, g.loop_run(outer), classes, density * scale, obstacles, name)
         used = tuple(CLASS_NAMES[c - 1] for c in classes)
-    elif method == "spike":
-        run, rest, vertices = cut_spikes(g, outer, angles, density * scale, name)
+    elif method in ("spike", "bends"):
+        if method == "spike":
+            run, rest, vertices = cut_spikes(g, outer, angles, density * scale, name)
+            what = "with its spikes cut off"
+        else:
+            if not bent:
+                raise FaceError(f"face {name!r}: its outer loop turns by no quarter turn along its edges "
+                                "between its corners")
+            run, rest, vertices = bend_run(g, outer, angles, bent)
+            what = "with vertices where its edges bend"
         left = closed_classes(rest, 4)
-        if left is None or np.any(left == 4) or deviation(rest, left).max() > _SPIKE_DEVIATION:
-            raise FaceError(f"face {name!r}: with its spikes cut off, its outer loop (angles "
+        if left is None or np.any(left == 4) or deviation(rest, left).max() > _REST_DEVIATION:
+            raise FaceError(f"face {name!r}: {what}, its outer loop (angles "
                             f"{np.round(np.degrees(rest), 1)} degrees) is not submappable")
         # provisional counts of what is left that close its lattice
         want = np.array(_chain_targets(g, t, density)) * scale
         eqs = _loop_terms(run, left, {c: i for i, (c, _) in enumerate(run)})
-        x = solve_counts(len(run), [({i: 1.0}, want[c], 1.0 / want[c]) for i, (c, _) in enumerate(run)], eqs,
-                         name=name)
+        x = solve_counts(len(run), [({i: 1.0}, want[c], 1.0 / want[c]) for i, (c, _) in enumerate(run)
+                                    if not _collapsed(g, c)], eqs, name=name)
         for i, (c, _) in enumerate(run):
             g.chains[c].count = int(x[i])
         for pole, cut in g.poles.items():
@@ -350,11 +370,11 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
         eid = g.edges[e].id
         if eid in fixed:
             fx.append((coef, int(fixed[eid])))
-        else:
+        elif not g.edges[e].collapsed:
             terms.append((coef, t[e], _EDGE_WEIGHT / t[e]))
     for c, tc in enumerate(_chain_targets(g, t, density)):
-        if g.lines[g.chains[c].line].base:
-            continue  # its count is its base's
+        if g.lines[g.chains[c].line].base or _collapsed(g, c):
+            continue  # its count is its base's, or its blocks' (a collapsed edge has no length to count)
         terms.append(({c: 1.0}, tc, (1.0 if g.chains[c].line < len(g.edges) else _CUT_WEIGHT) / tc))
     eqs = []
     for plus, minus in _block_rows(g) + _equal_rows(g, ids, equal):
@@ -378,6 +398,12 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
                         "counts: going round the surface, the steps of its boundary (a thread's run-out) do not "
                         "cancel, so no block lattice closes around it") from None
     g.set_counts(x)
+
+
+def _collapsed(g: Graph, c: int) -> bool:
+    """Whether chain ``c`` lies on a collapsed edge (its count has no target)."""
+    line = g.chains[c].line
+    return line < len(g.edges) and g.edges[line].collapsed
 
 
 def _chain_targets(g: Graph, t, density) -> list[float]:

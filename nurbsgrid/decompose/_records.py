@@ -28,7 +28,7 @@ class LoopEdge:
     id : hashable
         The caller's name for the edge (shared between the faces of a shell).
     length : float
-        Its 3-D arc length (> 0).
+        Its 3-D arc length (> 0; 0 for a collapsed edge).
     points : (n, 2) float
         Its polyline in the plane, n >= 2, in the direction of the loop. A closed edge
         (a circle) starts and ends at the same point.
@@ -41,6 +41,11 @@ class LoopEdge:
         polyline point (``G = J^T J``, J the surface's derivatives along the plane's
         axes): angles between directions in the plane are measured on the surface
         with it. None: the plane's own (the identity).
+    collapsed : bool
+        The edge is one point of the surface however long it is in the plane (a
+        pole: the nose of a fuselage, the apex of a cone). Its count has no target:
+        the blocks it bounds set it, from the side across from it; its grid points
+        are that one point.
     """
 
     id: Hashable
@@ -48,13 +53,15 @@ class LoopEdge:
     points: np.ndarray
     param: np.ndarray | None = None
     metric: np.ndarray | None = None
+    collapsed: bool = False
 
     def __post_init__(self) -> None:
         p = np.array(self.points, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2 or not np.isfinite(p).all():
             raise InputError(f"edge {self.id!r}: points must be a finite (n, 2) array, n >= 2; got shape {p.shape}")
-        if not (np.isfinite(self.length) and self.length > 0):
-            raise InputError(f"edge {self.id!r}: length must be > 0, got {self.length!r}")
+        if not (np.isfinite(self.length) and (self.length > 0 or (self.collapsed and self.length == 0))):
+            raise InputError(f"edge {self.id!r}: length must be > 0{' (or 0, collapsed)' if self.collapsed else ''}, "
+                             f"got {self.length!r}")
         if self.param is None:
             s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
             if s[-1] <= 0:
@@ -226,7 +233,8 @@ class CountSystem:
         one to ask :func:`~nurbsgrid.decompose.decompose` for with counts fixed.
     targets : tuple of float
         Per chain, its wanted count (its share of its edge's length, or a cut's
-        length, over the spacing), at least 1.
+        length, over the spacing), at least 1; 1 on a collapsed edge, which wants
+        none (the blocks it bounds set its count).
     edges : mapping of edge id to tuple of int
         Per edge of the face, its chains: their counts sum to the edge's.
     rows : tuple of (tuple of int, tuple of int)

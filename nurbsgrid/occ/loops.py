@@ -217,20 +217,23 @@ def face_records(face: Any, *, name: str | None = None, surface: FaceSurface | N
     edges: list[OccEdge] = []
     loops = []
     for k, loop in enumerate(raw):
-        angles = _interior_angles(loop, surface, outer=k == 0)
+        angles = _interior_angles(loop, surface, scale, outer=k == 0)
         recs = []
         for e in loop:
             ident = len(edges)
             edges.append(e)
-            keep = _increasing(e.s / e.length)
-            par = e.s[keep] / e.length
+            # a collapsed edge's points go by its pcurve's parameter (it has no length)
+            along = (e.t - e.t[0]) / (e.t[-1] - e.t[0]) if e.degenerate else e.s / e.length
+            keep = _increasing(along)
+            par = along[keep]
             par[0], par[-1] = 0.0, 1.0
             pts = (e.uv[keep] - origin) * scale
             if recs:
                 pts[0] = recs[-1].points[-1]  # pcurves meet within tolerance: one vertex
             if e is loop[-1]:
                 pts[-1] = recs[0].points[0] if recs else pts[0]  # the loop closes
-            recs.append(dc.LoopEdge(ident, e.length, pts, par, form_of[id(e)][keep]))
+            recs.append(dc.LoopEdge(ident, 0.0 if e.degenerate else e.length, pts, par, form_of[id(e)][keep],
+                                    collapsed=e.degenerate))
         try:
             loops.append(dc.Loop(tuple(recs), angles))
         except GridError as exc:
@@ -303,8 +306,6 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
         out.append(OccEdge(edge, curve, t, uv, s, np.zeros(2), False, seam))
     span = np.ptp(np.concatenate([e.uv for e in out]), axis=0).max()
     kept = [e for e in out if not (e.degenerate and np.ptp(e.uv, axis=0).max() <= _SLIVER * span)]
-    if any(e.degenerate for e in kept):
-        raise FaceError(f"{label}: wire {index} has a collapsed (degenerate) edge; decomposition needs real edges")
     for k, e in enumerate(kept):
         if _doubles_back(e, surface):
             raise FaceError(f"{label}: edge {k} of wire {index} runs along a line and back onto itself (a "
@@ -534,7 +535,13 @@ def _cut_rim(rim: list[OccEdge], ax: int, c: float, period: float, surface: Face
         t_star = ta if g(ta) == 0.0 else (tb if g(tb) == 0.0 else brentq(g, ta, tb, xtol=1e-14 * abs(tb - ta) + 1e-300))
         head = _arc_table(e.curve, float(e.t[0]), t_star, surface)
         tail = _arc_table(e.curve, t_star, float(e.t[-1]), surface)
-        if head[2][-1] <= _ZERO * surface.size:
+        if e.degenerate:
+            # a collapsed rim (a cone's apex) is split where the line crosses it in
+            # (u, v): both pieces collapsed, no length
+            pieces = [OccEdge(e.edge, e.curve, t, uv + e.shift, np.zeros_like(s), e.shift, True, False)
+                      for t, uv, s in (head, tail)]
+            first = e_at
+        elif head[2][-1] <= _ZERO * surface.size:
             first, pieces = e_at, []
         elif tail[2][-1] <= _ZERO * surface.size:
             first, pieces = e_at + 1, []
@@ -570,13 +577,16 @@ def _line_edge(p0: np.ndarray, p1: np.ndarray, surface: FaceSurface) -> OccEdge:
     return OccEdge(None, curve, t, uv, s, np.zeros(2), False, True)
 
 
-def _interior_angles(loop: list[OccEdge], surface: FaceSurface, *, outer: bool) -> np.ndarray:
+def _interior_angles(loop: list[OccEdge], surface: FaceSurface, scale: np.ndarray, *, outer: bool) -> np.ndarray:
     """Interior angle at the start of each edge, on the face's side, on the surface.
 
     The face lies inside the outer loop's (u, v) polygon and outside each hole's: it
     is on the left of a loop's direction in (u, v) when the outer loop runs
     counter-clockwise there or a hole clockwise. The turning between the 3-D tangents
     about S_u x S_v, taken to the face's side, gives the interior angle pi - turning.
+    At either end of a collapsed edge (a pole, where the surface has no tangent plane)
+    the angle is the decomposition plane's (``uv * scale``): that of the blocks'
+    corners there, in the parameter space where they are gridded.
     """
     uv = np.concatenate([e.uv[:-1] for e in loop])
     x, y = uv[:, 0], uv[:, 1]
@@ -596,6 +606,19 @@ def _interior_angles(loop: list[OccEdge], surface: FaceSurface, *, outer: bool) 
     sin = np.einsum("ij,ij->i", np.cross(prev, t_out), normal) / np.maximum(np.linalg.norm(normal, axis=1), 1e-300)
     cos = np.einsum("ij,ij->i", prev, t_out)
     turning = np.arctan2(sin, cos)
+    pole = np.array([e.degenerate for e in loop])
+    pole = pole | np.roll(pole, 1)  # the vertices at either end of a collapsed edge
+    if pole.any():
+        out_p, in_p = np.empty((n, 2)), np.empty((n, 2))
+        for k, e in enumerate(loop):
+            t0, t1 = e.t[0], e.t[-1]
+            h = 1e-5 * (t1 - t0)
+            q = (e.curve(np.array([t0, t0 + h, t1 - h, t1])) + e.shift) * scale
+            out_p[k], in_p[k] = q[1] - q[0], q[3] - q[2]
+        prev_p = np.roll(in_p, 1, axis=0)
+        plane = np.arctan2(prev_p[:, 0] * out_p[:, 1] - prev_p[:, 1] * out_p[:, 0],
+                           np.einsum("ij,ij->i", prev_p, out_p))
+        turning = np.where(pole, plane, turning)  # a turn in (u, v) turns about S_u x S_v alike
     if not left:
         turning = -turning
     if n == 1 and np.linalg.norm(prev[0]) > 0:
@@ -769,6 +792,17 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
         # a collapsed side is one point: the vertex its ends met, bitwise
         uv_of[("pole", k)][:] = uv_of[("pole", k)][0]
         xyz_of[("pole", k)][:] = xyz_of[("pole", k)][0]
+    near = 1e-9 * surface.size
+    for e_id in params:
+        if records.edges[e_id].degenerate:
+            # a collapsed edge is one point too (its (u, v) runs along its pcurve), and
+            # so is every end that meets it
+            pole = xyz_of[("edge", e_id)][0].copy()
+            for x in xyz_of.values():
+                for end in (0, -1):
+                    if np.linalg.norm(x[end] - pole) <= near:
+                        x[end] = pole
+            xyz_of[("edge", e_id)][:] = pole
 
     out = []
     outward = -1.0 if surface.reversed else 1.0
@@ -861,10 +895,14 @@ def _edge_uv(e: OccEdge, fractions: np.ndarray) -> np.ndarray:
     Unlike ``LoopEdge.at``, a stretch of the pcurve where the 3-D arc length stands
     still (a collapsed trailing edge at a section's end) is read at its first
     parameter, and the ends at the pcurve's own ends, so that the edge's first and
-    last points are its vertices in (u, v) too.
+    last points are its vertices in (u, v) too. A collapsed edge (no length) is read
+    at those fractions of its pcurve's parameter range, as its record's points are.
     """
+    f = np.asarray(fractions, dtype=np.float64)
+    if e.degenerate:
+        return e.curve(e.t[0] + f * (e.t[-1] - e.t[0])) + e.shift
     keep = _increasing(e.s)
-    t = np.interp(np.asarray(fractions, dtype=np.float64) * e.length, e.s[keep], e.t[keep])
+    t = np.interp(f * e.length, e.s[keep], e.t[keep])
     return e.curve(t) + e.shift
 
 
@@ -909,17 +947,18 @@ def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
     a seam's vertex on both sides of the seam.
 
     Arrays are taken in order, edges first; an end takes the 3-D point of the first
-    point within 1e-9 of the surface's size that is final already: any point of an
-    earlier array, or an inner point (never changed) of a later one; and its (u, v)
-    too where the two are the same in the plane (not across a seam).
+    point within 1e-9 of the surface's size (or at its (u, v)) that is final already:
+    any point of an earlier array, or an inner point (never changed) of a later one;
+    and its (u, v) too where the two are the same in the plane (not across a seam).
     """
     keys = list(uv_of)
     plane = [records.to_plane(uv_of[k]) for k in keys]
     allp = np.concatenate(plane)
     allx = np.concatenate([xyz_of[k] for k in keys])
     tol = _NODE * max(float(np.ptp(allp, axis=0).max()), 1e-300)
+    collapsed = [k for k in keys if k[0] == "pole" or (k[0] == "edge" and records.edges[k[1]].degenerate)]
     tol3 = 1e-9 * records.surface.size + 1e-3 * float(
-        min(np.linalg.norm(np.diff(xyz_of[k], axis=0), axis=1).min() for k in keys if k[0] != "pole"))
+        min(np.linalg.norm(np.diff(xyz_of[k], axis=0), axis=1).min() for k in keys if k not in collapsed))
     which = np.concatenate([np.full(len(p), n) for n, p in enumerate(plane)])
     index = np.concatenate([np.arange(len(p)) for p in plane])
     last = np.concatenate([np.full(len(p), len(p) - 1) for p in plane])
@@ -931,7 +970,10 @@ def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
             uv_of[key][-1] = uv_of[key][0]
         for end in (0, len(plane[n]) - 1):
             d = np.linalg.norm(allx - x[end], axis=1)
-            ok = (d <= tol3) & (which != n) & ((which < n) | ~is_end)
+            # the same 3-D point, or the same (u, v): a cut's foot on an edge's node,
+            # whose shared point lies off the surface by up to the edge's tolerance
+            same = (d <= tol3) | (np.linalg.norm(allp - plane[n][end], axis=1) <= tol)
+            ok = same & (which != n) & ((which < n) | ~is_end)
             hit = np.flatnonzero(ok)
             if hit.size:
                 m = int(hit[0])

@@ -99,6 +99,10 @@ class DecomposedFace:
         Record edges that are pieces of one shell edge (a new seam splits a rim
         inside an edge): where each lies along it, as fractions of its arc length in
         its direction (``fa < fb``). Their counts together make the edge's.
+    poles : dict of int to int
+        Record edges that are collapsed shell edges (a pole), each with its shell
+        edge: its points are the edge's one point, its count is its blocks' (the
+        shell edge has no intervals to tie it to).
     """
 
     face: int
@@ -108,6 +112,7 @@ class DecomposedFace:
     chains: dict[int, tuple[int, ...]]
     blocks: tuple[int, ...]
     pieces: dict[int, tuple[float, float]] = field(default_factory=dict)
+    poles: dict[int, int] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -413,6 +418,7 @@ def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve]
     (:func:`nurbsgrid.occ.loops.face_records`)."""
     surface = records.surface
     on: dict[int, tuple[int, bool]] = {}
+    poles: dict[int, int] = {}
     for rid, e in enumerate(records.edges):
         if e.edge is None:
             continue  # a line the decomposition added inside the face (a new seam): a cut of its own
@@ -420,8 +426,12 @@ def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve]
         if g < 0:
             raise FaceError(f"{name}: its edge {rid} is not one of the shell's", name=name)
         c = curves[g]
-        if c.curve is None:
-            raise FaceError(f"{name}: its edge {rid} is collapsed; a decomposed face cannot take it", name=name)
+        if e.degenerate or c.curve is None:
+            if not (e.degenerate and edges[g].degenerate):
+                raise FaceError(f"{name}: its edge {rid} is collapsed in the face but not in the shell (or the "
+                                "other way round)", name=name)
+            poles[rid] = g
+            continue
         # the loop's direction along the edge, on the 3-D points a quarter of the way in
         # from each end (a closed edge's ends are one vertex)
         quarter = surface.evaluate(e.at(np.array([0.25 * e.length])))[0]
@@ -459,7 +469,7 @@ def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve]
         sides.append(((Run(g, 0, True),), (Run(g, 1, True),)))  # a cap's edge: its two halves
     chains = {rid: tuple(start + c for c in cs) for rid, cs in system.edges.items()}
     face_record = DecomposedFace(n, records, on, method, chains, tuple(range(first_block, first_block + len(sides))),
-                                 pieces)
+                                 pieces, poles)
     return face_record, sides, mine
 
 
