@@ -624,3 +624,17 @@ def test_a_bitten_disc_is_not_cut_at_smooth_points_of_its_arc():
     closes on the bite's corners alone."""
     with pytest.raises(FaceError, match="is neither submappable, nor convex"):
         decompose(face_of("bitten disc"), spacing=0.05)
+
+
+def test_a_hole_beside_one_side_of_a_seam_leaves_both_sides_the_same_points():
+    """A band cut along its seam (edges e1 and e3, the same curve met twice) with a
+    hole near e1: the cuts joining the hole's ring to the outer loop meet e1 only,
+    and e3 is split where they meet it, so that the two sides get the same points."""
+    band = polygon_loop([(0, 0), (6, 0), (6, 3), (0, 3)], "e")
+    face = FaceLoops((band, circle_loop((5.7, 1.5), 0.15, "h", hole=True)), "band")
+    dec = decompose(face, spacing=0.05, equal=[("e1", "e3")])
+    a, b = dec.edge_params["e1"], dec.edge_params["e3"]
+    assert len(a) == len(b) and np.abs(a - (1.0 - b[::-1])).max() <= 1e-12  # 0.05 before
+    # four cuts meet e1 inside it (not only at its ends): e3 needed those nodes
+    ends = np.array([c.points[k] for c in dec.cuts for k in (0, -1)])
+    assert np.sum((np.abs(ends[:, 0] - 6.0) < 1e-9) & (ends[:, 1] > 1e-9) & (ends[:, 1] < 3 - 1e-9)) == 4

@@ -360,7 +360,27 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
     if holes:
         ring_holes(g, [_Hole(g, i + 1, ori, ang) for i, (ori, ang) in enumerate(holes)], ring, density * scale, name)
         method = method + "+holes"
+    _mirror_seams(g, ids, equal)
     return g, method, used
+
+
+def _mirror_seams(g: Graph, ids, equal) -> None:
+    """Give the two sides of each seam the same nodes: where a cut meets one side
+    (a hole's ring reaching across the seam), the other is split at the mirrored
+    fraction (the sides run opposite ways along one curve), so that chain by chain
+    their counts, and so their points, can be the same."""
+    for a, b in equal:
+        la, lb = g.lines[ids[a]], g.lines[ids[b]]
+        for src, dst in ((la, lb), (lb, la)):
+            for f in [g.chains[c].fb for c in src.chains[:-1]]:
+                want = 1.0 - f
+                for c in list(dst.chains):
+                    ch = g.chains[c]
+                    if min(ch.fa, ch.fb) + 1e-12 < want < max(ch.fa, ch.fb) - 1e-12:
+                        k = int(round((want - ch.fa) / (ch.fb - ch.fa) * ch.count))
+                        if 0 < k < ch.count:
+                            g.split(c, k, want)
+                        break
 
 
 def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
@@ -377,7 +397,8 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
             continue  # its count is its base's, or its blocks' (a collapsed edge has no length to count)
         terms.append(({c: 1.0}, tc, (1.0 if g.chains[c].line < len(g.edges) else _CUT_WEIGHT) / tc))
     eqs = []
-    for plus, minus in _block_rows(g) + _equal_rows(g, ids, equal):
+    seam_rows = _equal_rows(g, ids, equal)
+    for plus, minus in _block_rows(g) + seam_rows:
         row: dict[int, float] = {}
         for c in plus:
             row[c] = row.get(c, 0.0) + 1.0
@@ -390,7 +411,7 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
         if not equal:
             raise
         try:
-            solve_counts(len(g.chains), terms, eqs[: len(eqs) - len(equal)], fx, name=name)
+            solve_counts(len(g.chains), terms, eqs[: len(eqs) - len(seam_rows)], fx, name=name)
         except FaceError:
             raise first from None
         pairs = ", ".join(f"{a} and {b}" for a, b in equal)
@@ -428,8 +449,17 @@ def _block_rows(g: Graph) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
 
 
 def _equal_rows(g: Graph, ids, equal) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
-    """The chains of each pair of edges that must get equal counts."""
-    return [(tuple(g.lines[ids[a]].chains), tuple(g.lines[ids[b]].chains)) for a, b in equal]
+    """The chains of each pair of edges that must get equal counts: chain by chain
+    where the two have the same nodes (a seam's sides, see ``_mirror_seams``; the
+    second runs the other way), else their sums."""
+    rows = []
+    for a, b in equal:
+        ca, cb = g.lines[ids[a]].chains, g.lines[ids[b]].chains
+        if len(ca) == len(cb):
+            rows += [((x,), (y,)) for x, y in zip(ca, reversed(cb))]
+        else:
+            rows.append((tuple(ca), tuple(cb)))
+    return rows
 
 
 def count_system(
