@@ -248,6 +248,24 @@ def test_bspline_derivatives_are_ndbsplines_bit_for_bit_uncompiled_and_compiled(
         _same(d[0], expected)  # the same operations as scipy's, in its order
 
 
+def test_bspline_curve_derivatives_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.occ.surface import _curve_derivatives
+
+    rng = np.random.default_rng(8)
+    for degree in (1, 2, 3, 8, 22):
+        # clamped, a repeated interior knot and one of full multiplicity (a kink)
+        t = np.concatenate([[0.0] * (degree + 1), [0.2, 0.5, 0.5], [0.7] * degree, [1.0] * (degree + 1)])
+        coef = rng.normal(size=(len(t) - degree - 1, 3))
+        x = np.concatenate([rng.uniform(-0.2, 1.2, 300), np.unique(t), [np.nan]])
+        for order in (0, 1, 3):
+            def run():
+                out = np.empty((len(x), order + 1, 3))
+                _curve_derivatives(t, degree, coef, x, order, out)
+                return out
+
+            _same(*_modes(monkeypatch, run))
+
+
 def test_background_sampling_is_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
     from nurbsgrid.occ.read import read_cad
     from nurbsgrid.occ.sample import _inside_polygon, sample_face

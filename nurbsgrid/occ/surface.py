@@ -22,13 +22,18 @@ own parameterization:
   (rational surfaces keep their weights); periodic surfaces are unrolled to their
   non-periodic form over one period and parameters are wrapped into it;
 - planes, cylinders, cones, spheres and tori: closed-form formulas;
-- surfaces of revolution and of linear extrusion: their basis curve (B-spline,
-  Bezier, line, circle, ellipse) evaluated vectorized, then rotated or swept;
+- surfaces of revolution and of linear extrusion: their basis curve evaluated
+  vectorized by :func:`curve_evaluator`, then rotated or swept;
 - anything else (offset surfaces, ...): OpenCASCADE's own ``D0`` / ``DN`` in a loop
   over points; correct, but slow.
 
 The face's location is applied as an affine map after evaluation, exactly as
 ``BRepAdaptor_Surface`` does.
+
+:func:`curve_evaluator` is the one evaluator of curves, 3-D and 2-D: the basis curves
+of swept surfaces and the pcurves of edges (:mod:`nurbsgrid.occ.topology`), B-splines by
+a compiled loop of scipy's BSpline's operations (its bits), conics and lines by ElCLib's
+formulas in its order (OpenCASCADE's bits).
 
 Derivative arrays are laid out ``d[..., k, l, :]`` = d^(k+l) S / du^k dv^l.
 """
@@ -58,11 +63,24 @@ from OCP.Geom import (
     Geom_BezierCurve,
     Geom_BSplineCurve,
     Geom_Circle,
-    Geom_Curve,
     Geom_Ellipse,
+    Geom_Hyperbola,
     Geom_Line,
+    Geom_Parabola,
     Geom_TrimmedCurve,
 )
+from OCP.Geom2d import (
+    Geom2d_BezierCurve,
+    Geom2d_BSplineCurve,
+    Geom2d_Circle,
+    Geom2d_Curve,
+    Geom2d_Ellipse,
+    Geom2d_Hyperbola,
+    Geom2d_Line,
+    Geom2d_Parabola,
+    Geom2d_TrimmedCurve,
+)
+from OCP.Geom2dConvert import Geom2dConvert
 from OCP.GeomConvert import GeomConvert
 from OCP.gp import gp_Pnt
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
@@ -73,7 +91,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from .._jit import jit
 from ..errors import FaceError, InputError
 
-__all__ = ["FaceSurface", "as_topods_face"]
+__all__ = ["FaceSurface", "as_topods_face", "curve_evaluator"]
 
 # Bounds beyond this are OpenCASCADE's "infinite" (Precision::Infinite() is 2e100).
 _INFINITE = 1e99
@@ -424,13 +442,14 @@ def _reals(array) -> np.ndarray:
     return np.array([value(i) for i in range(array.Lower(), array.Upper() + 1)], dtype=np.float64)
 
 
-def _xyz(p) -> np.ndarray:
-    return np.array([p.X(), p.Y(), p.Z()])
+def _coords(p) -> np.ndarray:
+    """A point or vector of OCP's, 3-D or 2-D, as a numpy array."""
+    return np.array(p.Coord(), dtype=np.float64)
 
 
 def _frame(ax) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Origin, X, Y, Z of a gp_Ax3 or gp_Ax2 (left-handed frames kept as they are)."""
-    return _xyz(ax.Location()), _xyz(ax.XDirection()), _xyz(ax.YDirection()), _xyz(ax.Direction())
+    return _coords(ax.Location()), _coords(ax.XDirection()), _coords(ax.YDirection()), _coords(ax.Direction())
 
 
 def _trig(t: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -476,11 +495,11 @@ def _surface_evaluator(geom: Geom_Surface):
             lambda v, l: small * _trig(v, l)[1],
         )
     if isinstance(geom, Geom_SurfaceOfRevolution):
-        curve = _curve_evaluator(geom.BasisCurve())
+        curve = curve_evaluator(geom.BasisCurve())
         if curve is not None:
             return _Revolution(geom, curve)
     if isinstance(geom, Geom_SurfaceOfLinearExtrusion):
-        curve = _curve_evaluator(geom.BasisCurve())
+        curve = curve_evaluator(geom.BasisCurve())
         if curve is not None:
             return _Extrusion(geom, curve)
     return _LoopSurface(geom)
@@ -677,7 +696,8 @@ def _basis_d(t, p, ell, x, m, h, hh):
 
 def _intervals_vectorized(t, p, x):
     """:func:`_interval` of every x (-1 for NaN)."""
-    k = np.clip(np.searchsorted(t, x, side="right"), p + 1, t.size - p - 1) - 1
+    # np.minimum and np.maximum: np.clip takes 10 us on a pcurve's 65 parameters
+    k = np.minimum(np.maximum(np.searchsorted(t, x, side="right"), p + 1), t.size - p - 1) - 1
     k[np.isnan(x)] = -1
     return k
 
@@ -686,48 +706,61 @@ def _basis_d_vectorized(t, p, ell, x, top):
     """:func:`_basis_d` of every x for each m up to ``top``: a list of (p + 1, n), the
     same operations in the same order. The first loop's steps that several m share
     (j up to p - m) are done once."""
+    # the knots t[ell + 1 - p] ... t[ell + p] of every x, and their offsets from it
+    knots = t[ell + np.arange(1 - p, p + 1)[:, None]]  # (2p, n)
+    rise, fall = x - knots, knots - x
     h = np.empty((p + 1, x.size))
     h[0] = 1.0
     out = [None] * (top + 1)
     for j in range(1, p - top + 1):
-        h = _basis_d_step(t, ell, x, j, h, None)
+        _basis_d_rise(knots, rise, fall, p, j, h)
     for m in range(top, -1, -1):  # h: the first loop done up to j = p - m
         g = h.copy()
         for j in range(p - m + 1, p + 1):
-            g = _basis_d_step(t, ell, x, j, g, m)
+            g = _basis_d_step(t, ell, j, g, m)
         out[m] = g
         if m > 0:
-            h = _basis_d_step(t, ell, x, p - m + 1, h, None)
+            _basis_d_rise(knots, rise, fall, p, p - m + 1, h)
     return out
 
 
-def _basis_d_step(t, ell, x, j, h, m):
-    """One step j of :func:`_basis_d`'s first loop (``m`` None) or its second (the m-th
-    derivative's), on every x; where knots coincide (same) the division is not used."""
+def _basis_d_rise(knots, rise, fall, p, j, h):
+    """One step j of :func:`_basis_d`'s first loop, in place on h, for every x and every
+    n at once: its n-th pass sets ``h[n] = w_n (x - xa_n)`` and adds ``w_n (xb_n - x)``
+    to ``h[n - 1]``, with ``w_n`` from the step's old h alone, so the passes' results
+    are their own (each entry gets its operations in the loop's order). Where the
+    knots coincide (same) the pass only sets ``h[n] = 0``."""
+    a, b = slice(p - j, p), slice(p, p + j)  # rows of xa_n = t[ell + n - j], xb_n = t[ell + n]
+    same = knots[b] == knots[a]
+    w = h[:j] / (knots[b] - knots[a])
+    up = w * rise[a]
+    down = w * fall[b]
+    h[0] = 0.0
+    if same.any():
+        h[1 : j + 1] = np.where(same, 0.0, up)
+        h[:j] = np.where(same, h[:j], h[:j] + down)
+    else:
+        h[1 : j + 1] = up
+        h[:j] += down
+
+
+def _basis_d_step(t, ell, j, h, m):
+    """One step j of :func:`_basis_d`'s second loop (the m-th derivative's), on every x;
+    where knots coincide (same) the division is not used."""
     hh = h[:j].copy()
     h[0] = 0.0
     for n in range(1, j + 1):
         xb = t[ell + n]
         xa = t[ell + n - j]
         same = xb == xa
-        some = same.any()
-        if m is None:
-            w = hh[n - 1] / (xb - xa)
-            if some:
-                h[n - 1] = np.where(same, h[n - 1], h[n - 1] + w * (xb - x))
-                h[n] = np.where(same, 0.0, w * (x - xa))
-            else:
-                h[n - 1] = h[n - 1] + w * (xb - x)
-                h[n] = w * (x - xa)
+        w = j * hh[n - 1] / (xb - xa)
+        if same.any():
+            h[n - 1] = np.where(same, h[n - 1], h[n - 1] - w)
+            h[n] = np.where(same, h[n], w)
+            h[m] = np.where(same, 0.0, h[m])  # sic: scipy's
         else:
-            w = j * hh[n - 1] / (xb - xa)
-            if some:
-                h[n - 1] = np.where(same, h[n - 1], h[n - 1] - w)
-                h[n] = np.where(same, h[n], w)
-                h[m] = np.where(same, 0.0, h[m])  # sic: scipy's
-            else:
-                h[n - 1] = h[n - 1] - w
-                h[n] = w
+            h[n - 1] = h[n - 1] - w
+            h[n] = w
     return h
 
 
@@ -928,8 +961,8 @@ class _Revolution:
 
     def __init__(self, geom: Geom_SurfaceOfRevolution, curve) -> None:
         axis = geom.Axis()
-        self.o = _xyz(axis.Location())
-        self.a = _xyz(axis.Direction())
+        self.o = _coords(axis.Location())
+        self.a = _coords(axis.Direction())
         self.curve = curve
 
     def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
@@ -954,7 +987,7 @@ class _Extrusion:
     """A curve C(u) swept along a direction: C(u) + v D."""
 
     def __init__(self, geom: Geom_SurfaceOfLinearExtrusion, curve) -> None:
-        self.dir = _xyz(geom.Direction())
+        self.dir = _coords(geom.Direction())
         self.curve = curve
 
     def derivs(self, uv: np.ndarray, order: int) -> np.ndarray:
@@ -984,58 +1017,141 @@ class _LoopSurface:
             for k in range(order + 1):
                 for l in range(order + 1):
                     if k or l:
-                        d[n, k, l] = _xyz(geom.DN(a, b, k, l))
+                        d[n, k, l] = _coords(geom.DN(a, b, k, l))
         return d
 
 
-# -- curves (the basis curves of swept surfaces) --------------------------------------
+# -- curves: the basis curves of swept surfaces, and pcurves ----------------------------
 
 
-def _curve_evaluator(curve: Geom_Curve):
-    """A vectorized evaluator of ``curve`` in its own parameterization, or None."""
-    while isinstance(curve, Geom_TrimmedCurve):
+def curve_evaluator(curve):
+    """A vectorized evaluator of a 3-D or 2-D curve in its own parameterization.
+
+    One evaluator serves the basis curves of swept surfaces (``Geom_Curve``) and the
+    pcurves of edges on faces (``Geom2d_Curve``): both come in the same types and the
+    same parameterizations.
+
+    Parameters
+    ----------
+    curve : OCP Geom_Curve or Geom2d_Curve
+        Trimmed curves are evaluated as their basis curve (the same parameterization).
+
+    Returns
+    -------
+    evaluator
+        ``evaluator.derivs(t (n,) float, order) -> (n, order + 1, dim) float``, the
+        k-th derivative at ``[:, k]`` (dim 3 or 2). B-spline and Bezier curves (rational
+        ones with their weights, periodic ones wrapped into their first period), lines,
+        circles, ellipses, hyperbolas and parabolas are evaluated with numpy or compiled
+        loops; anything else (offset curves, ...) point by point by OpenCASCADE.
+
+    Raises
+    ------
+    ValueError
+        A B-spline whose knots or poles cannot be a spline (corrupt geometry).
+    """
+    while isinstance(curve, (Geom_TrimmedCurve, Geom2d_TrimmedCurve)):
         curve = curve.BasisCurve()
     if isinstance(curve, Geom_BezierCurve):
+        # A Bezier curve is the B-spline on knots {0, 1}: the same parameterization.
         curve = GeomConvert.CurveToBSplineCurve_s(curve)
-    if isinstance(curve, Geom_BSplineCurve):
+    elif isinstance(curve, Geom2d_BezierCurve):
+        curve = Geom2dConvert.CurveToBSplineCurve_s(curve)
+    if isinstance(curve, (Geom_BSplineCurve, Geom2d_BSplineCurve)):
         return _BSplineCurve(curve)
-    if isinstance(curve, Geom_Line):
+    if isinstance(curve, (Geom_Line, Geom2d_Line)):
         return _Line(curve)
-    if isinstance(curve, Geom_Circle):
-        return _Conic(curve.Position(), curve.Radius(), curve.Radius())
-    if isinstance(curve, Geom_Ellipse):
-        return _Conic(curve.Position(), curve.MajorRadius(), curve.MinorRadius())
+    if isinstance(curve, (Geom_Circle, Geom2d_Circle)):
+        return _Conic(curve.Position(), curve.Radius(), curve.Radius(), _cos, _sin)
+    if isinstance(curve, (Geom_Ellipse, Geom2d_Ellipse)):
+        return _Conic(curve.Position(), curve.MajorRadius(), curve.MinorRadius(), _cos, _sin)
+    if isinstance(curve, (Geom_Hyperbola, Geom2d_Hyperbola)):
+        return _Conic(curve.Position(), curve.MajorRadius(), curve.MinorRadius(), _cosh, _sinh)
+    if isinstance(curve, (Geom_Parabola, Geom2d_Parabola)) and curve.Focal() > 0.0:
+        return _Conic(curve.Position(), 1.0, 1.0, _parabola(curve.Focal()), _identity)
     return _LoopCurve(curve)
 
 
+def _curve_derivatives_vectorized(t, p, coef, x, order, out):
+    """:func:`_curve_derivatives` across the points with numpy (its operations, its bits)."""
+    k = _intervals_vectorized(t, p, x)
+    bad = k < 0
+    span = np.where(bad, p, k)  # NaN points: any span for the arithmetic, NaN at the end
+    out[:] = 0.0
+    with np.errstate(all="ignore"):  # quiet, as compiled (non-finite parameters)
+        basis = _basis_d_vectorized(t, p, span, x, min(order, p))
+        index = span - p + np.arange(p + 1)[:, None]  # (p + 1, n)
+        points = np.take(np.ascontiguousarray(coef.T), index, axis=1)  # (d, p + 1, n)
+        for m in range(min(order, p) + 1):
+            out[:, m] = _sum_in_order(points * basis[m]).T
+    out[bad] = np.nan
+
+
+def _curve_derivatives_work(t, p, coef, x, order, out):
+    """The microseconds of :func:`_curve_derivatives_vectorized` (its first loop a few
+    calls a step j, the derivatives' loops a few a pass)."""
+    calls = 12 + 3 * p + 4 * order * (order + 1) * p
+    return int(calls * (5 + x.shape[0] * coef.shape[1] / 400))
+
+
+@jit(work=_curve_derivatives_work, vectorized=_curve_derivatives_vectorized)
+def _curve_derivatives(t, p, coef, x, order, out):
+    """B-spline curve derivatives as scipy's BSpline evaluates them (its ``_deBoor_D``
+    and its sums, in its order: its bits): coef (nc, d), x (n,) -> out (n, order + 1, d),
+    ``out[:, m]`` = d^m / dx^m (zero above the degree; NaN, every m, at NaN)."""
+    b = np.empty((order + 1, 2 * p + 2))
+    d = coef.shape[1]
+    for n in range(x.shape[0]):
+        xn = x[n]
+        k = _interval(t, p, xn)
+        for m in range(order + 1):
+            for c in range(d):
+                out[n, m, c] = np.nan if k < 0 else 0.0
+            if m > p or k < 0:
+                continue
+            _basis_d(t, p, k, xn, m, b[m, : p + 1], b[m, p + 1 :])
+            for a in range(p + 1):
+                row = coef[k - p + a]
+                for c in range(d):
+                    out[n, m, c] += row[c] * b[m, a]
+
+
 class _BSplineCurve:
-    def __init__(self, geom: Geom_BSplineCurve) -> None:
+    """Homogeneous control points ``(w x, w y[, w z], w)`` by a compiled loop of scipy's
+    BSpline's operations (no scipy import: a pcurve is evaluated for every face), then
+    divided by the weight."""
+
+    def __init__(self, geom) -> None:
         geom = geom.Copy()
         self.first = float(geom.FirstParameter())
         self.period = float(geom.Period()) if geom.IsPeriodic() else None
         if self.period is not None:
+            # The same curve and parameters over one period, as a plain B-spline.
             geom.SetNotPeriodic()
-        poles = geom.Poles()
-        xyz = np.array([_xyz(poles.Value(i)) for i in range(1, geom.NbPoles() + 1)])
+        pole = geom.Poles().Value
+        count = geom.NbPoles()
+        xyz = np.array([pole(i).Coord() for i in range(1, count + 1)], dtype=np.float64)
         self.rational = bool(geom.IsRational())
         if self.rational:
-            weights = geom.Weights()
-            w = np.array([weights.Value(i) for i in range(1, geom.NbPoles() + 1)])
+            weight = geom.Weights().Value
+            w = np.array([weight(i) for i in range(1, count + 1)], dtype=np.float64)
             coef = np.concatenate([xyz * w[:, None], w[:, None]], axis=-1)
         else:
             coef = xyz
-        t = _reals(geom.KnotSequence())
-        from scipy.interpolate import BSpline  # here: only swept surfaces need it (1 s to import)
-
-        self.spline = BSpline(t, coef, geom.Degree(), extrapolate=True)
+        self.knots = _reals(geom.KnotSequence())
+        self.degree = geom.Degree()
+        self.coef = np.ascontiguousarray(coef)
+        _check_spline((self.knots,), self.coef, (self.degree,))
 
     def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
-        t = _wrap(t, self.first, self.period)
-        h = np.stack([self.spline(t, nu=k) for k in range(order + 1)], axis=1)
+        t = np.ascontiguousarray(_wrap(np.asarray(t, dtype=np.float64), self.first, self.period))
+        h = np.empty((len(t), order + 1, self.coef.shape[1]))
+        _curve_derivatives(self.knots, self.degree, self.coef, t, order, h)
         if not self.rational:
             return h
-        a, w = h[..., :3], h[..., 3]
-        c = np.zeros((len(t), order + 1, 3))
+        # Leibniz on A = w C (Piegl & Tiller, algorithm A4.2).
+        a, w = h[..., :-1], h[..., -1]
+        c = np.zeros_like(a)
         for k in range(order + 1):
             acc = a[:, k].copy()
             for i in range(1, k + 1):
@@ -1045,43 +1161,87 @@ class _BSplineCurve:
 
 
 class _Line:
-    def __init__(self, geom: Geom_Line) -> None:
+    """O + t D, as OpenCASCADE's ElCLib evaluates it (its bits)."""
+
+    def __init__(self, geom) -> None:
         pos = geom.Position()
-        self.o, self.d = _xyz(pos.Location()), _xyz(pos.Direction())
+        self.o, self.d = _coords(pos.Location()), _coords(pos.Direction())
 
     def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
-        c = np.zeros((len(t), order + 1, 3))
-        c[:, 0] = self.o + t[:, None] * self.d
-        if order >= 1:
-            c[:, 1] = self.d
+        points = self.o + t[:, None] * self.d
+        if order == 0:
+            return points[:, None]  # most pcurves are lines: no array of zeros to fill
+        c = np.zeros((len(t), order + 1, len(self.o)))
+        c[:, 0] = points
+        c[:, 1] = self.d
         return c
 
 
-class _Conic:
-    """O + a cos t X + b sin t Y (circles and ellipses)."""
+def _cos(t: np.ndarray, k: int) -> np.ndarray:
+    return np.cos(t + k * (math.pi / 2))
 
-    def __init__(self, ax2, a: float, b: float) -> None:
-        self.o, x, y, _ = _frame(ax2)
-        self.ax, self.by = a * x, b * y
+
+def _sin(t: np.ndarray, k: int) -> np.ndarray:
+    return np.sin(t + k * (math.pi / 2))
+
+
+def _cosh(t: np.ndarray, k: int) -> np.ndarray:
+    return np.sinh(t) if k % 2 else np.cosh(t)
+
+
+def _sinh(t: np.ndarray, k: int) -> np.ndarray:
+    return np.cosh(t) if k % 2 else np.sinh(t)
+
+
+def _identity(t: np.ndarray, k: int) -> np.ndarray:
+    return _poly(t, k, (0.0, 1.0))
+
+
+def _parabola(focal: float):
+    """t^2 / (4 focal) and its derivatives, as ElCLib writes them (its bits)."""
+
+    def f(t: np.ndarray, k: int) -> np.ndarray:
+        if k == 0:
+            return t * t / (4.0 * focal)
+        if k == 1:
+            return t / (2.0 * focal)
+        return np.full_like(t, 1.0 / (2.0 * focal) if k == 2 else 0.0)
+
+    return f
+
+
+class _Conic:
+    """O + (a f(t)) X + (b g(t)) Y: circles and ellipses (cos, sin), hyperbolas (cosh,
+    sinh), parabolas (t^2 / 4 focal, t). ``f(t, k)`` and ``g(t, k)`` give the k-th
+    derivatives. The points take ElCLib's operations in its order (each factor times
+    its radius, times X and Y, summed, plus O), so they are OpenCASCADE's bits where
+    numpy's cos and sin are the C library's."""
+
+    def __init__(self, ax, a: float, b: float, f, g) -> None:
+        self.o, self.x, self.y = _coords(ax.Location()), _coords(ax.XDirection()), _coords(ax.YDirection())
+        self.a, self.b, self.f, self.g = a, b, f, g
 
     def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
-        c = np.zeros((len(t), order + 1, 3))
+        c = np.zeros((len(t), order + 1, len(self.o)))
         for k in range(order + 1):
-            ct, st = _trig(t, k)
-            c[:, k] = ct[:, None] * self.ax + st[:, None] * self.by
+            fa = self.a * self.f(t, k)
+            gb = self.b * self.g(t, k)
+            c[:, k] = fa[:, None] * self.x + gb[:, None] * self.y
         c[:, 0] += self.o
         return c
 
 
 class _LoopCurve:
-    def __init__(self, geom: Geom_Curve) -> None:
+    """OpenCASCADE's own evaluation, one point at a time (the slow fallback)."""
+
+    def __init__(self, geom) -> None:
         self.geom = geom
+        self.dim = 2 if isinstance(geom, Geom2d_Curve) else 3
 
     def derivs(self, t: np.ndarray, order: int) -> np.ndarray:
-        c = np.zeros((len(t), order + 1, 3))
+        c = np.zeros((len(t), order + 1, self.dim))
         for n, a in enumerate(t.tolist()):
-            c[n, 0] = _xyz(self.geom.Value(a))
+            c[n, 0] = _coords(self.geom.Value(a))
             for k in range(1, order + 1):
-                c[n, k] = _xyz(self.geom.DN(a, k))
+                c[n, k] = _coords(self.geom.DN(a, k))
         return c
-
