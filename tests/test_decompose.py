@@ -159,8 +159,8 @@ CASES = {
     "triangle": ("polar", 3, 0.4),
     "spike": ("spike", 3, 0.5),
     # its cuts' feet on the top edge are nodes of the topology's provisional counts,
-    # a fraction of an interval off vertical (so too with a real edge at the nose)
-    "nose panel": ("submap", 3, 0.05),
+    # a fraction of an interval off vertical: 0.063, as with a real edge at the nose
+    "nose panel": ("submap", 3, 0.08),
     # vertices where the loop turns by quarter turns along its edges
     "rounded slot": ("bends", 3, 0.6),
     "disc": ("butterfly", 5, 0.4),
@@ -638,3 +638,17 @@ def test_a_hole_beside_one_side_of_a_seam_leaves_both_sides_the_same_points():
     # four cuts meet e1 inside it (not only at its ends): e3 needed those nodes
     ends = np.array([c.points[k] for c in dec.cuts for k in (0, -1)])
     assert np.sum((np.abs(ends[:, 0] - 6.0) < 1e-9) & (ends[:, 1] > 1e-9) & (ends[:, 1] < 3 - 1e-9)) == 4
+
+
+def test_the_pieces_of_a_collapsed_edge_share_its_count_by_their_length_in_the_plane():
+    """A cone's apex split in two by its seam: two collapsed edges across the block
+    from its base. Their counts sum to the base's (80), shared as their lengths in
+    the plane are (1 to 3), not all on one (as with no target at all)."""
+    verts = [(0, 0), (4, 0), (4, 1), (1, 1), (0, 1)]
+    loop = polygon_loop(verts, "e")
+    edges = list(loop.edges)
+    for k in (2, 3):
+        edges[k] = LoopEdge(edges[k].id, 0.0, edges[k].points, collapsed=True)
+    dec = decompose(FaceLoops((Loop(tuple(edges), loop.angles),), "apex"), spacing=0.05)
+    assert len(dec.blocks) == 1 and dec.edge_counts["e2"] + dec.edge_counts["e3"] == dec.edge_counts["e0"] == 80
+    assert abs(dec.edge_counts["e2"] - 60) <= 1 and abs(dec.edge_counts["e3"] - 20) <= 1

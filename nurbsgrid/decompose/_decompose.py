@@ -260,8 +260,11 @@ def _job(face: FaceLoops, loops, t: np.ndarray, fixed: dict, ring: float | None,
         raise InputError(f"face {face.name!r}: equal counts for edges not on it: {sorted(map(str, strangers))}")
     (outer, angles), holes = loops[0], loops[1:]
     plane_len = np.array([np.linalg.norm(np.diff(e.points, axis=0), axis=1).sum() for e in edges])
-    real = np.array([not e.collapsed for e in edges])  # a collapsed edge's length in the plane has no count
+    real = np.array([not e.collapsed for e in edges])
     density = float(t[real].sum() / plane_len[real].sum())  # intervals per unit plane length, for cuts
+    # a collapsed edge has no 3-D length to count: like a cut, it wants the face's
+    # density over its length in the plane, weakly (the blocks it bounds set it)
+    t = np.where(real, t, np.maximum(1.0, density * plane_len))
     scale = max(1.0, _TOPOLOGY_INTERVALS / sum(t[e] for e, _ in outer))
     bent = bends(edges, outer, angles)
     convex = bool(np.all(angles < np.pi + np.radians(20))) and all(b < np.pi + np.radians(20) for _, _, b in bent)
@@ -308,8 +311,8 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         # provisional counts that close the lattice, at the topology resolution
         order = [e for e, _ in outer]
         eqs = _loop_terms(outer, classes, {e: i for i, e in enumerate(order)})
-        terms = [({i: 1.0}, t[e] * scale, 1.0 / (t[e] * scale)) for i, e in enumerate(order)
-                 if not face.edges[e].collapsed]
+        terms = [({i: 1.0}, t[e] * scale, (_CUT_WEIGHT if face.edges[e].collapsed else 1.0) / (t[e] * scale))
+                 for i, e in enumerate(order)]
         x = solve_counts(len(order), terms, eqs, name=name)
         for i, e in enumerate(order):
             prov[e] = x[i]
@@ -335,8 +338,8 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         # provisional counts of what is left that close its lattice
         want = np.array(_chain_targets(g, t, density)) * scale
         eqs = _loop_terms(run, left, {c: i for i, (c, _) in enumerate(run)})
-        x = solve_counts(len(run), [({i: 1.0}, want[c], 1.0 / want[c]) for i, (c, _) in enumerate(run)
-                                    if not _collapsed(g, c)], eqs, name=name)
+        x = solve_counts(len(run), [({i: 1.0}, want[c], (_CUT_WEIGHT if _collapsed(g, c) else 1.0) / want[c])
+                                    for i, (c, _) in enumerate(run)], eqs, name=name)
         for i, (c, _) in enumerate(run):
             g.chains[c].count = int(x[i])
         for pole, cut in g.poles.items():
@@ -390,12 +393,13 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
         eid = g.edges[e].id
         if eid in fixed:
             fx.append((coef, int(fixed[eid])))
-        elif not g.edges[e].collapsed:
-            terms.append((coef, t[e], _EDGE_WEIGHT / t[e]))
+        else:
+            terms.append((coef, t[e], (_CUT_WEIGHT if g.edges[e].collapsed else _EDGE_WEIGHT) / t[e]))
     for c, tc in enumerate(_chain_targets(g, t, density)):
-        if g.lines[g.chains[c].line].base or _collapsed(g, c):
-            continue  # its count is its base's, or its blocks' (a collapsed edge has no length to count)
-        terms.append(({c: 1.0}, tc, (1.0 if g.chains[c].line < len(g.edges) else _CUT_WEIGHT) / tc))
+        if g.lines[g.chains[c].line].base:
+            continue  # its count is its base's
+        real = g.chains[c].line < len(g.edges) and not _collapsed(g, c)
+        terms.append(({c: 1.0}, tc, (1.0 if real else _CUT_WEIGHT) / tc))
     eqs = []
     seam_rows = _equal_rows(g, ids, equal)
     for plus, minus in _block_rows(g) + seam_rows:
@@ -422,7 +426,7 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
 
 
 def _collapsed(g: Graph, c: int) -> bool:
-    """Whether chain ``c`` lies on a collapsed edge (its count has no target)."""
+    """Whether chain ``c`` lies on a collapsed edge (its target is weak, a cut's)."""
     line = g.chains[c].line
     return line < len(g.edges) and g.edges[line].collapsed
 
@@ -500,7 +504,7 @@ def count_system(
     g, _, _ = _topology(face, method, **job)
     return CountSystem(
         method,
-        tuple(_chain_targets(g, t, job["density"])),
+        tuple(_chain_targets(g, job["t"], job["density"])),
         {g.edges[e].id: tuple(ln.chains) for e, ln in enumerate(g.lines[: len(g.edges)])},
         tuple(_block_rows(g) + _equal_rows(g, job["ids"], job["equal"])),
     )

@@ -43,7 +43,8 @@ class LoopEdge:
         with it. None: the plane's own (the identity).
     collapsed : bool
         The edge is one point of the surface however long it is in the plane (a
-        pole: the nose of a fuselage, the apex of a cone). Its count has no target:
+        pole: the nose of a fuselage, the apex of a cone). Its count's only target
+        is a weak one, a cut's (the face's density over its length in the plane):
         the blocks it bounds set it, from the side across from it; its grid points
         are that one point.
     """
@@ -233,8 +234,8 @@ class CountSystem:
         one to ask :func:`~nurbsgrid.decompose.decompose` for with counts fixed.
     targets : tuple of float
         Per chain, its wanted count (its share of its edge's length, or a cut's
-        length, over the spacing), at least 1; 1 on a collapsed edge, which wants
-        none (the blocks it bounds set its count).
+        length, over the spacing), at least 1; on a collapsed edge, like a cut, the
+        face's density over its length in the plane.
     edges : mapping of edge id to tuple of int
         Per edge of the face, its chains: their counts sum to the edge's.
     rows : tuple of (tuple of int, tuple of int)
