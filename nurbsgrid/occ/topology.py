@@ -28,14 +28,13 @@ import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve2d
 from OCP.BRepTools import BRepTools_WireExplorer
-from OCP.GeomAbs import GeomAbs_Line
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_REVERSED, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from ..errors import FaceError, InputError
 from ..parameter_space import segment_lengths
-from .surface import ABSURD, FaceSurface
+from .surface import ABSURD, FaceSurface, curve_evaluator
 
 __all__ = [
     "LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "split_loop", "grid_layout",
@@ -161,28 +160,17 @@ def _pcurve(edge, face) -> tuple[Callable[[np.ndarray], np.ndarray], float, floa
 def pcurve_values(c2d) -> Callable[[np.ndarray], np.ndarray]:
     """(u, v) of a ``BRepAdaptor_Curve2d`` at an array of parameters, (n,) -> (n, 2).
 
-    Lines (most pcurves) are evaluated at once, as OpenCASCADE does (``ElCLib``:
-    location + t direction, the same bits); other curves point by point.
+    The pcurve is evaluated at once by :func:`~nurbsgrid.occ.surface.curve_evaluator`:
+    lines and conics with OpenCASCADE's bits (ElCLib's formulas), B-splines and Bezier
+    curves to rounding (``c2d.Value`` point by point cost 1.5 to 3 us a point, some 190
+    thousand of them over the corpus); curves of other types point by point.
     """
-    if c2d.GetType() == GeomAbs_Line:
-        line = c2d.Line()
-        loc, d = line.Location(), line.Direction()
-        origin, direction = np.array([loc.X(), loc.Y()]), np.array([d.X(), d.Y()])
+    evaluator = curve_evaluator(c2d.Curve())
 
-        def line_values(t: np.ndarray) -> np.ndarray:
-            return origin + np.asarray(t, dtype=np.float64)[:, None] * direction
+    def values(t: np.ndarray) -> np.ndarray:
+        return evaluator.derivs(np.asarray(t, dtype=np.float64), 0)[:, 0]
 
-        return line_values
-
-    def curve(t: np.ndarray) -> np.ndarray:
-        out = np.empty((len(t), 2))
-        for k, x in enumerate(np.asarray(t, dtype=np.float64).tolist()):
-            p = c2d.Value(x)
-            out[k, 0] = p.X()
-            out[k, 1] = p.Y()
-        return out
-
-    return curve
+    return values
 
 
 def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bool):
