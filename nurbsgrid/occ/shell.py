@@ -29,8 +29,7 @@ from typing import Any
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.Geom import Geom_TrimmedCurve
-from OCP.GeomConvert import GeomConvert
+from OCP.gp import gp_TrsfForm
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
@@ -40,7 +39,7 @@ from ..conformal import CLOSED_MIN, Block, Counts, Edge, Layout, Run
 from ..distribution import Tanh, Uniform
 from ..errors import FaceError, GridError, InputError
 from .sample import sample_layout
-from .surface import as_topods_face
+from .surface import as_topods_face, curve_evaluator
 from .. import decompose as dc
 from .loops import face_records, plan_decomposition, wire_counts
 from .topology import FaceLoop, GridLayout, alternative_layouts, face_loop, grid_layout, split_loop
@@ -587,29 +586,19 @@ def _make_edge(edge, vertex_index: Callable[[Any], int]) -> tuple[_Curve, Edge]:
 
 
 def _curve_evaluator(fwd) -> tuple[Callable[[np.ndarray], np.ndarray], float, float]:
-    """The edge's 3-D curve as a vectorized function, and its parameter range.
-
-    The curve is converted to a (rational) B-spline (``GeomConvert``: exact for
-    lines, conics and B-splines) and evaluated with ``scipy.interpolate.BSpline`` on
-    homogeneous control points; its parameter may differ from the edge's own (a
-    circle's angle), which does not matter: points are placed by arc length.
-    Where the conversion fails, OCP's ``BRepAdaptor_Curve.Value`` is called per point.
+    """The edge's 3-D curve as a vectorized function of its own parameter, and the
+    edge's range of it: :func:`nurbsgrid.occ.surface.curve_evaluator` on its curve,
+    placed by the edge's location. Where that fails, OCP's ``BRepAdaptor_Curve.Value``
+    is called per point.
     """
-    from scipy.interpolate import BSpline  # here: scipy.interpolate costs about 1 s to import
-
     adaptor = BRepAdaptor_Curve(fwd)
     t0, t1 = adaptor.FirstParameter(), adaptor.LastParameter()
     try:
-        curve = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(adaptor.Curve().Curve(), t0, t1))
-        curve.Transform(adaptor.Trsf())
-        if curve.IsPeriodic():
-            curve.SetNotPeriodic()
-        poles = np.array([_xyz(curve.Pole(i)) for i in range(1, curve.NbPoles() + 1)])
-        weights = np.array([curve.Weight(i) for i in range(1, curve.NbPoles() + 1)])
-        seq = curve.KnotSequence()
-        knots = np.array([seq.Value(i) for i in range(seq.Lower(), seq.Upper() + 1)])
-        spline = BSpline(knots, np.column_stack([poles * weights[:, None], weights]), curve.Degree())
-        b0, b1 = curve.FirstParameter(), curve.LastParameter()
+        geom = adaptor.Curve().Curve()
+        trsf = adaptor.Trsf()
+        if trsf.Form() != gp_TrsfForm.gp_Identity:
+            geom = geom.Transformed(trsf)  # a rigid or similar map keeps the parameterization
+        curve = curve_evaluator(geom)
     except Exception as exc:  # OpenCASCADE's Standard_Failure on an odd curve: per point
         if not (type(exc).__module__.startswith("OCP") or isinstance(exc, ValueError)):
             raise
@@ -620,10 +609,9 @@ def _curve_evaluator(fwd) -> tuple[Callable[[np.ndarray], np.ndarray], float, fl
         return slow, t0, t1
 
     def evaluate(params: np.ndarray) -> np.ndarray:
-        h = spline(np.clip(params, b0, b1))
-        return h[:, :3] / h[:, 3:]
+        return curve.derivs(np.clip(np.asarray(params, dtype=np.float64), t0, t1), 0)[:, 0]
 
-    return evaluate, b0, b1
+    return evaluate, t0, t1
 
 
 def _xyz(p) -> np.ndarray:
