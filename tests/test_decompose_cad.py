@@ -430,3 +430,31 @@ def test_the_command_line_splits_three_sided_faces(triangle, tmp_path, capsys):
     assert len(read_plot3d(out)) == 3
     assert cli.main(["mesh", str(triangle), "-o", str(out), "--three-sided", "centre"]) == 2
     assert "--three-sided" in capsys.readouterr().err
+
+
+@pytest.mark.corpus
+def test_cuts_follow_their_feet_to_the_shared_points_on_curved_pcurves():
+    """The Onshape 777's skin, faces 24, 26 and 49 split from a centre: each spoke
+    ends on a node of a B-spline pcurve, which the decomposition puts on the edge's
+    polyline in the plane (off the pcurve by its chords' sagitta). Given the edges'
+    points a third of an interval on (as a shell's neighbour may place them), every
+    cut follows its feet there, and each block's sides meet at its corners bitwise
+    (0.30 to 1.13 apart when a foot was left where it was)."""
+    import nurbsgrid as ng
+    from nurbsgrid.occ.loops import block_backgrounds, face_records, plan_decomposition
+    from nurbsgrid.occ.sew import outer_skin
+
+    model = ng.read_cad(corpus_file("afem/777-200LR_Onshape.step"))  # skips without the corpus
+    skin, origin = outer_skin(model.occ_shape, model.occ_faces)
+    for k in (24, 26, 49):
+        records = face_records(skin[origin.index(k)])
+        dec = plan_decomposition(records, (21, 21), method="polar")
+        shared = {}
+        for e_id, f in dec.edge_params.items():
+            g = f.copy()
+            g[1:-1] += 0.3 * (f[2:] - f[1:-1])
+            e = records.edges[e_id]
+            shared[e_id] = (records.surface.evaluate(e.at(g * e.length)), g)
+        for b in block_backgrounds(records, dec, shared=shared):
+            for s in range(4):
+                assert (b.lines[s][-1] == b.lines[(s + 1) % 4][0]).all()

@@ -156,8 +156,9 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
         assert len(blocks) == 3 and k not in [n for n, _ in skin.skipped]
         assert sum(quality(g.points).degenerate > 0 for g in blocks) == 1
     # a face whose one block failed and whose blocks cannot be made says both why
-    # (49, a sliver beside 25, folds in its parameter space at the counts 25's blocks
-    # give their shared edge, as one block and as blocks)
+    # (24 and 26: a tip beside a hooked edge whose bends close no lattice; 49, a
+    # sliver beside 25, folds in its parameter space at the counts 25's blocks give
+    # their shared edge, as one block and as blocks)
     assert sorted(k for k, _ in skin.skipped) == [24, 26, 49, 50]
     points, tris = merged_triangles(as_blocks(skin.grids))
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)

@@ -178,9 +178,11 @@ def decompose(
         else the polar split of a face with three or more real corners (below 160
         degrees) and none reflex (when submapping closes too, the one of the two whose
         blocks' Coons patches are the less skewed); else, with two real corners and
-        none reflex, the half disc; else the butterfly of a cap (a loop with a bend
-        of more than 200 degrees is not convex); else, with spikes, ``"spike"``; else,
-        with bends, ``"bends"``.
+        none reflex, the half disc; else the butterfly of a cap; else, with spikes,
+        ``"spike"``; else, with bends, ``"bends"``. A loop whose edges bend away from
+        the face is not split from a centre (polar, half disc, butterfly): such a bend
+        folds those blocks, or leaves cells with three points on one edge (the Onshape
+        skin's faces 24 and 26, whose bends close no lattice, skewness 0.98).
     ring : float or None
         Each hole gets a ring of blocks at this fraction of its clearance to the
         surrounding block's boundary; None: the joining blocks reach the hole itself.
@@ -217,9 +219,12 @@ def decompose(
             if method == "annulus":
                 raise
     if method == "auto":
+        # a loop whose edges bend away from the face (a slot's rounded end) is not
+        # split from a centre (see above)
+        plain = convex and not job["bent"]
         if submappable and deviation(angles, classes).max() <= max_deviation:
             method = "submap"
-        elif len(corners) >= 3 and convex:
+        elif len(corners) >= 3 and plain:
             if not submappable:
                 method = "polar"
             else:
@@ -233,9 +238,9 @@ def decompose(
                 if not tries:
                     raise why[0]
                 return _keeping(min(tries, key=_skewness), fixed, name)
-        elif len(corners) == 2 and convex:
+        elif len(corners) == 2 and plain:
             method = "half"
-        elif len(corners) <= 1 and convex:
+        elif len(corners) <= 1 and plain:
             method = "butterfly"
         elif spikes(angles):
             method = "spike"
@@ -267,11 +272,10 @@ def _job(face: FaceLoops, loops, t: np.ndarray, fixed: dict, ring: float | None,
     t = np.where(real, t, np.maximum(1.0, density * plane_len))
     scale = max(1.0, _TOPOLOGY_INTERVALS / sum(t[e] for e, _ in outer))
     bent = bends(edges, outer, angles)
-    convex = bool(np.all(angles < np.pi + np.radians(20))) and all(b < np.pi + np.radians(20) for _, _, b in bent)
     return dict(t=t, fixed=fixed, ids=ids, equal=tuple(equal), ring=ring, classes=closed_classes(angles, 4),
                 angles=angles, corners=[k for k in range(len(angles)) if angles[k] < _REAL_CORNER],
-                convex=convex, outer=outer, holes=holes, density=density, bent=bent,
-                scale=scale, prov=np.maximum(2, np.rint(t * scale)).astype(int))
+                convex=bool(np.all(angles < np.pi + np.radians(20))), outer=outer, holes=holes, density=density,
+                bent=bent, scale=scale, prov=np.maximum(2, np.rint(t * scale)).astype(int))
 
 
 def _keeping(dec: Decomposition, fixed: Mapping[Hashable, int], name: str) -> Decomposition:

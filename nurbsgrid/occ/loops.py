@@ -770,9 +770,9 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     surface = records.surface
     # every point computed once: (uv, xyz) per edge and per cut
     params = dict(dec.edge_params)
-    cut_points = {cut.id: cut.points for cut in dec.cuts}
+    cut_points = _cuts_on_nodes(records, dec)
     if shared:
-        params, cut_points = _move_to_shared(records, dec, shared, label)
+        params, cut_points = _move_to_shared(records, dec, shared, label, cut_points)
     uv_of: dict[tuple[str, Hashable], np.ndarray] = {}
     # the shared points are final: first, so that the ends of the face's own lines
     # (a new seam's) take theirs, not the other way round
@@ -854,10 +854,45 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     return out
 
 
-def _move_to_shared(records: FaceRecords, dec: dc.Decomposition, shared, label: str):
-    """The edge parameters of the shared points, and the cuts with their feet moved
-    from the decomposition's nodes to those points (the shift fading linearly along
-    the cut, by chord length, so the cut's other end stays)."""
+def _fade(pts: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """A cut's points with its ends moved by ``start`` and ``end``, the shift fading
+    linearly along it by chord length (so that each end's move leaves the other)."""
+    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    w = chord / (chord[-1] if chord[-1] > 0 else 1.0)
+    return pts + (1.0 - w)[:, None] * start + w[:, None] * end
+
+
+def _cuts_on_nodes(records: FaceRecords, dec: dc.Decomposition) -> dict[int, np.ndarray]:
+    """The cuts' points, each end that meets an edge's node put on that node where
+    the pcurve has it. The decomposition puts a node inside an edge (a polar spoke's
+    foot, a bend) on the edge's polyline in the plane, which leaves a curved pcurve
+    by up to its chords' sagitta: 3e-4 in 3-D on the Onshape skin's face 26, enough
+    for the cut's end and the edge's node to be two points. An end is taken to meet
+    a node within 2% of the node's shorter interval."""
+    nodes, reach = [], []
+    for e_id, f in dec.edge_params.items():
+        q = records.to_plane(_edge_uv(records.edges[e_id], f))
+        gaps = np.linalg.norm(np.diff(q, axis=0), axis=1)
+        nodes.append(q)
+        reach.append(0.02 * np.minimum(np.concatenate([[np.inf], gaps]), np.concatenate([gaps, [np.inf]])))
+    nodes_all, reach_all = np.concatenate(nodes), np.concatenate(reach)
+    out = {}
+    for cut in dec.cuts:
+        pts = np.array(cut.points, dtype=np.float64)
+        moves = []
+        for end in (0, -1):
+            d = np.linalg.norm(nodes_all - pts[end], axis=1)
+            k = int(np.argmin(d))
+            moves.append(nodes_all[k] - pts[end] if d[k] <= reach_all[k] else np.zeros(2))
+        out[cut.id] = _fade(pts, *moves)
+    return out
+
+
+def _move_to_shared(records: FaceRecords, dec: dc.Decomposition, shared, label: str,
+                    cut_points: Mapping[int, np.ndarray]):
+    """The edge parameters of the shared points, and the cuts (``cut_points``) with
+    their feet moved from the decomposition's nodes to those points (the shift fading
+    linearly along the cut, by chord length, so the cut's other end stays)."""
     params = dict(dec.edge_params)
     moves = []  # (old node, new node) in the plane
     for e_id, (xyz, fractions) in shared.items():
@@ -872,21 +907,20 @@ def _move_to_shared(records: FaceRecords, dec: dc.Decomposition, shared, label: 
     old_nodes = np.concatenate([m[0] for m in moves]) if moves else np.empty((0, 2))
     new_nodes = np.concatenate([m[1] for m in moves]) if moves else np.empty((0, 2))
     extent = max(float(np.ptp(np.concatenate([e.points for e in records.loops.edges]), axis=0).max()), 1e-300)
-    cut_points = {}
+    moved = {}
     for cut in dec.cuts:
-        pts = np.array(cut.points, dtype=np.float64)
-        chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        total = chord[-1] if chord[-1] > 0 else 1.0
-        shift = np.zeros_like(pts)
-        for end, weight in ((0, 1.0 - chord / total), (-1, chord / total)):
-            if len(old_nodes) == 0:
-                break
-            d = np.linalg.norm(old_nodes - pts[end], axis=1)
-            k = int(np.argmin(d))
-            if d[k] <= _NODE * extent:
-                shift += weight[:, None] * (new_nodes[k] - old_nodes[k])[None]
-        cut_points[cut.id] = pts + shift
-    return params, cut_points
+        pts = np.array(cut_points[cut.id], dtype=np.float64)
+        ends = []
+        for end in (0, -1):
+            shift = np.zeros(2)
+            if len(old_nodes):
+                d = np.linalg.norm(old_nodes - pts[end], axis=1)
+                k = int(np.argmin(d))
+                if d[k] <= _NODE * extent:
+                    shift = new_nodes[k] - old_nodes[k]
+            ends.append(shift)
+        moved[cut.id] = _fade(pts, *ends)
+    return params, moved
 
 
 def _edge_uv(e: OccEdge, fractions: np.ndarray) -> np.ndarray:
