@@ -66,8 +66,9 @@ def edge_turning(points: np.ndarray, metric: np.ndarray | None) -> np.ndarray:
 
 def bends(edges: Sequence[LoopEdge], outer: list[tuple[int, bool]], angles: np.ndarray
           ) -> list[tuple[int, float, float]]:
-    """Where the outer loop's runs turn by whole quarter turns along their edges
-    (``edges``: the face's, flat; ``outer``: the loop as (edge, forward)).
+    """Where the outer loop's runs turn away from the face (to the right of the loop,
+    counter-clockwise) by whole quarter turns along their edges (``edges``: the
+    face's, flat; ``outer``: the loop as (edge, forward)).
 
     Returns
     -------
