@@ -39,6 +39,11 @@ SOLIDS = {
     # splits its rims inside their one edge; the caps' sectors twist to the side's rim nodes
     "cross-drilled cylinder": (lambda: cq.Workplane().cylinder(3.0, 1.0).cut(
         cq.Workplane("YZ").circle(0.3).extrude(2.0, both=True)).val(), 0.1, 3, 0.9),
+    # a square hole through a cone's side and across its seam: the side is cut along a
+    # new seam that splits its apex (a collapsed edge) in two, and ringed round the
+    # hole (12 blocks); measured: volume 1.7e-3, skewness 0.915
+    "cone with a hole": (lambda: cq.Solid.makeCone(10, 0, 20).cut(cq.Solid.makeBox(4, 4, 4, pnt=cq.Vector(4, -2, 4))),
+                         1.0, 2, 0.95),
 }  # fmt: skip
 
 

@@ -176,8 +176,8 @@ def shell_topology(
     spacing : float
         The target spacing (for the counts across sides without length).
     skip : bool
-        Leave out faces whose loop or layout cannot be made (in ``skipped``) instead
-        of raising.
+        Leave out faces that can be gridded neither as one block (their loop or
+        layout cannot be made) nor as blocks (in ``skipped``) instead of raising.
     decompose : mapping of int to str or None, optional
         Faces to cut into blocks even where one block could take them (faces whose
         one block's opposite sides cannot get equal counts with their neighbours, or
@@ -199,7 +199,7 @@ def shell_topology(
     Raises
     ------
     FaceError
-        A face's loop or layout cannot be made (without ``skip``).
+        A face can be neither one block nor blocks (without ``skip``): both reasons.
     """
     decompose = {} if decompose is None else decompose
     memo = {} if memo is None else memo
@@ -259,9 +259,7 @@ def shell_topology(
         try:
             loop, cap = remember(("loop", n), lambda: block_loop(f, name))
         except GridError as exc:
-            if not skip:
-                raise
-            later.append((n, str(exc)))
+            later.append((n, str(exc)))  # as blocks, then (with neither) skipped or raised with both reasons
             continue
         mine: set[int] = set()
         if cap is not None:
@@ -282,9 +280,7 @@ def shell_topology(
             runs = _face_runs(loop, emap, edges, mine)
             records = tuple(_layout_record(loop, gl, runs, edges, spacing) for gl in grid_layouts)
         except GridError as exc:
-            if not skip:
-                raise
-            later.append((n, str(exc)))
+            later.append((n, str(exc)))  # as blocks, as above
             continue
         blocks.append(Block(loop.name, records))
         faces_kept.append(n)
