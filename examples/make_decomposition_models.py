@@ -17,7 +17,10 @@ Each file holds one face (millimetres), decomposed into 4-sided blocks by
   loop holds the seam twice, the slot's halves at both ends of its (u, v) rectangle);
 - ``spike_plate.step``: a flat 60 x 20 plate whose edge a sliver notch cuts at a
   shallow angle, as a fuselage's intersection cuts a wing root: a tip of 26.6 degrees
-  beside a vertex of 338.
+  beside a vertex of 338;
+- ``slot_plate.step``: a flat 60 x 20 plate with a slot 6 wide up from its edge, its
+  end a half circle whose ends are smooth (the loop turns there along one edge, not
+  at a vertex: a wing root's rounded notch in a fuselage panel).
 
 Deterministic: the same bytes on every run.
 
@@ -47,6 +50,12 @@ def _plane_face(outline: list[tuple[float, float]], holes=()) -> cq.Face:
     outer = cq.Wire.makePolygon([cq.Vector(x, y, 0) for x, y in outline], close=True)
     inner = [cq.Wire.makeCircle(r, cq.Vector(x, y, 0), cq.Vector(0, 0, 1)) for x, y, r in holes]
     return cq.Face.makeFromWires(outer, inner)
+
+
+def _slot_plate() -> cq.Face:
+    wire = (cq.Workplane().moveTo(0, 0).lineTo(27, 0).lineTo(27, 10).threePointArc((30, 13), (33, 10))
+            .lineTo(33, 0).lineTo(60, 0).lineTo(60, 20).lineTo(0, 20).close().wire().val())
+    return cq.Face.makeFromWires(wire)
 
 
 def _plate(holes) -> cq.Face:
@@ -111,6 +120,7 @@ def models() -> dict[str, cq.Face]:
         "tube_seam_slot.step": _tube_seam_slot(),
         "half_disc.step": _half_disc(),
         "spike_plate.step": _plane_face(SPIKE_PLATE),
+        "slot_plate.step": _slot_plate(),
     }
 
 

@@ -42,6 +42,8 @@ CASES = {
     "tube_seam_slot.step": ("submap+holes", 9, 0.85),
     "half_disc.step": ("half", 4, 0.55),
     "spike_plate.step": ("spike", 3, 0.1),  # 0.035 (the pole block's collapsed cell aside)
+    # two corners where the slot's rounded end turns, cuts from them to the far edge
+    "slot_plate.step": ("bends", 3, 0.45),
 }
 
 
