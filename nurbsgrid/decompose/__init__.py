@@ -13,9 +13,9 @@ and whose neighbours share their points on every cut:
 - sliver spikes (a tip of a few degrees beside a near-reversal, where a boolean's
   intersection meets an edge at a shallow angle): the wedge cut off as a block whose
   side at the tip is collapsed (a pole), the rest submapped;
-- bends (a slot with a rounded end, a disc with a bite out of it: the loop turns
-  along its edges, not at its vertices): new vertices where it turns by quarter
-  turns, then submapped;
+- bends (a slot with a rounded end: the loop turns away from the face along its
+  edges, not at its vertices): new corners where it turns by quarter turns, then
+  submapped;
 - collapsed edges (a pole of the surface, long in the plane): counts set by the
   blocks they bound, their points one point;
 - holes: each in a block of its own, with an O-grid ring around it;

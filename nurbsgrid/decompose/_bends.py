@@ -196,16 +196,12 @@ def bend_run(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, found:
         pieces = [(c, fwd)]
         new_angles = []
         for f, ang in sorted(cuts.get(j, []), key=lambda x: x[0] if fwd else -x[0]):
-            last, pfwd = pieces[-1]
-            ch = g.chains[last]
+            ch = g.chains[pieces[-1][0]]
             k = int(round((f - ch.fa) / (ch.fb - ch.fa) * ch.count))
             if not 0 < k < ch.count:
                 continue  # within an interval of the piece's end at the provisional counts
-            g.split(last, k, f)
-            line = g.lines[ch.line]
-            c2 = line.chains[line.chains.index(last) + 1]
-            # the part before the split, in loop direction, stays first
-            pieces[-1:] = [(last, True), (c2, True)] if pfwd else [(c2, False), (last, False)]
+            _, before, after = g.split_piece(pieces[-1], k, f)
+            pieces[-1:] = [before, after]
             new_angles.append(ang)
         for q, piece in enumerate(pieces):
             run.append(piece)

@@ -169,10 +169,10 @@ def decompose(
         four ring sectors (the first thing ``"auto"`` tries on such a face).
         ``"spike"``: each tip sharper than 30 degrees beside a vertex of more than 300
         (a sliver wedge) is cut off as a block with a pole at the tip, and the rest
-        submapped (see ``_spike``). ``"bends"``: the loop turns by quarter turns along
-        its edges between its corners (a slot with a rounded end, a disc with a bite
-        out of it); new vertices are put where it does, and the loop submapped with
-        them (see ``_bends``).
+        submapped (see ``_spike``). ``"bends"``: the loop turns away from the face by
+        quarter turns along its edges between its corners (a slot with a rounded
+        end); new corners are put where it does, and the loop submapped with them
+        (see ``_bends``).
         ``"auto"``: submapping when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160

@@ -111,6 +111,17 @@ class Graph:
     def remove_block(self, b: int) -> None:
         self.blocks[b] = None
 
+    def split_piece(self, piece: tuple[int, bool], k: int, fraction: float | None = None
+                    ) -> tuple[int, tuple[int, bool], tuple[int, bool]]:
+        """Split a piece's chain (see :meth:`split`; ``k`` counts from the chain's
+        start): the new node, and the pieces before and after it in the piece's
+        direction."""
+        c, fwd = piece
+        line = self.lines[self.chains[c].line]
+        node = self.split(c, k, fraction)
+        c2 = line.chains[line.chains.index(c) + 1]
+        return (node, (c, True), (c2, True)) if fwd else (node, (c2, False), (c, False))
+
     def split(self, c: int, k: int, fraction: float | None = None) -> int:
         """Split chain c at k intervals from its start (the node there, or at that
         ``fraction`` of the line, between the chain's ends); the new node."""

@@ -120,33 +120,33 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
         count = max(1, int(round(density * np.linalg.norm(q - p_r))))
         if to_vertex:
             cut = g.add_cut(r_node, far, count)
-            head = tail = [other]
+            head = tail = other
         else:
-            c_node, head, tail = _split(g, other, foot_i)
+            c_node, head, tail = g.split_piece(other, *foot_i)
             cut = g.add_cut(r_node, c_node, count)
         pole = g.add_pole(g.start(tip_piece) if ahead else g.end(tip_piece), cut)
         if ahead:
             # (foot or far) -> tip along the other edge, tip -> r, r -> back along the cut
             along = tail
-            g.add_block([[tip_piece], [(cut, True)], along, [(pole, True)]], "pole")
-            slots[before][0] = (cut, False) if to_vertex else _one(head, name)
+            g.add_block([[tip_piece], [(cut, True)], [along], [(pole, True)]], "pole")
+            slots[before][0] = (cut, False) if to_vertex else head
             if not to_vertex:
                 slots[t][0] = (cut, False)
         else:
             # r -> tip, tip -> (foot or far) along the other edge, back to r along the cut
             along = head
-            g.add_block([along, [(cut, False)], [tip_piece], [(pole, True)]], "pole")
+            g.add_block([[along], [(cut, False)], [tip_piece], [(pole, True)]], "pole")
             slots[before][0] = (cut, True)
             if not to_vertex:
-                slots[t][0] = _one(tail, name)
+                slots[t][0] = tail
         slots[r][1], slots[k][1] = at_r, at_k
         if to_vertex:
             slots[t] = None
         else:
             slots[t][2] = -1
         # the pole block's sides along the edges: equal provisional counts
-        n = max(g.chains[tip_piece[0]].count, g.chains[along[0][0]].count)
-        g.chains[tip_piece[0]].count = g.chains[along[0][0]].count = n
+        n = max(g.chains[tip_piece[0]].count, g.chains[along[0]].count)
+        g.chains[tip_piece[0]].count = g.chains[along[0]].count = n
         g.chains[pole].count = g.chains[cut].count
     kept = [x for x in slots if x is not None]
     return [x[0] for x in kept], np.array([x[1] for x in kept]), [x[2] for x in kept]
@@ -260,25 +260,6 @@ def _ccw(at: np.ndarray, p: np.ndarray, q: np.ndarray, metric: np.ndarray | None
             pass  # a degenerate metric (a pole): the plane's angles
     a = float(np.arctan2(u[0] * v[1] - u[1] * v[0], np.dot(u, v)))
     return a if a > 0 else a + 2.0 * np.pi
-
-
-def _split(g: Graph, piece: tuple[int, bool], at: tuple[int, float]):
-    """Split a chain at ``at`` (intervals from its start, fraction of its line): the
-    node, and the parts before and after it in the piece's direction (as runs)."""
-    c, fwd = piece
-    ch = g.chains[c]
-    node = g.split(c, at[0], at[1])
-    c2 = g.lines[ch.line].chains[g.lines[ch.line].chains.index(c) + 1]
-    first, second = [(c, True)], [(c2, True)]
-    if not fwd:
-        first, second = [(c2, False)], [(c, False)]
-    return node, first, second
-
-
-def _one(part: Run, name: str) -> tuple[int, bool]:
-    if len(part) != 1:
-        raise FaceError(f"face {name!r}: internal error, a spike's edge split twice")
-    return part[0]
 
 
 def _crosses(p: np.ndarray, q: np.ndarray, polygon: np.ndarray) -> bool:

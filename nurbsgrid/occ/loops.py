@@ -593,13 +593,11 @@ def _interior_angles(loop: list[OccEdge], surface: FaceSurface, scale: np.ndarra
     area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
     left = (area > 0) == outer
     n = len(loop)
-    t_in, t_out = np.empty((n, 3)), np.empty((n, 3))
-    for k, e in enumerate(loop):
-        t0, t1 = e.t[0], e.t[-1]
-        h = 1e-5 * (t1 - t0)
-        p = surface.evaluate(e.curve(np.array([t0, t0 + h, t1 - h, t1])) + e.shift)
-        t_out[k] = p[1] - p[0]
-        t_in[k] = p[3] - p[2]
+    # each edge's (u, v) at its ends and a step in from them
+    ends = np.stack([e.curve(np.array([e.t[0], e.t[0] + 1e-5 * (e.t[-1] - e.t[0]),
+                                       e.t[-1] - 1e-5 * (e.t[-1] - e.t[0]), e.t[-1]])) + e.shift for e in loop])
+    p = surface.evaluate(ends.reshape(-1, 2)).reshape(n, 4, 3)
+    t_out, t_in = p[:, 1] - p[:, 0], p[:, 3] - p[:, 2]
     prev = np.roll(t_in, 1, axis=0)
     d = surface.derivatives(np.array([e.start for e in loop]), order=1)
     normal = np.cross(d[:, 1, 0], d[:, 0, 1])
@@ -609,13 +607,8 @@ def _interior_angles(loop: list[OccEdge], surface: FaceSurface, scale: np.ndarra
     pole = np.array([e.degenerate for e in loop])
     pole = pole | np.roll(pole, 1)  # the vertices at either end of a collapsed edge
     if pole.any():
-        out_p, in_p = np.empty((n, 2)), np.empty((n, 2))
-        for k, e in enumerate(loop):
-            t0, t1 = e.t[0], e.t[-1]
-            h = 1e-5 * (t1 - t0)
-            q = (e.curve(np.array([t0, t0 + h, t1 - h, t1])) + e.shift) * scale
-            out_p[k], in_p[k] = q[1] - q[0], q[3] - q[2]
-        prev_p = np.roll(in_p, 1, axis=0)
+        q = ends * scale
+        out_p, prev_p = q[:, 1] - q[:, 0], np.roll(q[:, 3] - q[:, 2], 1, axis=0)
         plane = np.arctan2(prev_p[:, 0] * out_p[:, 1] - prev_p[:, 1] * out_p[:, 0],
                            np.einsum("ij,ij->i", prev_p, out_p))
         turning = np.where(pole, plane, turning)  # a turn in (u, v) turns about S_u x S_v alike
@@ -769,15 +762,17 @@ def block_backgrounds(records: FaceRecords, dec: dc.Decomposition, *, name: str 
     label = name or records.name
     surface = records.surface
     # every point computed once: (uv, xyz) per edge and per cut
-    params = dict(dec.edge_params)
-    cut_points = _cuts_on_nodes(records, dec)
+    edge_uv = {e_id: _edge_uv(records.edges[e_id], f) for e_id, f in dec.edge_params.items()}
+    cut_points = _cuts_on_nodes(records, dec, edge_uv)
     if shared:
-        params, cut_points = _move_to_shared(records, dec, shared, label, cut_points)
+        edge_uv, cut_points = _move_to_shared(records, dec, shared, label, cut_points, edge_uv)
+    params = {e_id: np.asarray(shared[e_id][1], dtype=np.float64) if e_id in (shared or {}) else f
+              for e_id, f in dec.edge_params.items()}
     uv_of: dict[tuple[str, Hashable], np.ndarray] = {}
     # the shared points are final: first, so that the ends of the face's own lines
     # (a new seam's) take theirs, not the other way round
     for e_id in sorted(params, key=lambda e: e not in (shared or {})):
-        uv_of[("edge", e_id)] = _edge_uv(records.edges[e_id], params[e_id])
+        uv_of[("edge", e_id)] = edge_uv[e_id]
     for cut in dec.cuts:
         uv_of[("cut", cut.id)] = records.to_uv(cut_points[cut.id])
     for k, pole in enumerate(dec.poles):
@@ -862,16 +857,18 @@ def _fade(pts: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
     return pts + (1.0 - w)[:, None] * start + w[:, None] * end
 
 
-def _cuts_on_nodes(records: FaceRecords, dec: dc.Decomposition) -> dict[int, np.ndarray]:
+def _cuts_on_nodes(records: FaceRecords, dec: dc.Decomposition,
+                   edge_uv: Mapping[Hashable, np.ndarray]) -> dict[int, np.ndarray]:
     """The cuts' points, each end that meets an edge's node put on that node where
     the pcurve has it. The decomposition puts a node inside an edge (a polar spoke's
     foot, a bend) on the edge's polyline in the plane, which leaves a curved pcurve
     by up to its chords' sagitta: 3e-4 in 3-D on the Onshape skin's face 26, enough
     for the cut's end and the edge's node to be two points. An end is taken to meet
-    a node within 2% of the node's shorter interval."""
+    a node within 2% of the node's shorter interval. ``edge_uv``: the (u, v) of each
+    edge's nodes."""
     nodes, reach = [], []
-    for e_id, f in dec.edge_params.items():
-        q = records.to_plane(_edge_uv(records.edges[e_id], f))
+    for e_id in dec.edge_params:
+        q = records.to_plane(edge_uv[e_id])
         gaps = np.linalg.norm(np.diff(q, axis=0), axis=1)
         nodes.append(q)
         reach.append(0.02 * np.minimum(np.concatenate([[np.inf], gaps]), np.concatenate([gaps, [np.inf]])))
@@ -889,21 +886,19 @@ def _cuts_on_nodes(records: FaceRecords, dec: dc.Decomposition) -> dict[int, np.
 
 
 def _move_to_shared(records: FaceRecords, dec: dc.Decomposition, shared, label: str,
-                    cut_points: Mapping[int, np.ndarray]):
-    """The edge parameters of the shared points, and the cuts (``cut_points``) with
-    their feet moved from the decomposition's nodes to those points (the shift fading
-    linearly along the cut, by chord length, so the cut's other end stays)."""
-    params = dict(dec.edge_params)
+                    cut_points: Mapping[int, np.ndarray], edge_uv: Mapping[Hashable, np.ndarray]):
+    """The (u, v) of every edge's points (``edge_uv``: the decomposition's), those of
+    the shared points instead, and the cuts (``cut_points``) with their feet moved
+    from the decomposition's nodes to those points (the shift fading linearly along
+    the cut, by chord length, so the cut's other end stays)."""
+    moved_uv = dict(edge_uv)
     moves = []  # (old node, new node) in the plane
     for e_id, (xyz, fractions) in shared.items():
         old = dec.edge_params[e_id]
         if len(fractions) != len(old):
             raise FaceError(f"{label}: edge {e_id} has {len(fractions)} shared points, its decomposition {len(old)}")
-        new = np.asarray(fractions, dtype=np.float64)
-        params[e_id] = new
-        plane_old = records.to_plane(_edge_uv(records.edges[e_id], old))
-        plane_new = records.to_plane(_edge_uv(records.edges[e_id], new))
-        moves.append((plane_old, plane_new))
+        moved_uv[e_id] = _edge_uv(records.edges[e_id], np.asarray(fractions, dtype=np.float64))
+        moves.append((records.to_plane(edge_uv[e_id]), records.to_plane(moved_uv[e_id])))
     old_nodes = np.concatenate([m[0] for m in moves]) if moves else np.empty((0, 2))
     new_nodes = np.concatenate([m[1] for m in moves]) if moves else np.empty((0, 2))
     extent = max(float(np.ptp(np.concatenate([e.points for e in records.loops.edges]), axis=0).max()), 1e-300)
@@ -920,7 +915,7 @@ def _move_to_shared(records: FaceRecords, dec: dc.Decomposition, shared, label: 
                     shift = new_nodes[k] - old_nodes[k]
             ends.append(shift)
         moved[cut.id] = _fade(pts, *ends)
-    return params, moved
+    return moved_uv, moved
 
 
 def _edge_uv(e: OccEdge, fractions: np.ndarray) -> np.ndarray:

@@ -495,13 +495,9 @@ def _surface_evaluator(geom: Geom_Surface):
             lambda v, l: small * _trig(v, l)[1],
         )
     if isinstance(geom, Geom_SurfaceOfRevolution):
-        curve = curve_evaluator(geom.BasisCurve())
-        if curve is not None:
-            return _Revolution(geom, curve)
+        return _Revolution(geom, curve_evaluator(geom.BasisCurve()))
     if isinstance(geom, Geom_SurfaceOfLinearExtrusion):
-        curve = curve_evaluator(geom.BasisCurve())
-        if curve is not None:
-            return _Extrusion(geom, curve)
+        return _Extrusion(geom, curve_evaluator(geom.BasisCurve()))
     return _LoopSurface(geom)
 
 
