@@ -1183,6 +1183,7 @@ def _with_tries(name: str, reason: str, tried: tuple[int, bool], tries: Mapping[
         return {0: "", 1: "twice its edges' counts"}.get(level, f"{2 ** level} times its edges' counts")
 
     seen = {_unlabel(name, reason)}
+    seen.add(_unlabel(name, reason).split("; as blocks: ", 1)[0])  # the one block's reason it already says
     parts = [reason if not tried[0] else _label(name, f"with {times(tried[0])}: {_unlabel(name, reason)}")]
     for level, cut in sorted(tries):
         why = _unlabel(name, tries[level, cut])

@@ -176,6 +176,8 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     for k, reason in skin.skipped:
         assert reason.startswith(f"{model.names[k]}: ")
         assert "; as blocks: " in reason, reason
+        first = reason.split(": ", 1)[1].split("; as blocks: ")[0]
+        assert reason.count(first) == 1, reason  # each try said once
 
 
 def test_a_slotted_cone_is_watertight_its_apex_one_point_of_every_block(tmp_path):
