@@ -22,7 +22,8 @@ from ._jit import jit
 from .errors import FoldedParameterSpaceError
 from .options import SPACES, Space
 
-__all__ = ["SPACES", "parameterize", "parameterize_lengths", "line_parameter", "segment_lengths", "check_unfolded"]
+__all__ = ["SPACES", "parameterize", "parameterize_lengths", "line_parameter", "segment_lengths", "cross3", "norm3",
+           "check_unfolded"]
 
 
 def parameterize(points: np.ndarray, method: Space = "arclength") -> tuple[np.ndarray, np.ndarray]:
@@ -121,6 +122,37 @@ def segment_lengths(p: np.ndarray) -> np.ndarray:
         d = q[1:] - q[:-1]
         e = d * d if e is None else e + d * d
     return np.sqrt(e)
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of (..., 3) arrays, bit for bit, a coordinate at a time (without
+    np.cross's moving of axes, which costs more than the products on a few hundred
+    vectors).
+
+    Returns
+    -------
+    (..., 3) float64
+    """
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def norm3(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=-1)`` of a (..., 3) array, bit for bit (the squares summed
+    in its order; of a single vector too, which numpy takes by ``dot``), a coordinate at a
+    time.
+
+    Returns
+    -------
+    (...,) float64
+    """
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
 
 
 def _foley_increments(p: np.ndarray, e: np.ndarray) -> np.ndarray:

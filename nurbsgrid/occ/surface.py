@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepTools import BRepTools
+from OCP.BSplSLib import BSplSLib
 from OCP.Geom import (
     Geom_BezierSurface,
     Geom_BSplineSurface,
@@ -83,6 +84,7 @@ from OCP.Geom2d import (
 from OCP.Geom2dConvert import Geom2dConvert
 from OCP.GeomConvert import GeomConvert
 from OCP.gp import gp_Pnt
+from OCP.TColStd import TColStd_Array1OfReal
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
@@ -427,9 +429,12 @@ def _face_bounds(face, geom: Geom_Surface) -> tuple[float, float, float, float]:
 
 def _size(surface: FaceSurface) -> float:
     umin, umax, vmin, vmax = surface.bounds
-    uu, vv = np.meshgrid(np.linspace(umin, umax, 33), np.linspace(vmin, vmax, 33), indexing="ij")
+    # the (u, v) of a 33 x 33 ij-grid, row by row (meshgrid's, without its copies)
+    uv = np.empty((33 * 33, 2))
+    uv[:, 0] = np.repeat(np.linspace(umin, umax, 33), 33)
+    uv[:, 1] = np.tile(np.linspace(vmin, vmax, 33), 33)
     with np.errstate(all="ignore"):  # non-finite sizes are refused by the caller
-        pts = surface.evaluate(np.stack([uu, vv], axis=-1).reshape(-1, 2))
+        pts = surface.evaluate(uv)
         # the extent a coordinate at a time: (n, 3).max(axis=0) loops over 3 numbers
         size = float(np.linalg.norm(np.array([pts[:, c].max() - pts[:, c].min() for c in range(3)])))
     return size if np.isfinite(pts).all() else math.inf
@@ -859,9 +864,12 @@ class _BSplineSurface:
                 # The same surface and parameters over one period, as a plain B-spline.
                 setter()
         nu, nv = geom.NbUPoles(), geom.NbVPoles()
-        pole = geom.Poles().Value  # one flat list of tuples: a third of the time of arrays per pole
-        xyz = np.array([pole(i, j).Coord() for i in range(1, nu + 1) for j in range(1, nv + 1)], dtype=np.float64)
-        xyz = xyz.reshape(nu, nv, 3)
+        # the poles' coordinates copied into one array of reals by OpenCASCADE (row by
+        # row, as Poles()(i, j).Coord() gives them), read at once: half the time of a
+        # tuple per pole
+        flat = TColStd_Array1OfReal(1, 3 * nu * nv)
+        BSplSLib.SetPoles_s(geom.Poles(), flat, True)
+        xyz = np.fromiter(flat, dtype=np.float64, count=3 * nu * nv).reshape(nu, nv, 3)
         self.rational = bool(geom.IsURational() or geom.IsVRational())
         if self.rational:
             weight = geom.Weights().Value

@@ -33,7 +33,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
 from ..errors import FaceError, InputError
-from ..parameter_space import segment_lengths
+from ..parameter_space import cross3, norm3, segment_lengths
 from .surface import ABSURD, FaceSurface, curve_evaluator
 
 __all__ = [
@@ -534,58 +534,63 @@ def _orientation(edges: Sequence[LoopEdge]) -> int:
 def _turning(edges: Sequence[LoopEdge], surface: FaceSurface, orientation: int):
     """Signed turning at the vertices and along the edges, about the loop's normal."""
     n = len(edges)
-    centre = np.concatenate([e.uv for e in edges]).mean(axis=0)
-    span = np.ptp(np.concatenate([e.uv for e in edges]), axis=0).max()
+    every = np.concatenate([e.uv for e in edges])
+    centre = every.mean(axis=0)
+    span = np.ptp(every, axis=0).max()
 
     def normals(uv: np.ndarray) -> np.ndarray:
         d = surface.derivatives(uv, order=1)
-        nrm = np.cross(d[..., 1, 0, :], d[..., 0, 1, :])
-        scale = np.linalg.norm(d[..., 1, 0, :], axis=-1) * np.linalg.norm(d[..., 0, 1, :], axis=-1)
-        weak = np.linalg.norm(nrm, axis=-1) <= 1e-8 * np.maximum(scale, 1e-300)
+        su, sv = d[..., 1, 0, :], d[..., 0, 1, :]
+        nrm = cross3(su, sv)
+        weak = norm3(nrm) <= 1e-8 * np.maximum(norm3(su) * norm3(sv), 1e-300)
         if weak.any():
             # At a pole S_u x S_v vanishes: take the normal a little inside the loop.
             inner = uv[weak] + 1e-4 * span * _unit2(centre - uv[weak])
             d2 = surface.derivatives(inner, order=1)
-            nrm[weak] = np.cross(d2[..., 1, 0, :], d2[..., 0, 1, :])
+            nrm[weak] = cross3(d2[..., 1, 0, :], d2[..., 0, 1, :])
         return orientation * nrm
 
     tangents_in = np.full((n, 3), np.nan)
     tangents_out = np.full((n, 3), np.nan)
     edge_turning = np.zeros(n)
-    # every edge's points in one evaluation, every normal in one (each point's result
-    # does not depend on the others evaluated with it; a call costs more than a point)
-    used = [k for k, e in enumerate(edges) if not (e.degenerate or e.length <= 0.0)]
-    near, uvs = [], []
-    for k in used:
-        e = edges[k]
-        t0, t1 = e.t[0], e.t[-1]
-        near.append(e.curve(np.array([t0, t0 + 1e-5 * (t1 - t0), t1 - 1e-5 * (t1 - t0), t1])) + e.shift)
-        uvs.append(e.uv)
-    if used:
-        pts = np.split(surface.evaluate(np.concatenate(near + uvs)), np.cumsum([4] * len(used) + [len(u) for u in uvs])[:-1])
-    mids, turned = [], []
-    for m, k in enumerate(used):
-        p = pts[m]
-        tangents_out[k] = _unit3(p[1] - p[0])
-        tangents_in[k] = _unit3(p[3] - p[2])
-        chords = np.diff(pts[len(used) + m], axis=0)
-        ok = np.linalg.norm(chords, axis=1) > 0.0
-        chords = chords[ok]
-        if len(chords) > 1:
-            mids.append(edges[k].uv[1:][ok][:-1])
-            turned.append((k, chords))
     starts = np.array([e.start for e in edges])
+    # every edge's points in one evaluation, every normal in one (each point's result
+    # does not depend on the others evaluated with it; a call costs more than a point),
+    # and the edges' tangents and chords across all of them at once
+    used = [k for k, e in enumerate(edges) if not (e.degenerate or e.length <= 0.0)]
+    mids = starts[:0]
+    if used:
+        near = []
+        for k in used:
+            e = edges[k]
+            t0, t1 = e.t[0], e.t[-1]
+            near.append(e.curve(np.array([t0, t0 + 1e-5 * (t1 - t0), t1 - 1e-5 * (t1 - t0), t1])) + e.shift)
+        lines = [edges[k].uv for k in used]
+        m = len(used)
+        pts = surface.evaluate(np.concatenate(near + lines))
+        ends = pts[: 4 * m].reshape(m, 4, 3)
+        tangents_out[used] = _unit3(ends[:, 1] - ends[:, 0])
+        tangents_in[used] = _unit3(ends[:, 3] - ends[:, 2])
+        # the chords of all edges' tables, those across two edges left out
+        line = pts[4 * m :]
+        chords = line[1:] - line[:-1]
+        owner = np.repeat(np.arange(m), [len(u) for u in lines])
+        ok = np.flatnonzero((owner[1:] == owner[:-1]) & (norm3(chords) > 0.0))
+        # consecutive chords of one edge, and the point between them
+        pair = owner[ok[1:]] == owner[ok[:-1]]
+        a, b = ok[:-1][pair], ok[1:][pair]
+        mids = np.concatenate(lines)[a + 1]
     with np.errstate(invalid="ignore"):
-        nrm = normals(np.concatenate(mids + [starts]))
-    n_mid = len(nrm) - len(starts)
-    if turned:
+        nrm = normals(np.concatenate([mids, starts]))
+    n_mid = len(mids)
+    if n_mid:
         # every edge's chord angles in one call (each angle is its own three vectors'),
         # summed edge by edge
-        angles = _signed_angle(
-            np.concatenate([c[:-1] for _, c in turned]), np.concatenate([c[1:] for _, c in turned]), nrm[:n_mid]
-        )
-        for (k, _), a in zip(turned, np.split(angles, np.cumsum([len(x) for x in mids])[:-1])):
-            edge_turning[k] = np.sum(a)
+        angles = _signed_angle(chords[a], chords[b], nrm[:n_mid])
+        counts = np.bincount(owner[a], minlength=m)
+        for k, piece in zip(used, np.split(angles, np.cumsum(counts)[:-1])):
+            if len(piece):
+                edge_turning[k] = np.sum(piece)
     prev = np.roll(tangents_in, 1, axis=0)
     with np.errstate(invalid="ignore"):
         turning = _signed_angle(prev, tangents_out, nrm[n_mid:])
@@ -599,14 +604,16 @@ def _unit2(v: np.ndarray) -> np.ndarray:
 
 
 def _unit3(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v)
-    return v / n if n > 0 else np.full(3, np.nan)
+    """(n, 3) vectors over their lengths; NaN where a length is 0."""
+    n = norm3(v)[:, None]
+    with np.errstate(invalid="ignore"):
+        return np.where(n > 0, v / np.where(n > 0, n, 1.0), np.nan)
 
 
 def _signed_angle(a: np.ndarray, b: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """Angle from a to b (each (n, 3)) measured about ``normal`` (n, 3), in (-pi, pi]."""
-    cross = np.cross(a, b)
-    nn = np.linalg.norm(normal, axis=-1)
+    cross = cross3(a, b)
+    nn = norm3(normal)
     sin = np.einsum("ij,ij->i", cross, normal) / np.where(nn > 0, nn, 1.0)
     cos = np.einsum("ij,ij->i", a, b)
     return np.arctan2(sin, cos)
