@@ -795,7 +795,7 @@ def _de_boor_derivatives_work(tu, tv, pu, pv, coef, uv, order, out):
 @jit(work=_de_boor_derivatives_work, vectorized=_de_boor_derivatives_vectorized)
 def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
     """Tensor-product B-spline derivatives, as scipy's NdBSpline evaluates them (the same
-    operations in the same order: its bits): coef (nu, nv, d), uv (n, 2) -> out
+    operations in the same order: its bits): coef (nu, nv, d), d = 3 or 4, uv (n, 2) -> out
     (n, order + 1, order + 1, d), ``out[:, k, l]`` = d^(k+l) / du^k dv^l (zero where k
     or l is above the degree)."""
     # each derivative's basis once per point (NdBSpline makes them again for each (k, l))
@@ -813,21 +813,28 @@ def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
                 _basis_d(tv, pv, kv, y, m, bv[m, : pv + 1], bv[m, pv + 1 :])
         for k in range(order + 1):
             for l in range(order + 1):
-                for c in range(d):
-                    out[n, k, l, c] = 0.0
-                if k > pu or l > pv:
-                    continue
-                if ku < 0 or kv < 0:
+                if k > pu or l > pv or ku < 0 or kv < 0:
+                    fill = np.nan if k <= pu and l <= pv else 0.0
                     for c in range(d):
-                        out[n, k, l, c] = np.nan
+                        out[n, k, l, c] = fill
                     continue
+                # the sums in registers, from 0.0, the terms in the same order
+                x = y = z = h = 0.0
                 for a in range(pu + 1):
                     row = coef[ku - pu + a]
                     for b in range(pv + 1):
                         factor = bu[k, a] * bv[l, b]
                         cc = row[kv - pv + b]
-                        for c in range(d):
-                            out[n, k, l, c] += cc[c] * factor
+                        x += cc[0] * factor
+                        y += cc[1] * factor
+                        z += cc[2] * factor
+                        if d == 4:
+                            h += cc[3] * factor
+                out[n, k, l, 0] = x
+                out[n, k, l, 1] = y
+                out[n, k, l, 2] = z
+                if d == 4:
+                    out[n, k, l, 3] = h
 
 
 def _check_spline(knots: tuple[np.ndarray, ...], coef: np.ndarray, degrees: tuple[int, ...]) -> None:
