@@ -173,39 +173,110 @@ def pcurve_values(c2d) -> Callable[[np.ndarray], np.ndarray]:
     return values
 
 
-def _arc_table(curve, t0: float, t1: float, surface: FaceSurface, degenerate: bool):
-    """Parameters, (u, v) and cumulative 3-D arc length along a curve on the surface.
+def _arc_tables(curves: Sequence[tuple[Callable, float, float]], surface: FaceSurface):
+    """Parameters, (u, v) and cumulative 3-D arc length along curves on the surface.
 
-    The table is refined once by placing a second set of parameters equidistant in
+    Each table is refined once by placing a second set of parameters equidistant in
     the first pass's arc length, so that clustered parameterizations are resolved.
+
+    Parameters
+    ----------
+    curves : sequence of (curve, t0, t1)
+
+    Returns
+    -------
+    tables : list of (t, uv, s)
+        Of the curves before the first whose evaluation raised (all of them if none).
+    failure : (int, Exception) or None
+        That curve's position and its exception.
+
+    Notes
+    -----
+    The curves' points are evaluated on the surface together, in one call per pass
+    (each point is its own parameter's, whatever else is evaluated with it; a call costs
+    more than a point); a pass that raises is evaluated again curve by curve, to find
+    whose. What the tables and the failure are does not depend on it: the same as
+    making the tables one by one and stopping at the first that raises.
     """
-    t = np.linspace(t0, t1, _TABLE)
-    uv = curve(t)
-    if degenerate:
-        return t, uv, np.zeros(len(t))
-    points = surface.evaluate(uv)
-    s = _cumulative(points)
-    if not (np.isfinite(s[-1]) and np.isfinite(uv).all()):
-        return t, uv, s  # the caller refuses it
-    if s[-1] > 0.0 and t1 != t0:
+    failure = None
+
+    def each(items, work):
+        # work(item) in order, up to the first that raises (which is then the failure:
+        # the earliest curve, since the later ones were dropped)
+        nonlocal failure
+        done = []
+        for k, item in enumerate(items):
+            try:
+                done.append(work(item))
+            except Exception as exc:
+                failure = (k, exc)
+                break
+        return done
+
+    def evaluate(uvs):
+        # the surface at every curve's (u, v) at once; curve by curve where that raises
+        try:
+            points = surface.evaluate(np.concatenate(uvs)) if uvs else np.empty((0, 3))
+        except Exception:
+            return each(uvs, surface.evaluate)
+        return np.split(points, np.cumsum([len(uv) for uv in uvs])[:-1])
+
+    def cumulative(lines):
+        # the segment lengths of all lines at once (those across two lines dropped)
+        if not lines:
+            return []
+        with np.errstate(all="ignore"):  # corrupt geometry overflows: callers check for it
+            d = segment_lengths(np.concatenate(lines))
+            sizes = [len(p) for p in lines]
+            ends = np.cumsum(sizes)
+            return [np.concatenate([[0.0], np.cumsum(d[b - n : b - 1])]) for n, b in zip(sizes, ends)]
+
+    def first(item):
+        curve, t0, t1 = item
+        t = np.linspace(t0, t1, _TABLE)
+        return t, curve(t)
+
+    passes = each(curves, first)
+    points = evaluate([uv for _, uv in passes])
+    passes = passes[: len(points)]
+    lengths = cumulative(points)
+    def second(k):
+        # a curve's second pass (all its parameters, its new (u, v), the order that
+        # keeps each parameter once), or None where its first is kept
+        (curve, t0, t1), (t, uv), s = curves[k], passes[k], lengths[k]
+        if not (np.isfinite(s[-1]) and np.isfinite(uv).all()):
+            return None  # the caller refuses it
+        if not (s[-1] > 0.0 and t1 != t0):
+            return None
         extra = np.interp(np.linspace(0.0, s[-1], _TABLE)[1:-1], s, t)
-        key = (np.concatenate([t, extra]) - t0) / (t1 - t0)
+        both = np.concatenate([t, extra])
+        key = (both - t0) / (t1 - t0)
         order = np.argsort(key, kind="stable")
         keep = np.concatenate([[True], np.diff(key[order]) > 0.0])
-        # only the new parameters are evaluated: each point of a curve or surface is
-        # its own parameter's, whatever else is evaluated with it
-        uv_extra = curve(extra)
-        picked = order[keep]
-        t = np.concatenate([t, extra])[picked]
-        uv = np.concatenate([uv, uv_extra])[picked]
-        s = _cumulative(np.concatenate([points, surface.evaluate(uv_extra)])[picked])
-    return t, uv, s
+        # only the new parameters are evaluated
+        return both, curve(extra), order[keep]
 
-
-def _cumulative(points: np.ndarray) -> np.ndarray:
-    with np.errstate(all="ignore"):  # corrupt geometry overflows: callers check for it
-        d = segment_lengths(points)
-        return np.concatenate([[0.0], np.cumsum(d)])
+    refine = each(range(len(passes)), second)  # per curve: its second pass, or None
+    more = [r for r in refine if r is not None]
+    points_extra = evaluate([uv_extra for _, uv_extra, _ in more])
+    # the curves up to the first whose extra points could not be evaluated
+    if len(points_extra) < len(more):
+        last = [k for k, r in enumerate(refine) if r is not None][len(points_extra)]
+        failure = (last, failure[1])
+        refine = refine[:last]
+    lines, tables = [], []
+    for k, r in enumerate(refine):
+        if r is not None:
+            lines.append(np.concatenate([points[k], points_extra[len(lines)]])[r[2]])
+    refined = iter(cumulative(lines))
+    for k, r in enumerate(refine):
+        t, uv = passes[k]
+        if r is None:
+            tables.append((t, uv, lengths[k]))
+        else:
+            both, uv_extra, picked = r
+            tables.append((both[picked], np.concatenate([uv, uv_extra])[picked], next(refined)))
+    return tables, failure
 
 
 def _iso_curve(uv0: np.ndarray, uv1: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -403,21 +474,37 @@ def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopE
     while ex.More():
         every.append(TopoDS.Edge_s(ex.Current()))
         ex.Next()
-    raw = []
-    for k, edge in enumerate(ordered if len(ordered) == len(every) else every):
+
+    def unusable(k: int, exc: Exception) -> FaceError:
+        if isinstance(exc, FaceError):
+            return exc
+        # OpenCASCADE's Standard_Failure, as Python sees it
+        return FaceError(f"{label}: edge {k} of its wire has no usable pcurve ({exc})")
+
+    chosen = ordered if len(ordered) == len(every) else every
+    curves, failure = [], None
+    for k, edge in enumerate(chosen):
         try:
             curve, t0, t1 = _pcurve(edge, topo)
-            if not (abs(t0) <= ABSURD and abs(t1) <= ABSURD):
-                # OpenCASCADE may crash evaluating such a curve: never call it
-                raise FaceError(
-                    f"{label}: edge {k} of its wire has parameters [{t0:.3g}, {t1:.3g}] beyond "
-                    f"{ABSURD:g}: corrupt geometry"
-                )
-            t, uv, s = _arc_table(curve, t0, t1, surface, False)
-        except FaceError:
-            raise
-        except Exception as exc:  # OpenCASCADE's Standard_Failure, as Python sees it
-            raise FaceError(f"{label}: edge {k} of its wire has no usable pcurve ({exc})") from None
+        except Exception as exc:
+            failure = unusable(k, exc)
+            break
+        if not (abs(t0) <= ABSURD and abs(t1) <= ABSURD):
+            # OpenCASCADE may crash evaluating such a curve: never call it
+            failure = FaceError(
+                f"{label}: edge {k} of its wire has parameters [{t0:.3g}, {t1:.3g}] beyond "
+                f"{ABSURD:g}: corrupt geometry"
+            )
+            break
+        curves.append((curve, t0, t1))
+    # the edges' tables, their checks in order, then the first edge that failed: as
+    # edge by edge (an edge's error before any of a later one's)
+    tables, failed = _arc_tables(curves, surface)
+    if failed is not None:
+        failure = unusable(*failed)
+    raw = []
+    for k, ((curve, _, _), (t, uv, s)) in enumerate(zip(curves, tables)):
+        edge = chosen[k]
         if not (np.isfinite(uv).all() and np.isfinite(s).all() and np.abs(uv).max() <= ABSURD):
             raise FaceError(
                 f"{label}: edge {k} of its wire has non-finite or absurd (u, v) or length "
@@ -432,6 +519,8 @@ def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopE
             degenerate = False
         seam = bool(BRep_Tool.IsClosed_s(edge, topo)) and not degenerate
         raw.append(LoopEdge(edge, curve, t, uv, s, np.zeros(2), degenerate, seam))
+    if failure is not None:
+        raise failure from None
     if len(ordered) != len(every):
         # BRepTools_WireExplorer gives up on some wires (e.g. all edges degenerate):
         # chain the edges by their (u, v) end points instead.
@@ -496,17 +585,18 @@ def _natural_loop(surface: FaceSurface, label: str = "face") -> list[LoopEdge]:
     """The four lines of a face's natural (u, v) bounds, counter-clockwise."""
     u0, u1, v0, v1 = surface.bounds
     corners = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
+    curves = [(_iso_curve(corners[k], corners[(k + 1) % 4]), 0.0, 1.0) for k in range(4)]
+    tables, failure = _arc_tables(curves, surface)
     edges = []
-    for k in range(4):
-        a, b = corners[k], corners[(k + 1) % 4]
-        curve = _iso_curve(a, b)
-        t, uv, s = _arc_table(curve, 0.0, 1.0, surface, False)
+    for k, ((curve, _, _), (t, uv, s)) in enumerate(zip(curves, tables)):
         if not np.isfinite(s).all():
             raise FaceError(f"{label}: its surface has non-finite points along its natural bound {k} (corrupt geometry)")
         degenerate = s[-1] <= _ZERO * surface.size
         if degenerate:
             s = np.zeros_like(s)
         edges.append(LoopEdge(None, curve, t, uv, s, np.zeros(2), bool(degenerate), False))
+    if failure is not None:
+        raise failure[1]
     # A side whose points equal the opposite side's (reversed) closes the surface: a seam.
     for k in range(2):
         a, c = edges[k + 1], edges[(k + 3) % 4]
@@ -716,8 +806,9 @@ def grid_layout(loop: FaceLoop, corners: Sequence[int] | None = None) -> GridLay
         return _layout(loop, (0, 1, 2, 3), explicit=False)
     phi = corner_angles(loop)
     best, best_cost = None, math.inf
+    costs = _costs(loop, phi)
     for cand in _candidates(loop, phi):
-        cost = _cost(loop, cand, phi)
+        cost = costs(cand)
         if cost < best_cost - 1e-12:
             best, best_cost = cand, cost
     if best is None:
@@ -757,8 +848,9 @@ def alternative_layouts(loop: FaceLoop, slack: float = 0.5, limit: int = 8) -> l
     if loop.n <= 4 or loop.seam_pairs():
         return []
     phi = corner_angles(loop)
+    costs = _costs(loop, phi)
     scored = sorted(
-        ((_cost(loop, cand, phi), cand) for cand in _candidates(loop, phi)),
+        ((costs(cand), cand) for cand in _candidates(loop, phi)),
         key=lambda x: x[0],
     )
     if not scored or not math.isfinite(scored[0][0]):
@@ -901,36 +993,45 @@ def _candidates(loop: FaceLoop, phi: np.ndarray):
             yield cand
 
 
-def _cost(loop: FaceLoop, corners: tuple[int, int, int, int], phi: np.ndarray) -> float:
-    """How badly ``corners`` split the outline into four sides (0 for a rectangle).
+def _costs(loop: FaceLoop, phi: np.ndarray) -> Callable[[tuple[int, int, int, int]], float]:
+    """``cost(corners)``: how badly ``corners`` split the outline into four sides (0 for
+    a rectangle).
 
     The corners should turn by 90 degrees and a side collapsed to a vertex by 180;
     the vertices inside a side should add up to no turning; opposite sides should
     have similar lengths (a weak tie-break); a degenerate edge must be a side alone.
+    The loop's angles, lengths and degenerate edges are read once, for all the corner
+    choices tried (as Python floats: the same sums, without numpy's scalars).
     """
     n = loop.n
-    sides = _sides(n, corners)
-    collapsed = [_collapsed(loop, side) for side in sides]
-    for s in range(4):
-        if collapsed[s] and collapsed[(s + 1) % 4]:
-            return math.inf
-    cost = 0.0
-    for s in range(4):
-        side, nxt = sides[s], sides[(s + 1) % 4]
-        if not side.edges:
-            cost += _sq(phi[side.vertex] - math.pi)
-        elif nxt.edges:
-            cost += _sq(phi[nxt.vertex] - math.pi / 2)
-    lengths = []
-    for side in sides:
-        turn = sum(0.0 if np.isnan(phi[k]) else phi[k] for k in side.edges[1:])
-        cost += turn * turn
-        if len(side.edges) > 1 and any(loop.edges[k].degenerate for k in side.edges):
-            cost += _HIDDEN_POLE
-        lengths.append(sum(loop.edges[k].length for k in side.edges))
-    for a, b in ((0, 2), (1, 3)):
-        if lengths[a] > 0 and lengths[b] > 0:
-            cost += _BALANCE * math.log(lengths[a] / lengths[b]) ** 2
+    angle = [float(x) for x in phi]
+    degenerate = [e.degenerate for e in loop.edges]
+    length = [e.length for e in loop.edges]
+
+    def cost(corners: tuple[int, int, int, int]) -> float:
+        runs = [run.edges for run in _sides(n, corners)]
+        collapsed = [all(degenerate[k] for k in run) for run in runs]
+        for s in range(4):
+            if collapsed[s] and collapsed[(s + 1) % 4]:
+                return math.inf
+        total = 0.0
+        for s in range(4):
+            if not runs[s]:
+                total += _sq(angle[corners[s]] - math.pi)
+            elif runs[(s + 1) % 4]:
+                total += _sq(angle[corners[(s + 1) % 4]] - math.pi / 2)
+        lengths = []
+        for run in runs:
+            turn = sum(0.0 if math.isnan(angle[k]) else angle[k] for k in run[1:])
+            total += turn * turn
+            if len(run) > 1 and any(degenerate[k] for k in run):
+                total += _HIDDEN_POLE
+            lengths.append(sum(length[k] for k in run))
+        for a, b in ((0, 2), (1, 3)):
+            if lengths[a] > 0 and lengths[b] > 0:
+                total += _BALANCE * math.log(lengths[a] / lengths[b]) ** 2
+        return total
+
     return cost
 
 
