@@ -24,6 +24,7 @@ import numpy as np
 from .distribution import Distribution, Uniform
 from .errors import InputError
 from .options import EDGE_MEASURES, EdgeMeasure, SIDE_NAMES as SIDES
+from .parameter_space import segment_lengths
 
 __all__ = ["SIDES", "EDGE_MEASURES", "side_distributions", "boundary_sides", "side_lengths"]
 
@@ -60,7 +61,7 @@ def _boundary_lines(a: np.ndarray) -> dict[str, np.ndarray]:
 def _chord(line: np.ndarray) -> np.ndarray:
     """Cumulative chord length along a polyline (n, k), from 0."""
     out = np.zeros(line.shape[0])
-    np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=-1), out=out[1:])
+    np.cumsum(segment_lengths(line), out=out[1:])
     return out
 
 

@@ -14,7 +14,7 @@ from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate_in
 from .metrics import cells_turned, fold_mask
 from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
-from .parameter_space import check_unfolded, parameterize_lengths
+from .parameter_space import check_unfolded, parameterize_lengths, segment_lengths
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
@@ -329,7 +329,7 @@ def _normalized_chord(xyz: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Cumulative chord through a side's points, 0 to 1 (in w where the side collapses)."""
     for line in (xyz, w):
         d = np.zeros(line.shape[0])
-        np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=-1), out=d[1:])
+        np.cumsum(segment_lengths(line), out=d[1:])
         if d[-1] > 0:
             return d / d[-1]
     return np.linspace(0.0, 1.0, xyz.shape[0])

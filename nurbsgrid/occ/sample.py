@@ -53,7 +53,7 @@ from .. import _validate
 from .._jit import jit
 from ..errors import FaceError, GridError, InputError
 from ..grid import BackgroundGrid
-from .surface import ABSURD, as_topods_face
+from .surface import ABSURD, FaceSurface, as_topods_face
 from .topology import SHARP, FaceLoop, GridLayout, face_label, face_loop, face_surface, grid_layout, split_loop
 
 __all__ = ["sample_face", "face_layout", "sample_layout", "onto_edges", "even_shape", "square_cells", "describe_face", "FaceInfo"]
@@ -69,6 +69,7 @@ def sample_face(
     corners: Sequence[int] | None = None,
     *,
     name: str | None = None,
+    surface: FaceSurface | None = None,
 ) -> BackgroundGrid:
     """Sample a CAD face into a structured background grid.
 
@@ -89,6 +90,9 @@ def sample_face(
         the normal points out.
     name : str, optional
         The grid's name, also used in error messages (default ``"face"``).
+    surface : FaceSurface, optional
+        The face's exact surface, where the caller has it already (e.g.
+        ``FaceRecords.surface``); made from the face otherwise.
 
     Returns
     -------
@@ -108,16 +112,18 @@ def sample_face(
         If ``face``, ``shape`` or ``corners`` is malformed.
     """
     ni, nj = _validate.grid_shape("shape", shape)
-    loop, layout = face_layout(face, corners, name=name)
+    loop, layout = face_layout(face, corners, name=name, surface=surface)
     return _sample(loop, layout, (ni, nj), name=name or "face")
 
 
-def face_layout(face: Any, corners: Sequence[int] | None = None, *,
-                name: str | None = None) -> tuple[FaceLoop, GridLayout]:
+def face_layout(face: Any, corners: Sequence[int] | None = None, *, name: str | None = None,
+                surface: FaceSurface | None = None) -> tuple[FaceLoop, GridLayout]:
     """The loop and layout :func:`sample_face` samples a face on (a cap bounded by
-    one closed edge split in four); ``corners`` and ``name`` as there."""
+    one closed edge split in four); ``corners``, ``name`` and ``surface`` as there."""
     label = face_label(name)
-    loop = _split_cap(face_loop(face, face_surface(face, label), name=label))
+    if surface is None:
+        surface = face_surface(face, label)
+    loop = _split_cap(face_loop(face, surface, name=label))
     return loop, grid_layout(loop, corners)
 
 
