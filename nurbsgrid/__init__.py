@@ -30,6 +30,7 @@ from .errors import (
     OptionError,
     SmoothingError,
     SmoothingWarning,
+    SpaceFallbackWarning,
 )
 
 __version__ = "0.1.0"
@@ -57,6 +58,7 @@ __all__ = [
     "Smoothing",
     "SmoothingError",
     "SmoothingWarning",
+    "SpaceFallbackWarning",
     "Surface",
     "SurfaceGrid",
     "Tanh",

@@ -175,6 +175,9 @@ def _grid_options(p: argparse.ArgumentParser, shape: str = "41x31", *, conformal
     g.add_argument("--three-sided", choices=THREE_SIDED, default="pole",
                    help="a face of three real corners: one block with a pole, or split into three "
                         "4-sided blocks from its centre (default: pole)")  # fmt: skip
+    g.add_argument("--no-space-fallback", dest="space_fallback", action="store_false",
+                   help="skip a face that cannot be gridded in --space instead of trying it in the "
+                        "milder spaces (centripetal, then uniform; reported when used)")  # fmt: skip
     s = p.add_argument_group("elliptic smoothing")
     s.add_argument("--smooth", action="store_true",
                    help="smooth each grid by an elliptic solve in the parameter space, boundary "
@@ -202,6 +205,7 @@ def _grid_value(args: argparse.Namespace) -> GridOptions:
         smoothing=smoothing,
         max_points=args.max_points,
         three_sided=args.three_sided,
+        space_fallback=args.space_fallback,
     )
 
 
@@ -338,6 +342,8 @@ def _mesh(args: argparse.Namespace) -> int:
         raise ng.FaceError(f"{args.input}: no face could be gridded; nothing written; {where}{reason}{more}")
     for index, reason in result.skipped:
         _warn(f"face {index} skipped: {reason}")
+    for index, note in getattr(result, "notes", ()):
+        _warn(f"face {index}: {note}")
     if getattr(result, "lost", None):
         _warn(_lost(args.input, result.lost))
     if getattr(result, "unread", None):

@@ -682,6 +682,9 @@ class ShellGrid:
     sewing : SewReport or None
         What sewing the faces joined and left free (see
         :func:`nurbsgrid.occ.sew.sew_faces`); None when they were not sewn.
+    notes : list of (int, str)
+        Faces (position in the input) gridded only in a milder parameter space than
+        the one asked for (``GridOptions.space_fallback``), and why.
     """
 
     grids: list
@@ -692,6 +695,7 @@ class ShellGrid:
     indices: list[int]
     skipped: list[tuple[int, str]]
     sewing: Any = None
+    notes: list[tuple[int, str]] = field(default_factory=list)
 
     @property
     def open_edges(self) -> list[int]:

@@ -15,6 +15,7 @@ __all__ = [
     "OffSurfaceError",
     "SmoothingError",
     "SmoothingWarning",
+    "SpaceFallbackWarning",
     "CADError",
     "FaceError",
     "FoldedGridError",
@@ -69,6 +70,11 @@ class SmoothingError(GridError):
 
 class SmoothingWarning(UserWarning):
     """Elliptic smoothing stopped before its tolerance (iteration bound, stall, divergence)."""
+
+
+class SpaceFallbackWarning(UserWarning):
+    """A face could be gridded only in a milder parameter space than the one asked for
+    (``GridOptions.space_fallback``); the message says which face, and why."""
 
 
 class CADError(GridError):

@@ -35,7 +35,7 @@ from .conformal import SideRun, ShellGrid, assign_counts, grid_sides, side_line,
 from .distribution import Explicit
 from .errors import CADError, FaceError, FoldedGridError, GridError, InputError, LimitError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
-from .options import GridOptions
+from .options import GridOptions, milder_space
 from .pipeline import check_folds, check_size, make_grid
 
 __all__ = [
@@ -54,6 +54,9 @@ BACKGROUND = (101, 101)
 # most this many times in all.
 _SHELL_ROUNDS = 5
 _DOUBLINGS = 2
+# Rounds for the faces a shell still skips, in each milder parameter space after the
+# asked one (``GridOptions.space_fallback``).
+_MILDER_ROUNDS = 3
 
 
 @dataclass(frozen=True)
@@ -86,6 +89,10 @@ class MeshResult:
         :attr:`CADModel.unread`).
     lost : tuple of str
         Entities of the file that failed to load (see :attr:`CADModel.lost`).
+    notes : list of (int, str)
+        Face index and how it was made, for each face that could be gridded only in a
+        milder parameter space than the one asked for (``GridOptions.space_fallback``),
+        with what the asked space gave.
     """
 
     grids: list[SurfaceGrid]
@@ -97,6 +104,7 @@ class MeshResult:
     solids: list[int] | None = None
     unread: int | None = None
     lost: tuple[str, ...] = ()
+    notes: list[tuple[int, str]] = field(default_factory=list)
 
     def by_solid(self) -> dict[int, list[SurfaceGrid]]:
         """The grids of each solid (with ``solids="each"``; else all under 0)."""
@@ -147,11 +155,13 @@ class BlockSides:
 
 @dataclass(frozen=True)
 class FaceGrid:
-    """A face's grid, and for a shell block the edge stretches of its sides."""
+    """A face's grid, and for a shell block the edge stretches of its sides; ``note``
+    says how it was made where that is not as asked (in a milder parameter space)."""
 
     grid: SurfaceGrid
     sides: dict[str, tuple[SideRun, ...]] | None = None
     shift: float = 0.0
+    note: str | None = None
 
 
 def grid_face(
@@ -300,6 +310,10 @@ def grid_shaped(
     (:meth:`~nurbsgrid.occ.loops.FaceRecords.three_sided`) is three blocks of its
     midpoint decomposition (``"polar"``) instead of one block with a pole.
 
+    A face that cannot be gridded so in ``options.space`` is tried, all of it again,
+    in the milder spaces (``options.space_fallback``, see
+    :func:`nurbsgrid.options.milder_space`); its blocks then say so in their ``note``.
+
     Blocks are named ``f"{name}.{b}"`` (a decomposition of one block, as a face of
     four corners whose one block folds may get, keeps ``name``); their counts follow
     from ``shape`` (see
@@ -314,8 +328,44 @@ def grid_shaped(
     ------
     GridError
         The face cannot be gridded any way: the one block's reason, then the
-        decomposition's and the square cells'.
+        decomposition's and the square cells', then each milder space's.
     """
+    first = None
+    tried: list[str] = []
+    opts: GridOptions | None = options
+    while opts is not None:
+        try:
+            made = _grid_shaped_in(face, name, opts, shape, background)
+        except LimitError:
+            raise
+        except GridError as exc:
+            if first is None:
+                first = exc
+            else:
+                tried.append(f"in the {opts.space} space: {_reason(name, exc)}")
+            opts = _milder(opts)
+            continue
+        if first is None:
+            return made
+        note = _label(name, f"made in the {opts.space} parameter space; in the {options.space} space: "
+                            f"{'; '.join([_reason(name, first)] + tried)}")  # fmt: skip
+        return replace(made, note=note) if isinstance(made, FaceGrid) else tuple(replace(b, note=note) for b in made)
+    if not tried:
+        raise first
+    raise FaceError(_label(name, "; ".join([_reason(name, first)] + tried)), face=getattr(first, "face", None),
+                    name=name) from None
+
+
+def _milder(options: GridOptions) -> GridOptions | None:
+    """The options in the next milder parameter space; None where there is none, or
+    where ``options.space_fallback`` is off."""
+    space = milder_space(options.space) if options.space_fallback else None
+    return None if space is None else options.replace(space=space)
+
+
+def _grid_shaped_in(face: Any, name: str, options: GridOptions, shape: tuple[int, int],
+                    background: tuple[int, int] | None) -> FaceGrid | tuple[FaceGrid, ...]:
+    """:func:`grid_shaped` in ``options.space`` alone."""
     from .occ.loops import cusp, face_records, surface_fold, wire_counts
     from .occ.sample import even_shape
 
@@ -751,7 +801,7 @@ def grid_faces(
     jobs: int | None = None,
     path: str | os.PathLike | None = None,
     indices: Sequence[int] | None = None,
-) -> tuple[list[SurfaceGrid], list[FaceError], list[int]]:
+) -> tuple[list[SurfaceGrid], list[FaceError], list[int], list[tuple[int, str]]]:
     """Grid each face by shape; faces that cannot be gridded are skipped with the reason.
 
     Parameters
@@ -779,6 +829,9 @@ def grid_faces(
         ``face`` is the position in ``faces``.
     indices : list of int
         Position in ``faces`` of each grid.
+    notes : list of (int, str)
+        Position in ``faces`` and how it was made, for each face gridded in a milder
+        parameter space than ``options.space`` (see :func:`grid_shaped`).
     """
     shape = _validate.grid_shape("shape", shape)
     background = _validate.grid_shape("background", background)
@@ -797,16 +850,19 @@ def grid_faces(
     tasks = [_Task(items=tuple(c), shape=shape, background=background, options=options, **source)
              for c in _chunks(items, executor, jobs)]  # fmt: skip
     results = _run(tasks, faces, executor, jobs, progress)
-    grids, skipped, kept = [], [], []
+    grids, skipped, kept, notes = [], [], [], []
     for n in range(len(faces)):
         out = results[n]
         if isinstance(out, FaceError):
             skipped.append(out)
-        else:
-            for block in out if isinstance(out, tuple) else (out,):
-                grids.append(block.grid)
-                kept.append(n)
-    return grids, skipped, kept
+            continue
+        blocks = out if isinstance(out, tuple) else (out,)
+        if blocks[0].note is not None:
+            notes.append((n, blocks[0].note))
+        for block in blocks:
+            grids.append(block.grid)
+            kept.append(n)
+    return grids, skipped, kept, notes
 
 
 # -- conformal shells -------------------------------------------------------------------
@@ -845,9 +901,12 @@ def grid_shell(
     most), and a face whose one block still fails is cut into blocks
     (:mod:`nurbsgrid.decompose`); the counts are then solved again, at most five
     rounds in all (faces whose blocks and edges' points are those of an earlier round
-    are not gridded again), and the round that skips fewest faces is returned. A face
-    skipped says what each try gave it (the counts of the spacing, twice and four times
-    them, as blocks).
+    are not gridded again), and the round that skips fewest faces is returned. Faces
+    still skipped are then tried every way again in the next milder parameter space
+    (``options.space_fallback``: centripetal, then uniform), at most three rounds each,
+    the other faces as they were; :attr:`ShellGrid.notes` names the faces made so. A
+    face skipped says what each try gave it (the counts of the spacing, twice and four
+    times them, as blocks, in each space).
 
     Parameters
     ----------
@@ -944,6 +1003,13 @@ def grid_shell(
     # records), and per one-block face the digest of its inputs and its grid
     memo: dict = {}
     made_before: dict[int, tuple[bytes, Any]] = {}
+    # faces that every way failed in ``opts.space``: the milder space each is tried in
+    # now (``GridOptions.space_fallback``), and what the asked space gave it
+    spaces: dict[int, GridOptions] = {}
+    milder_why: dict[int, str] = {}
+
+    def options_of(n: int) -> GridOptions:
+        return spaces.get(n, opts)
 
     def topology(decompose: Mapping[int, str | None], least: Mapping[int, int]) -> Any:
         topo = shell_topology(faces, names, spacing=float(spacing), skip=skip, decompose=decompose, repeats=repeats,
@@ -1024,7 +1090,7 @@ def grid_shell(
             if isinstance(sides, FaceError):
                 skipped.append(sides)
                 continue
-            mark = _fingerprint(k, sides)
+            mark = _fingerprint(k, sides) + options_of(n).space.encode()
             if n in made_before and made_before[n][0] == mark:
                 reused[n] = made_before[n][1]  # the same block as in an earlier round
                 continue
@@ -1036,8 +1102,12 @@ def grid_shell(
         else:
             parallel = executor is not None or (jobs or 1) > 1
             source = dict(path=None, faces=_transportable(faces) if parallel else tuple(faces))
-        tasks = [_Task(items=tuple(c), shape=None, background=background, options=opts, **source)
-                 for c in _chunks(items, executor, jobs)]  # fmt: skip
+        # one task a chunk of faces of the same options (faces in a milder space apart)
+        groups: dict[GridOptions, list] = {}
+        for item in items:
+            groups.setdefault(options_of(item[0]), []).append(item)
+        tasks = [_Task(items=tuple(c), shape=None, background=background, options=o, **source)
+                 for o, group in groups.items() for c in _chunks(group, executor, jobs)]  # fmt: skip
         results = _run(tasks, faces, executor, jobs, progress, plans)
         made_before.update({n: (marks[n], results[n]) for n in marks if n in results})
         results.update(reused)
@@ -1059,7 +1129,8 @@ def grid_shell(
             fixed = ShellFace(float(spacing), planned[d.face], shared,
                               {rid: (g, forward, a if forward else b) for rid, (g, forward, a, b) in spans.items()})
             out = attempt(d.face, names[d.face],
-                          lambda: list(grid_decomposed(d.records, names[d.face], opts, None, d.method, shell=fixed)))
+                          lambda: list(grid_decomposed(d.records, names[d.face], options_of(d.face), None, d.method,
+                                                       shell=fixed)))
             if isinstance(out, FaceError) and decompose.get(d.face):
                 # a face cut because its one block failed: both reasons
                 why = f"{decompose[d.face]}; as blocks: {_unlabel(names[d.face], str(out))}"
@@ -1121,7 +1192,11 @@ def grid_shell(
                 indices.append(n)
                 shift = max(shift, fg.shift)
         reasons = sorted((e.face, str(e)) for e in skipped)
-        shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing)
+        notes = [(n, _label(names[n], f"made in the {spaces[n].space} parameter space; in the {opts.space} space: "
+                                      f"{_unlabel(names[n], milder_why[n])}"))
+                 for n in sorted(set(indices)) if n in spaces]  # fmt: skip
+        shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing,
+                          notes)  # fmt: skip
         return shell, failed
 
     # a face whose grid folds with the counts its edges got (one interval across a
@@ -1133,36 +1208,63 @@ def grid_shell(
     finer: dict[int, dict[int, int]] = {}  # per face refined, its edges' counts asked
     doubled: dict[int, int] = {}
     # per face skipped in a round: how it was tried then (its counts' doublings, cut
-    # into blocks or not) -> the reason, so that the reason kept says the other tries
-    tries: dict[int, dict[tuple[int, bool], str]] = {}
+    # into blocks or not, its space) -> the reason, so that the reason kept says the
+    # other tries
+    tries: dict[int, dict[tuple[int, bool, str], str]] = {}
     best, best_tries = None, {}
-    for _ in range(_SHELL_ROUNDS):
-        least: dict[int, int] = {}
-        for counts in finer.values():
-            for g, c in counts.items():
-                least[g] = max(least.get(g, 1), c)
-        shell, failed = shell_round(decompose, least)
-        level = {n: (doubled.get(n, 0) if finer.get(n) else 0, n in decompose) for n, _ in shell.skipped}
-        for n, reason in shell.skipped:
-            tries.setdefault(n, {}).setdefault(level[n], reason)
-        if best is None or len(shell.skipped) < len(best.skipped):
-            best, best_tries = shell, level
-        again = False
-        for n, (error, alone, counts) in failed.items():
-            if error.folded and doubled.get(n, 0) < _DOUBLINGS:
-                doubled[n] = doubled.get(n, 0) + 1
-                finer[n] = {g: 2 * c for g, c in counts.items()}
-                again = True
-                continue
-            if finer.get(n):
-                finer[n] = {}  # finer did not help it: its neighbours keep their counts
-                again = True
-            if alone and n not in decompose:
-                decompose[n] = str(error)
-                again = True
-        if not again:
+
+    def rounds(budget: int, only: set[int] | None = None) -> None:
+        """Up to ``budget`` rounds; only the faces of ``only`` (all: None) are tried
+        otherwise after each."""
+        nonlocal best, best_tries
+        for _ in range(budget):
+            least: dict[int, int] = {}
+            for counts in finer.values():
+                for g, c in counts.items():
+                    least[g] = max(least.get(g, 1), c)
+            shell, failed = shell_round(decompose, least)
+            level = {n: (doubled.get(n, 0) if finer.get(n) else 0, n in decompose, options_of(n).space)
+                     for n, _ in shell.skipped}  # fmt: skip
+            for n, reason in shell.skipped:
+                tries.setdefault(n, {}).setdefault(level[n], reason)
+            if best is None or len(shell.skipped) < len(best.skipped):
+                best, best_tries = shell, level
+            again = False
+            for n, (error, alone, counts) in failed.items():
+                if only is not None and n not in only:
+                    continue
+                if error.folded and doubled.get(n, 0) < _DOUBLINGS:
+                    doubled[n] = doubled.get(n, 0) + 1
+                    finer[n] = {g: 2 * c for g, c in counts.items()}
+                    again = True
+                    continue
+                if finer.get(n):
+                    finer[n] = {}  # finer did not help it: its neighbours keep their counts
+                    again = True
+                if alone and n not in decompose:
+                    decompose[n] = str(error)
+                    again = True
+            if not again:
+                break
+
+    rounds(_SHELL_ROUNDS)
+    # faces still skipped: every way again in the next milder space, with its own rounds
+    while best.skipped:
+        moved = {n: _milder(options_of(n)) for n, _ in best.skipped}
+        moved = {n: o for n, o in moved.items() if o is not None}
+        if not moved:
             break
-    shell = replace(best, skipped=[(n, _with_tries(names[n], reason, best_tries[n], tries[n]))
+        for n, o in moved.items():
+            if n not in milder_why:  # what the asked space gave it, every try
+                reason = dict(best.skipped)[n]
+                asked = {key: why for key, why in tries[n].items() if key[2] == opts.space}
+                milder_why[n] = _with_tries(names[n], reason, best_tries[n], asked, opts.space)
+            spaces[n] = o
+            decompose.pop(n, None)
+            doubled.pop(n, None)
+            finer.pop(n, None)
+        rounds(_MILDER_ROUNDS, only=set(moved))  # the others keep how they were tried
+    shell = replace(best, skipped=[(n, _with_tries(names[n], reason, best_tries[n], tries[n], opts.space))
                                    for n, reason in best.skipped])
     if shell.skipped and not skip:
         n, reason = shell.skipped[0]
@@ -1173,30 +1275,41 @@ def grid_shell(
 _FINER_HINT = "; a finer grid or background may help"
 
 
-def _with_tries(name: str, reason: str, tried: tuple[int, bool], tries: Mapping[tuple[int, bool], str]) -> str:
+def _with_tries(name: str, reason: str, tried: tuple[int, bool, str],
+                tries: Mapping[tuple[int, bool, str], str], asked: str) -> str:
     """A shell face's skip reason, with what the face gave when it was tried otherwise in
-    other rounds (``tried`` and the keys of ``tries``: its edges' counts doubled that
-    many times, and whether it was cut into blocks): ``"...; with twice its edges'
-    counts: ...; as blocks: ..."``. Once finer counts were tried, the hint that a
-    finer grid may help is left out."""
+    other rounds (``tried`` and the keys of ``tries``, in the order tried: its edges'
+    counts doubled that many times, whether it was cut into blocks, and the
+    parameter space, ``asked`` or a milder one): ``"...; with twice its edges'
+    counts: ...; as blocks: ...; in the centripetal space, as blocks: ..."``. A reason
+    is said once, however many tries gave it; the spaces tried are listed last. Once
+    finer counts were tried, the hint that a finer grid may help is left out."""
     def times(level: int) -> str:
         return {0: "", 1: "twice its edges' counts"}.get(level, f"{2 ** level} times its edges' counts")
 
+    def where(space: str) -> str:
+        return "" if space == asked else f"in the {space} space, "
+
     seen = {_unlabel(name, reason)}
     seen.add(_unlabel(name, reason).split("; as blocks: ", 1)[0])  # the one block's reason it already says
-    parts = [reason if not tried[0] else _label(name, f"with {times(tried[0])}: {_unlabel(name, reason)}")]
-    for level, cut in sorted(tries):
-        why = _unlabel(name, tries[level, cut])
-        if (level, cut) == tried or why in seen:
+    head = _unlabel(name, reason) if not tried[0] else f"with {times(tried[0])}: {_unlabel(name, reason)}"
+    parts = [_label(name, where(tried[2]) + head)]
+    for key, why in tries.items():
+        level, cut, space = key
+        why = _unlabel(name, why)
+        if key == tried or why in seen:
             continue
         seen.add(why)
         what = times(level)
         if cut and "; as blocks: " in why:
-            parts.append(f"as blocks{f' ({what})' if what else ''}: {why.split('; as blocks: ', 1)[1]}")
+            parts.append(f"{where(space)}as blocks{f' ({what})' if what else ''}: {why.split('; as blocks: ', 1)[1]}")
         else:
-            parts.append(f"with {what or 'the counts of the spacing'}: {why}")
+            parts.append(f"{where(space)}with {what or 'the counts of the spacing'}: {why}")
+    spaces = list(dict.fromkeys(space for _, _, space in tries))
+    if len(spaces) > 1:
+        parts.append(f"tried in the {', '.join(spaces[:-1])} and {spaces[-1]} spaces")
     text = "; ".join(parts)
-    return text.replace(_FINER_HINT, "") if any(level for level, _ in tries) else text
+    return text.replace(_FINER_HINT, "") if any(level for level, _, _ in tries) else text
 
 
 def _fingerprint(layout: int, sides: BlockSides) -> bytes:
@@ -1404,6 +1517,7 @@ def mesh_cad(
                 shells=[shell],
                 unread=model.unread,
                 lost=model.lost,
+                notes=sorted((origin[n], r) for n, r in shell.notes),
             )
         from .occ.shell import solid_groups
 
@@ -1412,7 +1526,7 @@ def mesh_cad(
             groups = [[k for k in selected if solid[k] == g] for g in sorted(set(solid.values()))]
         else:
             groups = [selected]
-        shells, grids, skipped, indices, solid_of = [], [], [], [], []
+        shells, grids, skipped, indices, solid_of, notes = [], [], [], [], [], []
         for s, group in enumerate(groups):
             shell = grid_shell(
                 [model.occ_faces[k] for k in group], [model.names[k] for k in group],
@@ -1423,6 +1537,7 @@ def mesh_cad(
             shells.append(shell)
             grids += shell.grids
             skipped += [(group[n], r) for n, r in shell.skipped]
+            notes += [(group[n], r) for n, r in shell.notes]
             indices += [group[n] for n in shell.indices]
             solid_of += [s] * len(shell.grids)
         return MeshResult(
@@ -1435,6 +1550,7 @@ def mesh_cad(
             solids=solid_of if solids == "each" else None,
             unread=model.unread,
             lost=model.lost,
+            notes=sorted(notes),
         )
     if cluster is not None:
         raise InputError("cluster= needs spacing=")
@@ -1444,7 +1560,7 @@ def mesh_cad(
                what=f"a {shape[0]}x{shape[1]} grid on a {background[0]}x{background[1]} background")  # fmt: skip
     model = _read_model(os.fspath(path), strict)
     selected = _select(faces, len(model), path)
-    grids, skipped, indices = grid_faces(
+    grids, skipped, indices, notes = grid_faces(
         [model.occ_faces[k] for k in selected], [model.names[k] for k in selected], shape, opts,
         background=background, progress=progress, executor=executor, jobs=jobs,
         path=path, indices=selected,
@@ -1456,6 +1572,7 @@ def mesh_cad(
         indices=[selected[n] for n in indices],
         unread=model.unread,
         lost=model.lost,
+        notes=[(selected[n], note) for n, note in notes],
     )
 
 

@@ -42,6 +42,7 @@ __all__ = [
     "Smoothing",
     "check_choice",
     "check_count",
+    "milder_space",
 ]
 
 Space = Literal["uniform", "arclength", "centripetal", "foley"]
@@ -61,6 +62,20 @@ SCALES: tuple[str, ...] = get_args(Scale)
 FOLDS: tuple[str, ...] = get_args(Folds)
 CONTROLS: tuple[str, ...] = get_args(Control)
 THREE_SIDED: tuple[str, ...] = get_args(ThreeSided)
+#: Each parameter space's milder one: where a CAD face cannot be gridded in a space
+#: (its background too skewed for it: the space folds, or the grid does), the next
+#: one tried (``GridOptions.space_fallback``). Arc length follows the background's
+#: every kink; centripetal (the square root of the chords) less; the uniform space is
+#: the background's own lattice and never folds.
+_MILDER: dict[str, str] = {"arclength": "centripetal", "foley": "centripetal", "centripetal": "uniform"}
+
+
+def milder_space(space: str) -> str | None:
+    """The parameter space tried after ``space`` (see ``GridOptions.space_fallback``);
+    None after the uniform space."""
+    return _MILDER.get(space)
+
+
 #: The four sides of a grid: ``imin`` is the line l = 0, ``imax`` l = nl - 1,
 #: ``jmin`` m = 0, ``jmax`` m = nm - 1.
 SIDE_NAMES: tuple[str, ...] = ("imin", "imax", "jmin", "jmax")
@@ -203,6 +218,12 @@ class GridOptions:
         corner (``"pole"``), or three 4-sided blocks from its centre to the middle of
         each side (``"split"``, midpoint decomposition). A face whose CAD edge is
         itself collapsed keeps its pole either way.
+    space_fallback : bool
+        Where CAD faces are gridded: a face that cannot be gridded in ``space`` in any
+        way (as one block, as blocks, with finer counts) is tried in the milder spaces
+        (arc length and Foley, then centripetal, then uniform: see
+        :func:`milder_space`) before it is skipped, and a face made so is reported
+        (``MeshResult.notes``). False skips it instead.
     """
 
     space: Space = "arclength"
@@ -216,6 +237,7 @@ class GridOptions:
     folds: Folds = "raise"
     max_points: int = MAX_POINTS
     three_sided: ThreeSided = "pole"
+    space_fallback: bool = True
 
     def __post_init__(self) -> None:
         check_choice("three_sided", self.three_sided, THREE_SIDED)
@@ -226,6 +248,7 @@ class GridOptions:
         check_choice("derivative_scale", self.derivative_scale, SCALES)
         check_choice("folds", self.folds, FOLDS)
         object.__setattr__(self, "exact", _check_bool("exact", self.exact))
+        object.__setattr__(self, "space_fallback", _check_bool("space_fallback", self.space_fallback))
         object.__setattr__(self, "max_points", check_count("max_points", self.max_points, 4))
         smoothing = self.smoothing
         if smoothing is True:

@@ -11,12 +11,13 @@ on the objects on the stack (``self.vals()``)::
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import cadquery as cq
 
 from . import _validate
-from .errors import InputError
+from .errors import InputError, SpaceFallbackWarning
 from .grid import SurfaceGrid
 from .mesh import grid_faces, grid_options
 from .options import GridOptions
@@ -43,6 +44,9 @@ def surfaceGrid(
         Samples of each face's background grid.
     skip : bool
         Leave out the faces that cannot be gridded instead of raising.
+        A face gridded only in a milder parameter space than the one asked for
+        (``GridOptions.space_fallback``) is kept, with a
+        :class:`~nurbsgrid.errors.SpaceFallbackWarning` that says why.
     options : GridOptions, optional
         The grid options as one value; keyword options override its fields.
     **generate_options
@@ -69,7 +73,9 @@ def surfaceGrid(
     background = _validate.grid_shape("background", background)
     faces = _selected_faces(self)
     names = [f"face{k}" for k in range(len(faces))]
-    grids, skipped, _ = grid_faces(faces, names, shape, opts, background=background)
+    grids, skipped, _, notes = grid_faces(faces, names, shape, opts, background=background)
+    for _, note in notes:
+        warnings.warn(note, SpaceFallbackWarning, stacklevel=2)
     if skipped and not skip:
         first = skipped[0]
         if len(skipped) > 1:

@@ -290,8 +290,8 @@ def test_mesh_bad_output_is_refused_before_any_work(out, extra, words, cad, tmp_
 
 
 class _FakeResult:
-    def __init__(self, grids, skipped, unit="mm"):
-        self.grids, self.skipped, self.unit = grids, skipped, unit
+    def __init__(self, grids, skipped, unit="mm", notes=()):
+        self.grids, self.skipped, self.unit, self.notes = grids, skipped, unit, list(notes)
 
 
 def _fake_grid(name, n=5):
@@ -308,7 +308,8 @@ def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monk
 
     def fake(path, shape, **kwargs):
         calls.append((path, shape, kwargs))
-        return _FakeResult([_fake_grid("a"), _fake_grid("b")], [(3, "face3: it has a hole")])
+        return _FakeResult([_fake_grid("a"), _fake_grid("b")], [(3, "face3: it has a hole")],
+                           notes=[(2, "face2: made in the uniform parameter space; in the centripetal space: ...")])
 
     monkeypatch.setitem(vars(ng), "mesh_cad", fake)
     out = tmp_path / "grid.x"
@@ -316,7 +317,7 @@ def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monk
                              "--background", "33x21", "--space", "centripetal", "--interpolation",
                              "bilinear", "--derivatives", "akima", "--derivative-scale", "spline",
                              "--edge-measure", "parameter", "--exact", "--encoding", "ascii",
-                             "--precision", "single"], capsys)  # fmt: skip
+                             "--precision", "single", "--no-space-fallback"], capsys)  # fmt: skip
     assert code == 0, err
     (path, shape, kwargs), = calls
     assert Path(path) == cad["box"] and tuple(shape) == (9, 7)
@@ -324,8 +325,10 @@ def test_mesh_passes_the_options_to_one_library_call(cad, tmp_path, capsys, monk
     assert progress is None  # stderr is not a terminal under pytest
     assert kwargs == dict(faces=[0, 2, 3], background=(33, 21), jobs=1, strict=False, options=ng.GridOptions(
         space="centripetal", edge_measure="parameter", interpolation="bilinear", derivatives="akima",
-        derivative_scale="spline", exact=True))  # fmt: skip
-    assert err.strip() == "nurbsgrid: face 3 skipped: face3: it has a hole"
+        derivative_scale="spline", exact=True, space_fallback=False))  # fmt: skip
+    assert err.strip().splitlines() == [
+        "nurbsgrid: face 3 skipped: face3: it has a hole",
+        "nurbsgrid: face 2: face2: made in the uniform parameter space; in the centripetal space: ..."]
     assert "2 blocks" in stdout and "unit mm" in stdout
     blocks = ng.read_plot3d(out)
     assert len(blocks) == 2 and blocks[0].shape == (5, 5, 3)

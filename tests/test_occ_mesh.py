@@ -385,3 +385,40 @@ def test_on_the_true_surface_a_grid_s_boundary_is_on_the_true_edges():
             assert grid.folded is None and ng.quality(p).folded == 0
     assert off[False] > 1e-6  # the chords' sag: what the check below would catch
     assert off[True] < 1e-12
+
+
+@pytest.mark.corpus
+def test_a_face_whose_arc_length_space_folds_is_made_in_the_centripetal_space_and_says_so():
+    """Face 24 of the Onshape 777's outer skin (a tip of 11.6 degrees beside a hooked
+    edge) on a 40 x 40 background: its arc-length parameter space folds and its loop
+    closes no block lattice, so in that space it cannot be gridded. It is made, every
+    way again, in the milder centripetal space: unfolded, bitwise the grid asked in that
+    space, with a note (the plugin: a SpaceFallbackWarning) that says the asked space's
+    reason. ``space_fallback=False`` refuses it with that reason."""
+    import warnings
+
+    import nurbsgrid.plugin  # noqa: F401
+    from nurbsgrid.errors import FaceError, SpaceFallbackWarning
+    from nurbsgrid.mesh import grid_shaped
+    from nurbsgrid.occ.sew import outer_skin
+
+    path = corpus_file("afem/777-200LR_Onshape.step")  # skips without the corpus
+    cad = read_cad(path)
+    skin, origin = outer_skin(cad.occ_shape, cad.occ_faces)
+    face = skin[origin.index(24)]
+    with pytest.raises(FaceError) as refused:
+        grid_shaped(face, "tip", ng.GridOptions(space_fallback=False), (21, 21), (40, 40))
+    why = str(refused.value)
+    assert why.startswith("tip: the parameter space folds: ") and "; as blocks: cannot be decomposed: " in why
+    made = grid_shaped(face, "tip", ng.GridOptions(), (21, 21), (40, 40))
+    assert made.note == f"tip: made in the centripetal parameter space; in the arclength space: {why[5:]}"
+    assert made.grid.folded is None and ng.quality(made.grid.points).folded == 0
+    # the same grid as asked in the centripetal space directly, bitwise
+    direct = grid_shaped(face, "tip", ng.GridOptions(space="centripetal"), (21, 21), (40, 40))
+    assert direct.note is None and np.array_equal(direct.grid.points, made.grid.points)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        grids = cq.Workplane().add(cq.Face(face)).surfaceGrid(shape=(21, 21), background=(40, 40))
+    assert len(grids) == 1 and np.array_equal(grids[0].points, made.grid.points)
+    assert [w.category for w in caught] == [SpaceFallbackWarning]
+    assert str(caught[0].message).startswith("face0: made in the centripetal parameter space; in the arclength space")

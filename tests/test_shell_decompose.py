@@ -160,11 +160,20 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
         blocks = skin.blocks_of(k)
         assert len(blocks) == 3 and k not in [n for n, _ in skin.skipped]
         assert sum(quality(g.points).degenerate > 0 for g in blocks) == 1
-    # a face whose one block failed and whose blocks cannot be made says both why
-    # (24 and 26: a tip beside a hooked edge whose bends close no lattice; 49, a
-    # sliver beside 25, folds in its parameter space at the counts 25's blocks give
-    # their shared edge, as one block and as blocks)
-    assert sorted(k for k, _ in skin.skipped) == [24, 26, 49, 50]
+    # faces whose every way fails in the arc-length space are made in the milder
+    # centripetal one, and say so: 24 and 26 (a tip beside a hooked edge: the space
+    # folds, and the bends close no lattice), 49 (a sliver beside 25: its space folds at
+    # the counts 25's blocks give their shared edge, as one block and as blocks)
+    notes = dict(skin.notes)
+    assert sorted(notes) == [24, 26, 49]
+    for k in (24, 26, 49):
+        assert notes[k].startswith(f"{model.names[k]}: made in the centripetal parameter space; in the "
+                                   "arclength space: the parameter space folds: "), notes[k]
+        assert k not in [n for n, _ in skin.skipped] and skin.blocks_of(k)
+    # a face whose one block failed and whose blocks cannot be made, in any space, says
+    # why (50: its outline too concave for one block, and no lattice once its spike is
+    # cut off)
+    assert sorted(k for k, _ in skin.skipped) == [50]
     points, tris = merged_triangles(as_blocks(skin.grids))
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
     edges = edges[edges[:, 0] != edges[:, 1]]  # the collapsed cells' sides
@@ -176,8 +185,16 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     for k, reason in skin.skipped:
         assert reason.startswith(f"{model.names[k]}: ")
         assert "; as blocks: " in reason, reason
+        assert reason.endswith("; tried in the arclength, centripetal and uniform spaces"), reason
         first = reason.split(": ", 1)[1].split("; as blocks: ")[0]
-        assert reason.count(first) == 1, reason  # each try said once
+        assert reason.count(first.removeprefix("in the centripetal space, ")) == 1, reason  # each reason said once
+    # without the fallback they are skipped, with the arc-length space's reasons
+    strict = ng.mesh_cad(path, spacing=diagonal / 40, solids="skin", space_fallback=False)
+    assert sorted(k for k, _ in strict.skipped) == [24, 26, 49, 50] and not strict.notes
+    for k, reason in strict.skipped:
+        assert "centripetal" not in reason and "tried in" not in reason, reason
+    assert [(k, notes[k].split("; in the arclength space: ", 1)[1]) for k in (24, 26, 49)] == [
+        (k, r.split(": ", 1)[1]) for k, r in strict.skipped if k != 50]
 
 
 def test_a_slotted_cone_is_watertight_its_apex_one_point_of_every_block(tmp_path):
