@@ -95,9 +95,12 @@ def _line_parameter(points: np.ndarray, method: Space, axis: int) -> tuple[np.nd
     np.cumsum(d, axis=0, out=t[1:])
     total = t[-1]
     pole = ~(total > 0)
-    uniform = np.linspace(0.0, 1.0, n).reshape((n,) + (1,) * (t.ndim - 1))
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(pole, uniform, t / np.where(pole, 1.0, total))
+        if pole.any():
+            uniform = np.linspace(0.0, 1.0, n).reshape((n,) + (1,) * (t.ndim - 1))
+            t = np.where(pole, uniform, t / np.where(pole, 1.0, total))
+        else:  # the same, without the uniform lines no line needs
+            t = t / total
     t[-1] = 1.0  # exactly, whatever the rounding of the sum
     return np.moveaxis(t, 0, axis), e
 
