@@ -977,7 +977,8 @@ def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
 
     Arrays are taken in order, edges first; an end takes the 3-D point of the first
     point within 1e-9 of the surface's size (or at its (u, v)) that is final already:
-    any point of an earlier array, or an inner point (never changed) of a later one;
+    any point of an earlier array, or an inner point (never changed) of a later one
+    (a collapsed array's, a pole's, are all its one point: ends, changed too);
     and its (u, v) too where the two are the same in the plane (not across a seam).
     """
     keys = list(uv_of)
@@ -991,7 +992,9 @@ def _unify_ends(records: FaceRecords, uv_of: dict, xyz_of: dict) -> None:
     which = np.concatenate([np.full(len(p), n) for n, p in enumerate(plane)])
     index = np.concatenate([np.arange(len(p)) for p in plane])
     last = np.concatenate([np.full(len(p), len(p) - 1) for p in plane])
-    is_end = (index == 0) | (index == last)
+    # a collapsed array's inner points are its one point, an end like the others
+    flat = np.concatenate([np.full(len(p), keys[n] in collapsed) for n, p in enumerate(plane)])
+    is_end = (index == 0) | (index == last) | flat
     for n, key in enumerate(keys):
         x = xyz_of[key]
         if np.linalg.norm(x[-1] - x[0]) <= tol3 and np.linalg.norm(plane[n][-1] - plane[n][0]) <= tol:
