@@ -540,6 +540,33 @@ def test_a_spike_whose_rest_closes_no_lattice_is_refused_with_its_angles():
         decompose(FaceLoops((polygon_loop(v, "e"),), "x"), spacing=0.05)
 
 
+def test_a_vertex_beside_a_rounded_edge_is_classed_with_the_edge_s_turning():
+    """A plate whose right side is an arc turning 60 degrees that ends at a vertex of
+    149 (the skin's face 50 has 162 beside 58): with its spike cut off, no lattice
+    closes on the vertices' angles (149 is 59 degrees off a corner). Each vertex is
+    then classed by its angle less half the turning of the edges beside it (149 - 30):
+    the vertex is a corner of the submap, and the blocks cover the plate unfolded."""
+    r, phi = 5.0, np.radians(np.linspace(0.0, 60.0, 33))
+    arc = np.column_stack([11.0 - r + r * np.cos(phi), r * np.sin(phi)])
+    top = arc[-1]
+    pts = [np.array([[0, 0], [11, 0]]), arc, np.array([top, [1.4, top[1]]]), np.array([[1.4, top[1]], [8.0, 2.8]]),
+           np.array([[8.0, 2.8], [0, 2.66]]), np.array([[0, 2.66], [0, 0]])]
+    edges = tuple(LoopEdge(f"e{k}", float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum()), np.asarray(q, float))
+                  for k, q in enumerate(pts))
+    turn = [np.arctan2(*(pts[k][1] - pts[k][0])[::-1]) - np.arctan2(*(pts[k - 1][-1] - pts[k - 1][-2])[::-1])
+            for k in range(len(pts))]
+    angles = np.pi - (np.asarray(turn) + np.pi) % (2 * np.pi) + np.pi
+    np.testing.assert_allclose(np.degrees(angles), [90.0, 89.1, 149.1, 13.1, 345.9, 91.0], atol=0.05)
+    dec = decompose(FaceLoops((Loop(edges, angles),), "x"), spacing=0.1)
+    assert dec.method == "spike" and len(dec.blocks) == 3
+    assert dec.classes[2] == "end"  # the vertex beside the arc: a corner of 90 in the lattice
+    outline = np.concatenate([q[:-1] for q in pts])
+    area = 0.5 * float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1) - np.roll(outline[:, 0], -1) * outline[:, 1]))
+    # the blocks' points on the arc are on its polyline, fewer: their chords cut it
+    assert sum(_ring_area(dec, b) for b in range(len(dec.blocks))) == pytest.approx(area, rel=1e-4)
+    assert all(_cell_areas(g).min() > 0 for g in _grids(dec))
+
+
 def test_a_spike_on_a_stretched_surface_is_cut_with_the_surface_s_angles():
     """The notched outline on a surface that stretches the plane's x by 4 (metric
     diag(16, 1)): its tip is 4.8 degrees on the surface (18.4 in the plane), and the

@@ -208,3 +208,31 @@ def bend_run(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, found:
             out_angles.append(float(a[j]) if q == 0 else new_angles[q - 1])
             vertices.append(j if q == 0 else -1)
     return run, np.array(out_angles), vertices
+
+
+def turning_beside(g: Graph, run: Run) -> np.ndarray:
+    """(m,) float: per vertex of a loop given as a run (the start of ``run[j]``), half
+    the turning along each of the two pieces that meet there, radians,
+    counter-clockwise positive, on the surface (the edges' metric): a loop's turning
+    along its edges shared by their ends. A cut is straight (0)."""
+    turn = np.zeros(len(run))
+    for j, (c, fwd) in enumerate(run):
+        ch = g.chains[c]
+        ln = g.lines[ch.line]
+        if ln.kind != "edge":
+            continue
+        e = g.edges[ln.edge]
+        lo, hi = min(ch.fa, ch.fb), max(ch.fa, ch.fb)
+        inside = (e.param > lo) & (e.param < hi)
+        ends = [np.array([np.interp(f, e.param, e.points[:, k]) for k in range(2)]) for f in (lo, hi)]
+        pts = np.concatenate([ends[0][None], e.points[inside], ends[1][None]])
+        metric = None
+        if e.metric is not None:
+            forms = [np.array([[np.interp(f, e.param, e.metric[:, a, b]) for b in range(2)] for a in range(2)])
+                     for f in (lo, hi)]
+            metric = np.concatenate([forms[0][None], e.metric[inside], forms[1][None]])
+        if (ch.fb < ch.fa) == fwd:  # the piece runs down the edge's parameter
+            pts = pts[::-1]
+            metric = None if metric is None else metric[::-1]
+        turn[j] = edge_turning(pts, metric)[-1]
+    return 0.5 * (turn + np.roll(turn, 1))

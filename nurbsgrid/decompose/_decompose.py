@@ -16,7 +16,7 @@ from ._annulus import annulus
 from ._holes import _Hole, ring_holes
 from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
-from ._bends import bend_run, bends
+from ._bends import bend_run, bends, turning_beside
 from ._spike import cut_spikes, spikes
 from ._submap import submap
 
@@ -337,8 +337,14 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
             what = "with vertices where its edges bend"
         left = closed_classes(rest, 4)
         if left is None or np.any(left == 4) or deviation(rest, left).max() > _REST_DEVIATION:
-            raise FaceError(f"face {name!r}: {what}, its outer loop (angles "
-                            f"{np.round(np.degrees(rest), 1)} degrees) is not submappable")
+            # a vertex beside curved edges (a corner where a rounded edge begins)
+            # classed by its angle less half their turning: the loop's turning along
+            # its edges shared by their ends
+            shared = rest - turning_beside(g, run)
+            left = closed_classes(shared, 4)
+            if left is None or np.any(left == 4) or deviation(shared, left).max() > _REST_DEVIATION:
+                raise FaceError(f"face {name!r}: {what}, its outer loop (angles "
+                                f"{np.round(np.degrees(rest), 1)} degrees) is not submappable")
         # provisional counts of what is left that close its lattice
         want = np.array(_chain_targets(g, t, density)) * scale
         eqs = _loop_terms(run, left, {c: i for i, (c, _) in enumerate(run)})
