@@ -1016,7 +1016,10 @@ def grid_shell(
                               memo=memo)
         if not least:
             return topo
-        return replace(topo, edges=[replace(e, least=least.get(g, 1)) for g, e in enumerate(topo.edges)])
+        # at most 2 ** _DOUBLINGS times the spacing's count: a face refined from counts
+        # its neighbours' refinement already raised does not compound them
+        top = [2 ** _DOUBLINGS * max(1, math.ceil(e.length / e.segments / spacing)) for e in topo.edges]
+        return replace(topo, edges=[replace(e, least=min(least.get(g, 1), top[g])) for g, e in enumerate(topo.edges)])
 
     def shell_round(decompose: dict[int, str | None], least: Mapping[int, int]) -> tuple[ShellGrid, dict]:
         """The shell with the faces of ``decompose`` cut into blocks and the edges of
@@ -1260,10 +1263,8 @@ def grid_shell(
                 asked = {key: why for key, why in tries[n].items() if key[2] == opts.space}
                 milder_why[n] = _with_tries(names[n], reason, best_tries[n], asked, opts.space)
             spaces[n] = o
-            decompose.pop(n, None)
-            doubled.pop(n, None)
-            finer.pop(n, None)
-        rounds(_MILDER_ROUNDS, only=set(moved))  # the others keep how they were tried
+            decompose.pop(n, None)  # one block first again; its doublings stay spent
+        rounds(_MILDER_ROUNDS)
     shell = replace(best, skipped=[(n, _with_tries(names[n], reason, best_tries[n], tries[n], opts.space))
                                    for n, reason in best.skipped])
     if shell.skipped and not skip:
@@ -1291,18 +1292,20 @@ def _with_tries(name: str, reason: str, tried: tuple[int, bool, str],
         return "" if space == asked else f"in the {space} space, "
 
     seen = {_unlabel(name, reason)}
-    seen.add(_unlabel(name, reason).split("; as blocks: ", 1)[0])  # the one block's reason it already says
+    seen.update(_unlabel(name, reason).split("; as blocks: ", 1))  # the one block's and the blocks' it says
     head = _unlabel(name, reason) if not tried[0] else f"with {times(tried[0])}: {_unlabel(name, reason)}"
     parts = [_label(name, where(tried[2]) + head)]
     for key, why in tries.items():
         level, cut, space = key
         why = _unlabel(name, why)
-        if key == tried or why in seen:
+        blocks = cut and "; as blocks: " in why
+        said = why.split("; as blocks: ", 1)[1] if blocks else why  # what this try adds
+        if key == tried or why in seen or said in seen:
             continue
-        seen.add(why)
+        seen.update((why, said))
         what = times(level)
-        if cut and "; as blocks: " in why:
-            parts.append(f"{where(space)}as blocks{f' ({what})' if what else ''}: {why.split('; as blocks: ', 1)[1]}")
+        if blocks:
+            parts.append(f"{where(space)}as blocks{f' ({what})' if what else ''}: {said}")
         else:
             parts.append(f"{where(space)}with {what or 'the counts of the spacing'}: {why}")
     spaces = list(dict.fromkeys(space for _, _, space in tries))

@@ -255,7 +255,8 @@ def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_th
     the root's leading edge (a section of zero thickness) with the counts of the
     spacing, and with twice them; with four times them they do not. Face 10 (its
     surface closes on itself along an edge) still folds, and is skipped with what each
-    try gave: the counts of the spacing, twice and four times them, and as blocks."""
+    try gave: the counts of the spacing, twice and four times them, and as blocks, in
+    the asked parameter space and the milder ones."""
     path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
     model = read_cad(path)
     result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
@@ -267,6 +268,10 @@ def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_th
     for tried in ("; with the counts of the spacing: its ", "; with twice its edges' counts: its ",
                   "; as blocks: edge 0 of wire 0 runs along a line and back onto itself"):
         assert why.count(tried) == 1, (tried, why)
+    # then every way again in the milder spaces (its blocks' reason said once)
+    assert why.count("edge 0 of wire 0 runs along a line and back onto itself") == 1, why
+    assert why.endswith("; tried in the arclength, centripetal and uniform spaces"), why
+    assert not result.notes
     assert "finer grid" not in why  # finer counts were tried
     assert edge_mismatch(result.shell) == 0.0
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)

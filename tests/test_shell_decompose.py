@@ -163,17 +163,19 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     # faces whose every way fails in the arc-length space are made in the milder
     # centripetal one, and say so: 24 and 26 (a tip beside a hooked edge: the space
     # folds, and the bends close no lattice), 49 (a sliver beside 25: its space folds at
-    # the counts 25's blocks give their shared edge, as one block and as blocks)
+    # the counts 25's blocks give their shared edge, as one block and as blocks) and 50
+    # (a spike whose rest has a corner of 162 degrees where a rounded edge begins: its
+    # blocks' space folds)
     notes = dict(skin.notes)
-    assert sorted(notes) == [24, 26, 49]
-    for k in (24, 26, 49):
+    assert sorted(notes) == [24, 26, 49, 50]
+    for k in (24, 26, 49, 50):
         assert notes[k].startswith(f"{model.names[k]}: made in the centripetal parameter space; in the "
-                                   "arclength space: the parameter space folds: "), notes[k]
-        assert k not in [n for n, _ in skin.skipped] and skin.blocks_of(k)
-    # a face whose one block failed and whose blocks cannot be made, in any space, says
-    # why (50: its outline too concave for one block, and no lattice once its spike is
-    # cut off)
-    assert sorted(k for k, _ in skin.skipped) == [50]
+                                   "arclength space: "), notes[k]
+        assert "space folds" in notes[k] and skin.blocks_of(k)
+    assert len(skin.blocks_of(50)) == 3
+    # no face skipped: the shell is open only along the CAD's free edges after sewing
+    assert not skin.skipped
+    assert len(skin.shell.open_edges) == skin.shell.sewing.free_after == 6
     points, tris = merged_triangles(as_blocks(skin.grids))
     edges = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
     edges = edges[edges[:, 0] != edges[:, 1]]  # the collapsed cells' sides
@@ -182,19 +184,17 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     rim = np.concatenate([skin.shell.edge_points[g] for g in skin.shell.open_edges])
     ends = points[unique[uses == 1]].reshape(-1, 3)
     assert cKDTree(rim).query(ends)[0].max() == 0.0
-    for k, reason in skin.skipped:
-        assert reason.startswith(f"{model.names[k]}: ")
-        assert "; as blocks: " in reason, reason
-        assert reason.endswith("; tried in the arclength, centripetal and uniform spaces"), reason
-        first = reason.split(": ", 1)[1].split("; as blocks: ")[0]
-        assert reason.count(first.removeprefix("in the centripetal space, ")) == 1, reason  # each reason said once
-    # without the fallback they are skipped, with the arc-length space's reasons
+    # without the fallback they are skipped, with the arc-length space's reasons, each
+    # said once
     strict = ng.mesh_cad(path, spacing=diagonal / 40, solids="skin", space_fallback=False)
     assert sorted(k for k, _ in strict.skipped) == [24, 26, 49, 50] and not strict.notes
     for k, reason in strict.skipped:
+        assert reason.startswith(f"{model.names[k]}: ") and "; as blocks: " in reason, reason
         assert "centripetal" not in reason and "tried in" not in reason, reason
-    assert [(k, notes[k].split("; in the arclength space: ", 1)[1]) for k in (24, 26, 49)] == [
-        (k, r.split(": ", 1)[1]) for k, r in strict.skipped if k != 50]
+        first = reason.split(": ", 1)[1].split("; as blocks: ")[0]
+        assert reason.count(first) == 1, reason
+    assert [(k, notes[k].split("; in the arclength space: ", 1)[1]) for k in (24, 26, 49, 50)] == [
+        (k, r.split(": ", 1)[1]) for k, r in strict.skipped]
 
 
 def test_a_slotted_cone_is_watertight_its_apex_one_point_of_every_block(tmp_path):
