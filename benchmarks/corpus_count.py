@@ -5,7 +5,8 @@
 Per file: faces, faces of nonzero area (OpenCASCADE's surface area above 1e-9 of the
 square of the face's bounding-box diagonal), those gridded (one block or several),
 those decomposed into blocks and the block count, then every skip of a face of nonzero
-area with its reason; last the totals. Grids are made on the exact surface
+area with its reason, and every face made in a milder parameter space than asked (with
+its blocks, their worst skewness and why); last the totals. Grids are made on the exact surface
 (``exact=True``), as tests/test_occ_corpus.py does.
 """
 
@@ -54,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     if not files:
         print(f"no CAD files under {root}")
         return 1
-    totals = dict(faces=0, area=0, gridded=0, decomposed=0, blocks=0, folded=0)
+    totals = dict(faces=0, area=0, gridded=0, decomposed=0, blocks=0, folded=0, milder=0)
     for path in files:
         t = time.perf_counter()
         model = read_cad(path)
@@ -70,6 +71,12 @@ def main(argv: list[str] | None = None) -> int:
         for k, reason in result.skipped:
             if area[k]:
                 print(f"    skipped {k}: {reason}")
+        for k, note in result.notes:
+            grids = result.blocks_of(k)
+            worst = max(quality(g.points).skewness_max for g in grids)
+            print(f"    milder space {k} ({len(grids)} block{'s' if len(grids) > 1 else ''}, skewness max "
+                  f"{worst:.3f}): {note}")
+        totals["milder"] += len(result.notes)
         totals["faces"] += len(model)
         totals["area"] += sum(area)
         totals["gridded"] += gridded
@@ -78,8 +85,8 @@ def main(argv: list[str] | None = None) -> int:
         totals["folded"] += folded
     share = 100.0 * totals["gridded"] / max(totals["area"], 1)
     print(f"total: {totals['gridded']} of {totals['area']} faces of nonzero area gridded ({share:.1f}%), "
-          f"{totals['decomposed']} of them as {totals['blocks']} blocks; {totals['folded']} folded blocks; "
-          f"{totals['faces']} faces in all")
+          f"{totals['decomposed']} of them as {totals['blocks']} blocks, {totals['milder']} in a milder parameter "
+          f"space; {totals['folded']} folded blocks; {totals['faces']} faces in all")
     return 0
 
 
