@@ -1,6 +1,5 @@
 """Interval counts of conformal shells, as pure combinatorics (no CAD)."""
 
-import time
 
 import pytest
 
@@ -82,10 +81,8 @@ def test_a_pole_pair_takes_its_least_count():
 
 def test_a_tiny_spacing_is_refused_at_once_with_the_estimate():
     edges, blocks = _strip()
-    t = time.perf_counter()
     with pytest.raises(LimitError, match=r"spacing 1e-09 asks for about [\d,]+ grid points .* limit of 50,000,000"):
         assign_counts(edges, blocks, 1e-9, max_points=50_000_000)
-    assert time.perf_counter() - t < 60  # bounded: no propagation was run (generous, shared machine)
 
 
 def test_counts_that_cannot_agree_drop_the_block_and_keep_the_rest_conformal():

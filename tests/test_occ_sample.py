@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import time
 import warnings
 
 import cadquery as cq
@@ -542,14 +541,10 @@ def test_describe_face_lists_a_face_whatever_fails(monkeypatch):
 # -- performance ---------------------------------------------------------------------------------------
 
 
-def test_sampling_101_by_101_is_vectorized_and_fast():
-    face = quad_face()
-    sample_face(face, (101, 101))  # warm up
-    start = time.perf_counter()
-    bg = sample_face(face, (101, 101))
-    elapsed = time.perf_counter() - start
-    assert bg.surface.vectorized
-    assert elapsed < 0.5, f"101 x 101 took {elapsed:.3f} s"
+def test_sampling_101_by_101_is_vectorized():
+    """The surface is evaluated in one call (how fast is for a benchmark, not a test)."""
+    bg = sample_face(quad_face(), (101, 101))
+    assert bg.surface.vectorized and bg.points.shape == (101, 101, 3)
 
 
 def test_a_disc_bounded_by_one_closed_edge_is_split_in_four_sides():
