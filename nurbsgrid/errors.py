@@ -94,22 +94,27 @@ class FaceError(GridError):
         Why, without the face's name.
     folded : bool
         Its grid folded (a finer grid may not).
+    in_space : bool
+        What failed may depend on the parameter space (the space folded, or the grid
+        made in it): a milder space may not fail.
     """
 
     def __init__(self, message: str, *, face: int | None = None, name: str | None = None,
-                 folded: bool = False) -> None:
+                 folded: bool = False, in_space: bool = False) -> None:
         super().__init__(message)
         self.face = face
         self.name = name
         self.folded = folded
+        self.in_space = in_space or folded
         self.reason = message[len(name) + 2:] if name and message.startswith(f"{name}: ") else message
 
     def __reduce__(self):  # pickled by worker processes: keep the attributes
-        return (_face_error, (str(self), self.face, self.name, self.folded))
+        return (_face_error, (str(self), self.face, self.name, self.folded, self.in_space))
 
 
-def _face_error(message: str, face: int | None, name: str | None, folded: bool = False) -> FaceError:
-    return FaceError(message, face=face, name=name, folded=folded)
+def _face_error(message: str, face: int | None, name: str | None, folded: bool = False,
+                in_space: bool = False) -> FaceError:
+    return FaceError(message, face=face, name=name, folded=folded, in_space=in_space)
 
 
 class FormatError(GridError):

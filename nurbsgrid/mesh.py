@@ -33,7 +33,9 @@ import numpy as np
 from . import _validate
 from .conformal import SideRun, ShellGrid, assign_counts, grid_sides, side_line, weld
 from .distribution import Explicit
-from .errors import CADError, FaceError, FoldedGridError, GridError, InputError, LimitError, OptionError
+from .errors import (
+    CADError, FaceError, FoldedGridError, FoldedParameterSpaceError, GridError, InputError, LimitError, OptionError,
+)
 from .grid import BackgroundGrid, SurfaceGrid
 from .options import GridOptions, milder_space
 from .pipeline import check_folds, check_size, make_grid
@@ -175,6 +177,7 @@ def grid_face(
     layout: Any = None,
     sides: BlockSides | None = None,
     background_grid: BackgroundGrid | None = None,
+    surface: Any = None,
 ) -> FaceGrid:
     """Grid one face: from a shape, or on the shared points of its sides.
 
@@ -218,11 +221,11 @@ def grid_face(
         if shape is None:
             raise InputError("grid_face needs shape= or sides=")
         if not options.exact:
-            bg = sample_face(face, background or BACKGROUND, name=name)
+            bg = sample_face(face, background or BACKGROUND, name=name, surface=surface)
             return FaceGrid(make_grid(bg, shape, options))
         # on the true surface, the boundary on the true edges too (not the chords of
         # the background's samples); the cells it moves are checked again for folds
-        loop, layout = face_layout(face, name=name)
+        loop, layout = face_layout(face, name=name, surface=surface)
         bg, flipped = sample_layout(loop, layout, background or BACKGROUND, name=name)
         grid = make_grid(bg, shape, replace(options, folds="mark"))
         pts, uv = onto_edges(loop, layout, flipped, grid.points, grid.native_uv)
@@ -343,7 +346,7 @@ def grid_shaped(
                 first = exc
             else:
                 tried.append(f"in the {opts.space} space: {_reason(name, exc)}")
-            opts = _milder(opts)
+            opts = _milder(opts) if _in_space(exc) else None
             continue
         if first is None:
             return made
@@ -353,7 +356,14 @@ def grid_shaped(
     if not tried:
         raise first
     raise FaceError(_label(name, "; ".join([_reason(name, first)] + tried)), face=getattr(first, "face", None),
-                    name=name) from None
+                    name=name, in_space=True) from None
+
+
+def _in_space(exc: BaseException) -> bool:
+    """Whether a face's failure may depend on the parameter space: the space folds, or
+    the grid made in it does (a surface that collapses, a background that folds in
+    (u, v) or a loop no lattice closes on fail alike in every space)."""
+    return isinstance(exc, (FoldedParameterSpaceError, FoldedGridError)) or getattr(exc, "in_space", False)
 
 
 def _milder(options: GridOptions) -> GridOptions | None:
@@ -370,10 +380,11 @@ def _grid_shaped_in(face: Any, name: str, options: GridOptions, shape: tuple[int
     from .occ.sample import even_shape
 
     unreadable: list[GridError] = []
+    spaced: list[GridError] = []  # the blocks' and square cells' errors (see _in_space)
 
-    def records_of() -> Any:
+    def records_of(surface: Any = None) -> Any:
         try:
-            return face_records(face, name=name)
+            return face_records(face, name=name, surface=surface)
         except LimitError:
             raise
         except GridError as exc:
@@ -391,7 +402,8 @@ def _grid_shaped_in(face: Any, name: str, options: GridOptions, shape: tuple[int
     if split and records is not None and records.three_sided():
         return grid_decomposed(records, name, options, shape, method="polar")
     try:
-        one = grid_face(face, name, options, shape=shape, background=background)
+        one = grid_face(face, name, options, shape=shape, background=background,
+                        surface=None if records is None else records.surface)
     except LimitError:
         raise
     except GridError as exc:
@@ -409,6 +421,7 @@ def _grid_shaped_in(face: Any, name: str, options: GridOptions, shape: tuple[int
                 raise
             except GridError as why:
                 reasons = [_reason(name, why)]
+                spaced.append(why)
         if isinstance(exc, FoldedGridError):
             # a slender face (a thread's flank, 160 long and 0.6 wide) whose one block
             # folds for too few points along it: its points spread evenly
@@ -419,13 +432,14 @@ def _grid_shaped_in(face: Any, name: str, options: GridOptions, shape: tuple[int
                 raise
             except GridError as why:
                 reasons.append(f"as one block of square cells: {_reason(name, why)}")
+                spaced.append(why)
         if records is not None:
             # what in the face's geometry stands in the way, where that can be said
             reasons += [n for n in (surface_fold(records), cusp(records)) if n]
-        raise FaceError(f"{first}; as blocks: {'; '.join(reasons)}", face=getattr(exc, "face", None),
-                        name=name) from None
+        raise FaceError(f"{first}; as blocks: {'; '.join(reasons)}", face=getattr(exc, "face", None), name=name,
+                        in_space=any(_in_space(e) for e in [exc, *spaced])) from None
     if edges > 4:
-        records = records or records_of()
+        records = records or records_of(one.grid.surface)
     if records is not None and (records.real_corners() > 4 or _is_corner_cap(records)):
         try:
             blocks = grid_decomposed(records, name, options, shape)
@@ -567,7 +581,7 @@ def attempt(index: int, name: str, work: Callable[[], T]) -> T | FaceError:
     except LimitError:
         raise  # a request too large is the caller's, not the face's
     except GridError as exc:
-        return FaceError(_label(name, str(exc)), face=index, name=name)
+        return FaceError(_label(name, str(exc)), face=index, name=name, in_space=_in_space(exc))
     except Exception as exc:
         # OpenCASCADE's exceptions (Standard_Failure and kin) on one odd face
         if not type(exc).__module__.startswith("OCP"):
@@ -1137,7 +1151,7 @@ def grid_shell(
             if isinstance(out, FaceError) and decompose.get(d.face):
                 # a face cut because its one block failed: both reasons
                 why = f"{decompose[d.face]}; as blocks: {_unlabel(names[d.face], str(out))}"
-                out = FaceError(why, face=d.face, name=names[d.face], folded=out.folded)
+                out = FaceError(why, face=d.face, name=names[d.face], folded=out.folded, in_space=out.in_space)
             made[d.face] = out
         for n, out in made.items():
             results[n] = out
@@ -1215,10 +1229,9 @@ def grid_shell(
     # other tries
     tries: dict[int, dict[tuple[int, bool, str], str]] = {}
     best, best_tries = None, {}
+    spaced: set[int] = set()  # faces a try of which failed in a way the space may decide
 
-    def rounds(budget: int, only: set[int] | None = None) -> None:
-        """Up to ``budget`` rounds; only the faces of ``only`` (all: None) are tried
-        otherwise after each."""
+    def rounds(budget: int) -> None:
         nonlocal best, best_tries
         for _ in range(budget):
             least: dict[int, int] = {}
@@ -1233,9 +1246,8 @@ def grid_shell(
             if best is None or len(shell.skipped) < len(best.skipped):
                 best, best_tries = shell, level
             again = False
+            spaced.update(n for n, (error, _, _) in failed.items() if error.in_space)
             for n, (error, alone, counts) in failed.items():
-                if only is not None and n not in only:
-                    continue
                 if error.folded and doubled.get(n, 0) < _DOUBLINGS:
                     doubled[n] = doubled.get(n, 0) + 1
                     finer[n] = {g: 2 * c for g, c in counts.items()}
@@ -1253,7 +1265,7 @@ def grid_shell(
     rounds(_SHELL_ROUNDS)
     # faces still skipped: every way again in the next milder space, with its own rounds
     while best.skipped:
-        moved = {n: _milder(options_of(n)) for n, _ in best.skipped}
+        moved = {n: _milder(options_of(n)) for n, _ in best.skipped if n in spaced}
         moved = {n: o for n, o in moved.items() if o is not None}
         if not moved:
             break

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _validate
 from ._jit import jit
+from .parameter_space import cross3, norm3
 
 __all__ = ["Quality", "quality", "fold_mask", "folded_cells", "FOLD_COSINE"]
 
@@ -228,16 +229,16 @@ def _diagonal(p, la, ma, lb, mb):
 def _cells_turned_vectorized(points, b, i, j, out):
     """:func:`cells_turned` with numpy (its operations, its bits): each background patch's
     normal once, each cell taking that of its patch."""
-    cell = _cross3(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
+    cell = cross3(points[1:, 1:] - points[:-1, :-1], points[:-1, 1:] - points[1:, :-1])
     if out.size < (b.shape[0] - 1) * (b.shape[1] - 1):  # fewer cells than patches: cell by cell
-        patch = _cross3(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
+        patch = cross3(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
         dot = np.einsum("...k,...k->...", cell, patch)
-        size = _norm3(cell) * _norm3(patch)
+        size = norm3(cell) * norm3(patch)
     else:
-        patches = _cross3(b[1:, 1:] - b[:-1, :-1], b[:-1, 1:] - b[1:, :-1])
+        patches = cross3(b[1:, 1:] - b[:-1, :-1], b[:-1, 1:] - b[1:, :-1])
         k = (i.astype(np.intp) * (b.shape[1] - 1) + j).ravel()
         dot = np.einsum("...k,...k->...", cell, patches.reshape(-1, 3)[k].reshape(cell.shape))
-        size = _norm3(cell) * _norm3(patches).ravel()[k].reshape(dot.shape)
+        size = norm3(cell) * norm3(patches).ravel()[k].reshape(dot.shape)
     out[:] = dot < -0.5 * size
 
 
@@ -255,24 +256,6 @@ def cells_turned(points, b, i, j, out):
             dot = c0 * q0 + c2 * q2 + c1 * q1
             size = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2) * np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
             out[l, m] = dot < -0.5 * size
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``np.cross`` of (..., 3) arrays, bit for bit, a coordinate at a time."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out[..., 0] = a1 * b2 - a2 * b1
-    out[..., 1] = a2 * b0 - a0 * b2
-    out[..., 2] = a0 * b1 - a1 * b0
-    return out
-
-
-def _norm3(v: np.ndarray) -> np.ndarray:
-    """``np.linalg.norm(v, axis=-1)`` of a (..., 3) array, bit for bit (the squares summed
-    in its order), a coordinate at a time."""
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    return np.sqrt(x * x + y * y + z * z)
 
 
 def folded_cells(points: Any) -> int:

@@ -174,6 +174,10 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
         kind = [key_ for key_, pattern in GRID_REASONS.items() if re.match(pattern, body)]
         assert kind, f"face {k}: unexpected reason {reason!r}"
         kinds[kind[0]] += 1
+        # tried again in a milder space only where the space may have been the cause:
+        # never a surface that collapses
+        if kind[0] in ("point", "zero area", "one edge", "no edges"):
+            assert "space: " not in body, reason
     assert len(gridded) >= GRIDDED.get(key, 0), (key, len(gridded))
     print(
         f"\n{key}: {len(model)} faces, {len(gridded)} gridded ({len(result.grids)} blocks), {len(result.skipped)} skipped "

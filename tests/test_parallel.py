@@ -107,3 +107,8 @@ def test_a_face_error_keeps_its_face_name_and_fold_across_processes():
     assert (str(error), error.face, error.name, error.reason, error.folded) == (
         "f3: its 3x5 grid folds", 3, "f3", "its 3x5 grid folds", True)
     assert pickle.loads(pickle.dumps(FaceError("f", face=0, name="g"))).folded is False
+    # whether a milder parameter space may help: a fold says so, and so may others
+    assert error.in_space is True
+    spaced = pickle.loads(pickle.dumps(FaceError("f: the parameter space folds", face=0, name="f", in_space=True)))
+    assert (spaced.folded, spaced.in_space) == (False, True)
+    assert pickle.loads(pickle.dumps(FaceError("f", face=0, name="g"))).in_space is False
