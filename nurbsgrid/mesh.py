@@ -31,7 +31,7 @@ from typing import Any, Literal, TypeVar
 import numpy as np
 
 from . import _validate
-from .conformal import SideRun, ShellGrid, assign_counts, grid_sides, side_line, weld
+from .conformal import SideRun, ShellGrid, assign_counts, grid_sides, initial_counts, side_line, weld
 from .distribution import Explicit
 from .errors import (
     CADError, FaceError, FoldedGridError, FoldedParameterSpaceError, GridError, InputError, LimitError, OptionError,
@@ -350,8 +350,7 @@ def grid_shaped(
             continue
         if first is None:
             return made
-        note = _label(name, f"made in the {opts.space} parameter space; in the {options.space} space: "
-                            f"{'; '.join([_reason(name, first)] + tried)}")  # fmt: skip
+        note = _milder_note(name, opts.space, options.space, "; ".join([_reason(name, first)] + tried))
         return replace(made, note=note) if isinstance(made, FaceGrid) else tuple(replace(b, note=note) for b in made)
     if not tried:
         raise first
@@ -364,6 +363,11 @@ def _in_space(exc: BaseException) -> bool:
     the grid made in it does (a surface that collapses, a background that folds in
     (u, v) or a loop no lattice closes on fail alike in every space)."""
     return isinstance(exc, (FoldedParameterSpaceError, FoldedGridError)) or getattr(exc, "in_space", False)
+
+
+def _milder_note(name: str, space: str, asked: str, why: str) -> str:
+    """What a face made in a milder space says: that space, and what the asked one gave."""
+    return _label(name, f"made in the {space} parameter space; in the {asked} space: {why}")
 
 
 def _milder(options: GridOptions) -> GridOptions | None:
@@ -1032,7 +1036,7 @@ def grid_shell(
             return topo
         # at most 2 ** _DOUBLINGS times the spacing's count: a face refined from counts
         # its neighbours' refinement already raised does not compound them
-        top = [2 ** _DOUBLINGS * max(1, math.ceil(e.length / e.segments / spacing)) for e in topo.edges]
+        top = [2 ** _DOUBLINGS * max([1, *c]) for c in initial_counts(topo.edges, float(spacing))]
         return replace(topo, edges=[replace(e, least=min(least.get(g, 1), top[g])) for g, e in enumerate(topo.edges)])
 
     def shell_round(decompose: dict[int, str | None], least: Mapping[int, int]) -> tuple[ShellGrid, dict]:
@@ -1209,8 +1213,7 @@ def grid_shell(
                 indices.append(n)
                 shift = max(shift, fg.shift)
         reasons = sorted((e.face, str(e)) for e in skipped)
-        notes = [(n, _label(names[n], f"made in the {spaces[n].space} parameter space; in the {opts.space} space: "
-                                      f"{_unlabel(names[n], milder_why[n])}"))
+        notes = [(n, _milder_note(names[n], spaces[n].space, opts.space, _unlabel(names[n], milder_why[n])))
                  for n in sorted(set(indices)) if n in spaces]  # fmt: skip
         shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing,
                           notes)  # fmt: skip
