@@ -16,7 +16,7 @@ from . import _validate
 from ._jit import jit
 from .parameter_space import cross3, norm3
 
-__all__ = ["Quality", "quality", "fold_mask", "folded_cells", "FOLD_COSINE"]
+__all__ = ["Quality", "quality", "fold_mask", "folded_cells", "knife_points", "FOLD_COSINE", "KNIFE_COSINE"]
 
 FOLD_COSINE = -0.5  # cells whose normals turn by more than 120 degrees are folded
 
@@ -85,7 +85,11 @@ def fold_mask(points: Any) -> np.ndarray:
     little more. Cells of zero area (a row collapsed to a line) are looked through: the
     cells on their two sides are compared, so a grid that reverses across a collapsed
     row folds there. Cells are not compared across a side of zero length: at a pole (a
-    grid line whose points coincide) the triangles around the pole do not fold.
+    grid line whose points coincide) the triangles around the pole do not fold. Nor are
+    the two cells that meet at a knife point (:func:`knife_points`: a boundary line of
+    the grid runs back along itself there, as it does along a section collapsed to its
+    chord): the surface closes on itself there and they meet back to back, as its two
+    sheets do.
 
     Parameters
     ----------
@@ -104,12 +108,98 @@ def fold_mask(points: Any) -> np.ndarray:
     solid = np.empty((nl - 1, nm - 1), dtype=np.bool_)
     open_j = np.empty((nl - 1, nm - 2), dtype=np.bool_)
     open_i = np.empty((nl - 2, nm - 1), dtype=np.bool_)
-    if _fold_cells(p, mask, unit, solid, open_j, open_i):
+    common = _fold_cells(p, mask, unit, solid, open_j, open_i)
+    knife = _knife(p)
+    if common and not knife.any():
         return mask
+    # the side between the two cells at a knife point is not crossed
+    open_i[:, 0] &= ~knife[1:-1, 0]
+    open_i[:, -1] &= ~knife[1:-1, -1]
+    open_j[0, :] &= ~knife[0, 1:-1]
+    open_j[-1, :] &= ~knife[-1, 1:-1]
     # cells of zero area or sides of zero length: looked through, or not crossed
     mask = _reversed_across(unit, solid, open_j)
     mask |= _reversed_across(unit.transpose(0, 2, 1), solid.T, open_i.T).T
     return mask
+
+
+# A boundary line of a grid that turns by more than this at a point runs back along
+# itself there: the cosine of 179.99 degrees
+KNIFE_COSINE = -1.0 + 1e-8
+
+
+def knife_points(points: Any) -> np.ndarray:
+    """The grid's knife points: the points of its four boundary lines (their corners
+    apart) at which the line turns back along itself (by more than 179.99 degrees),
+    as a side of a face does along a section collapsed to its chord (a wing's root or
+    tip of zero thickness): there the surface closes on itself, and the cells on
+    either side of the point meet back to back.
+
+    Parameters
+    ----------
+    points : (nl, nm, 3) float, or a SurfaceGrid
+
+    Returns
+    -------
+    (nl, nm) bool
+        False everywhere but on the boundary lines.
+    """
+    return _knife(_validate.grid_array("points", _points_of(points), 3))
+
+
+def _knife(p: np.ndarray) -> np.ndarray:
+    """:func:`knife_points` of a validated grid."""
+    knife = np.zeros(p.shape[:2], dtype=np.bool_)
+    _knife_points(np.ascontiguousarray(p, dtype=np.float64), knife)
+    return knife
+
+
+def _knife_points_vectorized(p, knife):
+    """:func:`_knife_points` with numpy (its operations, its bits)."""
+    nl, nm = p.shape[:2]
+    if max(nl, nm) < 3:
+        return
+    # the boundary as one line: j = 0, i = nl - 1, j = nm - 1 and i = 0 (the last two
+    # reversed), each corner once; the turns at the corners are left out
+    ring = np.concatenate([p[:, 0], p[-1, 1:], p[-2::-1, -1], p[0, -2:0:-1]])
+    d = np.diff(ring, axis=0, append=ring[:1])
+    a, b = np.roll(d, 1, axis=0), d  # into and out of each point
+    dot = np.einsum("...k,...k->...", a, b)
+    if not (dot < 0.0).any():  # the common case: the boundary turns by less than 90 degrees
+        return
+    size = np.sqrt(np.einsum("...k,...k->...", a, a) * np.einsum("...k,...k->...", b, b))
+    turned = (size > 0) & (dot < KNIFE_COSINE * size)
+    turned[[0, nl - 1, nl + nm - 2, 2 * nl + nm - 3]] = False  # the corners
+    knife[:, 0] |= turned[:nl]
+    knife[-1, :] |= turned[nl - 1 : nl + nm - 1]
+    knife[::-1, -1] |= turned[nl + nm - 2 : 2 * nl + nm - 2]
+    knife[0, :0:-1] |= turned[2 * nl + nm - 3 :]
+
+
+@jit(work=lambda p, knife: 40 + (p.shape[0] + p.shape[1]) // 4, vectorized=_knife_points_vectorized)
+def _knife_points(p, knife):
+    """knife[l, m]: the grid's boundary line through the point (l, m) turns back along
+    itself there (corners apart; ``knife`` False on entry). The sums of three products
+    in numpy's order (``einsum`` over a last axis of three adds the first and the third
+    first)."""
+    nl, nm = p.shape[0], p.shape[1]
+    for l in range(1, nl - 1):
+        knife[l, 0] = _turns_back(p, l - 1, 0, l, 0, l + 1, 0)
+        knife[l, nm - 1] = knife[l, nm - 1] or _turns_back(p, l - 1, nm - 1, l, nm - 1, l + 1, nm - 1)
+    for m in range(1, nm - 1):
+        knife[0, m] = knife[0, m] or _turns_back(p, 0, m - 1, 0, m, 0, m + 1)
+        knife[nl - 1, m] = knife[nl - 1, m] or _turns_back(p, nl - 1, m - 1, nl - 1, m, nl - 1, m + 1)
+
+
+@jit(inline="always")
+def _turns_back(p, la, ma, l, m, lb, mb):
+    """Kernel helper: whether the line through p[la, ma], p[l, m], p[lb, mb] turns
+    back at p[l, m] (by more than the angle of KNIFE_COSINE)."""
+    ax, ay, az = _diagonal(p, la, ma, l, m)
+    bx, by, bz = _diagonal(p, l, m, lb, mb)
+    dot = ax * bx + az * bz + ay * by
+    size = np.sqrt((ax * ax + az * az + ay * ay) * (bx * bx + bz * bz + by * by))
+    return size > 0.0 and dot < KNIFE_COSINE * size
 
 
 def _fold_cells_vectorized(p, mask, unit, solid, open_j, open_i):
@@ -322,24 +412,6 @@ def _diagonals(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return d1, d2, normal
 
 
-def _fold_mask(
-    p: np.ndarray, li: np.ndarray, lj: np.ndarray, tiny: float,
-    diagonals: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-) -> np.ndarray:
-    # coordinates first, (3, nl, nm): every array below is contiguous
-    d1, d2, normal = _diagonals(p) if diagonals is None else diagonals
-    size = np.sqrt(np.einsum("k...,k...->...", normal, normal))
-    reach = np.einsum("k...,k...->...", d1, d1) * np.einsum("k...,k...->...", d2, d2)
-    solid = size > FLAT_SINE * np.sqrt(reach)
-    unit = normal / np.where(solid, size, 1.0)
-    unit[:, ~solid] = 0.0
-    # along j: cells (l, m-1) and (l, m) share the i-edge at j = m
-    mask = _reversed_across(unit, solid, li[:, 1:-1] > tiny)
-    # along i: cells (l-1, m) and (l, m) share the j-edge at i = l
-    mask |= _reversed_across(unit.transpose(0, 2, 1), solid.T, (lj[1:-1, :] > tiny).T).T
-    return mask
-
-
 def _reversed_across(unit: np.ndarray, solid: np.ndarray, open_side: np.ndarray) -> np.ndarray:
     """Cells whose normal is reversed from that of the previous solid cell along axis 1,
     where every side crossed between the two has a length (both cells are marked).
@@ -412,7 +484,7 @@ def quality(points: Any, *, surface: Any = None) -> Quality:
 
     normal = np.cross(p[1:, 1:] - p[:-1, :-1], p[:-1, 1:] - p[1:, :-1])
     area = 0.5 * np.linalg.norm(normal, axis=-1)
-    folded = int(np.count_nonzero(_fold_mask(p, li, lj, tiny)))
+    folded = int(np.count_nonzero(fold_mask(p)))
 
     def neighbour_ratio(L: np.ndarray, axis: int) -> float:
         a = np.moveaxis(L, axis, 0)

@@ -12,7 +12,7 @@ from .edges import DistributionSpec, boundary_sides
 from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, OptionError
 from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate_in
-from .metrics import cells_turned, fold_mask
+from .metrics import cells_turned, fold_mask, knife_points
 from .options import Derivatives, EdgeMeasure, Folds, GridOptions, Interpolation, Scale, Smoothing, Space
 from .parameter_space import check_unfolded, parameterize_lengths, segment_lengths
 from .patches import evaluate, hermite_data
@@ -233,7 +233,8 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     finds a cell turned by more than 120 degrees from a neighbour, which also refuses
     grids too coarse for their surface (a few cells around a thin leading edge, a
     thread), as :func:`nurbsgrid.quality` reports them. Cells collapsed at a pole
-    are not folds.
+    are not folds, nor are the two cells back to back at a knife point (a section
+    collapsed to its chord, :func:`nurbsgrid.metrics.knife_points`).
 
     Parameters
     ----------
@@ -257,6 +258,11 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     b = np.ascontiguousarray(background, dtype=np.float64)
     i = np.ascontiguousarray(loc.i[:-1, :-1])
     j = np.ascontiguousarray(loc.j[:-1, :-1])
+    knife = knife_points(points)[:-1, :-1]
+    if knife.any():
+        # a cell whose first corner is a knife point: that point is on both sheets (both
+        # of its patches), so the cell is judged by the patch of its opposite corner
+        i[knife], j[knife] = loc.i[1:, 1:][knife], loc.j[1:, 1:][knife]
     turned = np.empty(a.shape, dtype=np.bool_)
     cells_turned(np.ascontiguousarray(points, dtype=np.float64), b, i, j, turned)
     doubled = fold_mask(background)[i, j]

@@ -82,3 +82,19 @@ def disc_through_its_centre(ni: int = 9, nj: int = 7) -> np.ndarray:
     r = np.linspace(-1.0, 1.0, nj)
     T, R = np.meshgrid(th, r, indexing="ij")
     return plane(R * np.cos(T), R * np.sin(T))
+
+
+def knife_root(nl: int = 41, nm: int = 11, thickness: float = 0.2, exponent: float = 0.5,
+               root: float = 0.0) -> np.ndarray:
+    """A wing of unit chord and span 2 whose elliptic sections, run from the trailing
+    edge over the upper side to the leading edge and back under it (i), thin as
+    ``root + thickness * (y / 2) ** exponent`` towards the root y = 0 (j): with ``root``
+    0, the root section collapses to its chord, and the line j = 0 runs out to the
+    leading edge (i = (nl - 1) / 2 for an odd nl) and back along itself."""
+    phi = np.linspace(0.0, 2.0 * np.pi, nl)
+    h = np.linspace(0.0, 1.0, nm)
+    t = root + thickness * h**exponent
+    x = np.broadcast_to((0.5 * (1.0 + np.cos(phi)))[:, None], (nl, nm))
+    y = np.broadcast_to(2.0 * h[None, :], (nl, nm))
+    z = 0.5 * np.sin(phi)[:, None] * t[None, :]
+    return np.stack([x, y, z], axis=-1)

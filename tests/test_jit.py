@@ -154,7 +154,7 @@ def test_patch_corners_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch)
 
 def _fold_grids() -> list[np.ndarray]:
     """Grids for the fold checks: smooth, folded, with a pole, a collapsed row, a
-    repeated point, at random."""
+    repeated point, at random, with knife points."""
     rng = np.random.default_rng(12)
     smooth = _background(17, 13)
     folded = smooth.copy()
@@ -167,11 +167,15 @@ def _fold_grids() -> list[np.ndarray]:
     repeat[4, 3] = repeat[4, 4]  # a side of zero length
     noisy = rng.normal(size=(9, 11, 3))
     big = smooth * 2.0**80  # scaled to near 1 first
-    return [smooth, folded, pole, flat, repeat, noisy, big, smooth[:2], smooth[:, :2], smooth[:3, :3]]
+    knife = smooth.copy()
+    knife[5:9, 0] = knife[3::-1, 0]  # the line j = 0 back along itself from i = 4
+    knife[0, 6:10] = knife[0, 4:0:-1]  # and i = 0 from j = 5
+    lattice = rng.integers(0, 3, size=(6, 7, 3)).astype(float)  # many lines back along themselves
+    return [smooth, folded, pole, flat, repeat, noisy, big, knife, lattice, smooth[:2], smooth[:, :2], smooth[:3, :3]]
 
 
 def test_fold_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
-    from nurbsgrid.metrics import _edges, _fold_cells, _fold_mask, _scaled, fold_mask
+    from nurbsgrid.metrics import _fold_cells, _scaled, fold_mask, knife_points
     from nurbsgrid.metrics import cells_turned
 
     rng = np.random.default_rng(13)
@@ -180,8 +184,9 @@ def test_fold_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
     for p in _fold_grids():
         masks = _modes(monkeypatch, lambda: fold_mask(p))
         _same(*masks)
+        knives = _modes(monkeypatch, lambda: knife_points(p))
+        _same(*knives)
         q = _scaled(p)
-        _same(masks[0], _fold_mask(q, *_edges(q)[2:]))  # the arrays of quality() give the same
 
         def parts():
             nl, nm = q.shape[:2]
@@ -206,8 +211,9 @@ def test_fold_kernels_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
         patch = np.cross(b[i + 1, j + 1] - b[i, j], b[i, j + 1] - b[i + 1, j])
         dot = np.einsum("...k,...k->...", cell, patch)
         _same(result[0], dot < -0.5 * np.linalg.norm(cell, axis=-1) * np.linalg.norm(patch, axis=-1))
-        seen.update({"folds"} if masks[0].any() else set(), {"turned"} if result[0].any() else set())
-    assert seen == {"folds", "turned"}
+        seen.update({"folds"} if masks[0].any() else set(), {"turned"} if result[0].any() else set(),
+                    {"knife"} if knives[0].any() else set())  # fmt: skip
+    assert seen == {"folds", "turned", "knife"}
 
 
 def test_bspline_points_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):

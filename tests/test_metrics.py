@@ -3,9 +3,10 @@ import pytest
 
 import nurbsgrid as ng
 
-from nurbsgrid.metrics import fold_mask, folded_cells
+from nurbsgrid.metrics import fold_mask, folded_cells, knife_points
 
 from backgrounds import (
+    knife_root,
     SphereDistance,
     bow_tie,
     disc_through_its_centre,
@@ -122,6 +123,42 @@ def test_a_fold_next_to_a_pole_is_found():
     mask = fold_mask(p)
     assert mask.any() and np.argwhere(mask)[:, 0].min() >= 2 and np.argwhere(mask)[:, 0].max() <= 5
     assert np.argwhere(mask)[:, 1].min() >= 4
+
+
+def test_the_two_cells_back_to_back_at_a_knife_point_are_no_fold():
+    """A root section collapsed to its chord: its line j = 0 runs to the leading edge
+    and back along itself, and the two cells at that point meet back to back, as the
+    upper and lower sheets do; they are not compared. A root 1 % of the chord thick is
+    no knife: its leading edge is too coarse for 41 points round it, and is refused."""
+    p = knife_root(41, 11)
+    expected = np.zeros((41, 11), bool)
+    expected[20, 0] = True
+    np.testing.assert_array_equal(knife_points(p), expected)
+    assert not fold_mask(p).any() and folded_cells(p) == ng.quality(p).folded == 0
+    thin = knife_root(41, 11, root=0.01)
+    assert not knife_points(thin).any()
+    assert {tuple(c) for c in np.argwhere(fold_mask(thin))} == {(19, 0), (20, 0)}
+    assert ng.quality(thin).folded == 2
+
+
+def test_beside_a_knife_point_a_coarse_leading_edge_and_a_fold_are_still_found():
+    # thickness growing linearly from the root: the next section's leading edge is
+    # too thin for its cells, which turn by more than 120 degrees from each other
+    coarse = knife_root(41, 11, exponent=1.0)
+    assert {tuple(c) for c in np.argwhere(fold_mask(coarse))} == {(19, 1), (20, 1)}
+    folded = knife_root(41, 11)
+    folded[21, 1], folded[21, 2] = folded[21, 2].copy(), folded[21, 1].copy()  # beside the knife cell (20, 0)
+    cells = {tuple(c) for c in np.argwhere(fold_mask(folded))}
+    assert (20, 1) in cells and all(19 <= l <= 22 and m <= 2 for l, m in cells)
+
+
+def test_a_side_that_turns_back_by_less_than_179_99_degrees_has_no_knife_point():
+    p = cartesian(7, 5)
+    for turn, knife in ((179.9, False), (179.999, True)):
+        q = p.copy()
+        a = np.radians(180.0 - turn)  # the line j = 0 back from i = 3, off the x axis by a
+        q[4:, 0, :2] = q[3, 0, :2] + np.outer(np.arange(1, 4), [-np.cos(a), np.sin(a)])
+        assert knife_points(q)[3, 0] == knife and knife_points(q).sum() == knife
 
 
 def test_fold_mask_names_the_cells_around_a_flipped_point():

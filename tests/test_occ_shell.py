@@ -254,9 +254,10 @@ def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_th
     """777-200LR_nosplit.stp at 1/40 of its diagonal: the root faces 6 and 8 fold at
     the root's leading edge (a section of zero thickness) with the counts of the
     spacing, and with twice them; with four times them they do not. Face 10 (its
-    surface closes on itself along an edge) still folds, and is skipped with what each
-    try gave: the counts of the spacing, twice and four times them, and as blocks, in
-    the asked parameter space and the milder ones."""
+    surface closes on itself along an edge) still folds: 33 points round its root
+    section's leading edge are too few even with four times the counts. It is skipped
+    with what each try gave: the counts of the spacing, twice and four times them, and
+    as blocks, in the asked parameter space and the milder ones."""
     path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
     model = read_cad(path)
     result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
@@ -275,6 +276,32 @@ def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_th
     assert "finer grid" not in why  # finer counts were tried
     assert edge_mismatch(result.shell) == 0.0
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
+
+
+@pytest.mark.corpus
+def test_a_face_whose_root_section_collapses_to_its_chord_is_gridded_at_a_finer_spacing():
+    """777-200LR_nosplit.stp's face 10 at 1/160 of the diagonal: with twice its edges'
+    counts its leading edge is fine enough, and the two cells back to back where its
+    collapsed root section turns (a knife point) are no fold: every face is gridded,
+    and the shell is open only where the CAD is after sewing. In shape mode at 129 x
+    81, the cell whose corner is that point is judged by the patch of its opposite
+    corner (the point is on both sheets)."""
+    from nurbsgrid.metrics import knife_points
+
+    path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
+    model = read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 160)
+    assert not result.skipped and not result.notes
+    assert 10 in result.indices
+    shell = result.shell
+    assert len(shell.open_edges) == shell.sewing.free_after
+    assert edge_mismatch(shell) == 0.0
+    assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
+    (face,) = result.blocks_of(10)
+    assert knife_points(face.points)[:, 0].any()
+    shaped = ng.mesh_cad(path, (129, 81), faces=10)
+    assert not shaped.skipped and shaped.grids[0].folded is None
+    assert knife_points(shaped.grids[0].points)[64, 0]
 
 
 def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):

@@ -4,7 +4,7 @@ import pytest
 import nurbsgrid as ng
 from nurbsgrid.pipeline import Mapper
 
-from backgrounds import SphereDistance, angle_jumps, cylinder_patch, plane, sphere_patch, spacing_jumps
+from backgrounds import SphereDistance, angle_jumps, cylinder_patch, knife_root, plane, sphere_patch, spacing_jumps
 
 
 def uniform_cartesian(points, shape):
@@ -310,3 +310,19 @@ def test_every_fold_quality_reports_is_refused_and_no_pole_is():
         ng.generate(ng.BackgroundGrid(pts, periodic=True), (9, 5))
     fine = ng.generate(ng.BackgroundGrid(pts, periodic=True), (81, 5))
     assert fine.folded is None and ng.quality(fine.points).folded == 0
+
+
+@pytest.mark.parametrize("shape", [(41, 11), (21, 6)])
+def test_a_grid_on_a_wing_whose_root_section_collapses_to_its_chord_does_not_fold_there(shape):
+    """The background's and the grid's line j = 0 run to the leading edge and back
+    along themselves (a knife point): the patches and cells back to back there are
+    the surface's two sheets, not a fold; the grid's root line retraces itself."""
+    from nurbsgrid.metrics import knife_points
+
+    bg = knife_root(101, 41, thickness=0.5)
+    grid = ng.generate(ng.BackgroundGrid(bg), shape)
+    assert grid.folded is None and ng.quality(grid.points).folded == 0
+    nl = shape[0]
+    assert np.argwhere(knife_points(grid.points)).tolist() == [[nl // 2, 0]]
+    root = grid.points[:, 0]
+    np.testing.assert_allclose(root[: nl // 2], root[: nl // 2 : -1], atol=1e-12)
