@@ -55,7 +55,7 @@ BACKGROUND = (101, 101)
 # most _DOUBLINGS times), or are cut into blocks, and the counts are solved again, at
 # most this many times in all.
 _SHELL_ROUNDS = 5
-_DOUBLINGS = 2
+_DOUBLINGS = 3
 # Rounds for the faces a shell still skips, in each milder parameter space after the
 # asked one (``GridOptions.space_fallback``).
 _MILDER_ROUNDS = 3
@@ -915,16 +915,17 @@ def grid_shell(
     (``Explicit``), its four boundary lines then those points themselves.
 
     A face whose grid folds with the counts its edges got (one interval across a
-    thin strip, a thin leading edge) asks twice those counts of its edges (twice at
-    most), and a face whose one block still fails is cut into blocks
+    thin strip, a thin leading edge) asks twice those counts of its edges (three
+    times at most; an edge's count is raised to at most eight times the spacing's),
+    and a face whose one block still fails is cut into blocks
     (:mod:`nurbsgrid.decompose`); the counts are then solved again, at most five
     rounds in all (faces whose blocks and edges' points are those of an earlier round
     are not gridded again), and the round that skips fewest faces is returned. Faces
     still skipped are then tried every way again in the next milder parameter space
     (``options.space_fallback``: centripetal, then uniform), at most three rounds each,
     the other faces as they were; :attr:`ShellGrid.notes` names the faces made so. A
-    face skipped says what each try gave it (the counts of the spacing, twice and four
-    times them, as blocks, in each space).
+    face skipped says what each try gave it (the counts of the spacing, twice, four
+    and eight times them, as blocks, in each space).
 
     Parameters
     ----------

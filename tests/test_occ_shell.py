@@ -253,55 +253,52 @@ def test_a_spacing_too_coarse_for_the_leading_edge_gives_that_face_twice_the_cou
 def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_they_do_not():
     """777-200LR_nosplit.stp at 1/40 of its diagonal: the root faces 6 and 8 fold at
     the root's leading edge (a section of zero thickness) with the counts of the
-    spacing, and with twice them; with four times them they do not. Face 10 (its
-    surface closes on itself along an edge) still folds: 33 points round its root
-    section's leading edge are too few even with four times the counts. It is skipped
-    with what each try gave: the counts of the spacing, twice and four times them, and
-    as blocks, in the asked parameter space and the milder ones."""
-    path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
-    model = read_cad(path)
-    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
-    assert {6, 8} <= set(result.indices)
-    skipped = dict(result.skipped)
-    assert 10 in skipped and "grid folds" in skipped[10]
-    why = skipped[10]
-    assert why.startswith(f"{model.names[10]}: with 4 times its edges' counts: its ")
-    for tried in ("; with the counts of the spacing: its ", "; with twice its edges' counts: its ",
-                  "; as blocks: edge 0 of wire 0 runs along a line and back onto itself"):
-        assert why.count(tried) == 1, (tried, why)
-    # then every way again in the milder spaces (its blocks' reason said once)
-    assert why.count("edge 0 of wire 0 runs along a line and back onto itself") == 1, why
-    assert why.endswith("; tried in the arclength, centripetal and uniform spaces"), why
-    assert not result.notes
-    assert "finer grid" not in why  # finer counts were tried
-    assert edge_mismatch(result.shell) == 0.0
-    assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
-
-
-@pytest.mark.corpus
-def test_a_face_whose_root_section_collapses_to_its_chord_is_gridded_at_a_finer_spacing():
-    """777-200LR_nosplit.stp's face 10 at 1/160 of the diagonal: with twice its edges'
-    counts its leading edge is fine enough, and the two cells back to back where its
-    collapsed root section turns (a knife point) are no fold: every face is gridded,
-    and the shell is open only where the CAD is after sewing. In shape mode at 129 x
-    81, the cell whose corner is that point is judged by the patch of its opposite
-    corner (the point is on both sheets)."""
+    spacing, and with twice them; with four times them they do not. Face 10, whose
+    root section collapses to its chord, needs eight times them (33 points round its
+    leading edge are too few), and the two cells back to back where that section
+    turns (a knife point) are no fold: every face is gridded, and the shell is open
+    only where the CAD is after sewing. In shape mode at 129 x 81, the cell whose
+    corner is that point is judged by the patch of its opposite corner (the point is
+    on both sheets)."""
     from nurbsgrid.metrics import knife_points
 
     path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
     model = read_cad(path)
-    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 160)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
     assert not result.skipped and not result.notes
-    assert 10 in result.indices
+    assert {6, 8, 10} <= set(result.indices)
     shell = result.shell
-    assert len(shell.open_edges) == shell.sewing.free_after
+    assert len(shell.open_edges) == shell.sewing.free_after == 26
     assert edge_mismatch(shell) == 0.0
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
     (face,) = result.blocks_of(10)
-    assert knife_points(face.points)[:, 0].any()
+    assert face.shape[0] == 65 and knife_points(face.points)[:, 0].any()
     shaped = ng.mesh_cad(path, (129, 81), faces=10)
     assert not shaped.skipped and shaped.grids[0].folded is None
     assert knife_points(shaped.grids[0].points)[64, 0]
+
+
+@pytest.mark.corpus
+def test_a_face_skipped_says_each_try_once_in_the_order_tried():
+    """The screw's thread flank 12 at 1/40 of its diagonal folds with every count and
+    as blocks, in every space: its reason says each try once, the finer counts by how
+    many times, the milder spaces by name, and which spaces were tried."""
+    path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
+    model = read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
+    why = dict(result.skipped)[12]
+    assert why.startswith(f"{model.names[12]}: its ") and "grid folds" in why
+    tries = ["; with twice its edges' counts: its ", "; with 4 times its edges' counts: its ",
+             "; with 8 times its edges' counts: its ", "; as blocks: its ",
+             "; in the centripetal space, with the counts of the spacing: its ",
+             "; in the centripetal space, as blocks: its ",
+             "; in the uniform space, with the counts of the spacing: its ", "; in the uniform space, as blocks: its "]
+    at = [why.find(t) for t in tries]
+    assert all(why.count(t) == 1 for t in tries), why
+    assert at == sorted(at), why
+    assert why.endswith("; tried in the arclength, centripetal and uniform spaces"), why
+    assert "finer grid" not in why  # finer counts were tried
+    assert 12 not in result.indices and not any(n == 12 for n, _ in result.notes)
 
 
 def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
