@@ -1048,10 +1048,11 @@ def grid_shell(
         topo = topology(decompose, least)
         plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points, skip=skip)
         condition_of = {b: d for d in topo.decomposed for b in d.blocks}
-        conflicts = [topo.faces[b] for b, _ in plan.dropped if b not in condition_of]
+        conflicts = {topo.faces[b]: reason for b, reason in plan.dropped if b not in condition_of}
         if conflicts:
             # faces whose one block's counts conflict with their neighbours': as blocks
-            decompose.update({n: None for n in conflicts})
+            # (the conflict is their one block's reason, should the blocks fail too)
+            decompose.update(conflicts)
             topo = topology(decompose, least)
             plan = assign_counts(topo.edges + topo.inner, topo.blocks, float(spacing), max_points=opts.max_points,
                                  skip=skip)

@@ -301,6 +301,26 @@ def test_a_face_skipped_says_each_try_once_in_the_order_tried():
     assert 12 not in result.indices and not any(n == 12 for n, _ in result.notes)
 
 
+@pytest.mark.corpus
+def test_a_face_whose_one_block_conflicts_and_whose_blocks_fail_gives_both_reasons():
+    """777-200LR.stp at 1/40 of its diagonal: face 99, twelve edges after sewing, gets
+    counts on its long and its short sides from its neighbours that its one block
+    cannot make equal, and its outer loop (a reflex vertex of 200.3 degrees) cannot
+    be cut into blocks: its reason says both. Every other face skipped is one the file
+    holds twice or one of no area."""
+    path = corpus_file("afem/777-200LR.stp")  # skips without the corpus
+    model = read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
+    why = dict(result.skipped)[99]
+    assert why.startswith(f"{model.names[99]}: its opposite sides cannot get equal point counts with the faces "
+                          "around it: the counts they force on edge "), why
+    assert "; as blocks: cannot be decomposed: its outer loop (angles [" in why, why
+    others = [r for n, r in result.skipped if n != 99]
+    assert len(others) == 50
+    assert all(any(s in r for s in ("collapses to a point", "has zero area", "the file holds it twice"))
+               for r in others), others
+
+
 def test_cli_spacing_writes_one_watertight_mesh(tmp_path, capsys):
     from nurbsgrid.cli import main
 
