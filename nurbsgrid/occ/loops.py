@@ -49,15 +49,15 @@ from ..errors import FaceError, GridError
 from ..grid import BackgroundGrid
 from .surface import ABSURD, FaceSurface
 from .topology import LoopEdge as OccEdge
-from .topology import pcurve_values
+from .topology import arc_tables, pcurve_values
 
 __all__ = ["FaceRecords", "BlockBackground", "face_records", "wire_counts", "block_backgrounds", "plan_decomposition",
            "describe_decomposition", "spacing_for_shape", "surface_fold", "cusp"]
 
-# Dense samples per edge for its arc-length table (refined once by arc length).
-_TABLE = 65
 # Relative size below which a length counts as zero.
 _ZERO = 1e-9
+# Points along an edge compared with those along it backwards (whether it doubles back).
+_DOUBLE = 33
 # A degenerate edge spanning less than this fraction of the loop's (u, v) extent is a
 # sliver left by an exporter at a vertex: it is dropped (as occ.topology does).
 _SLIVER = 1e-4
@@ -279,7 +279,13 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
         ex.Next()
     if len(ordered) != count or not ordered:
         raise FaceError(f"{label}: its wire {index} cannot be walked in order ({len(ordered)} of {count} edges)")
-    out = []
+    def unusable(k: int, exc: Exception) -> GridError:
+        if isinstance(exc, GridError):
+            return exc
+        # OpenCASCADE's Standard_Failure, as Python sees it
+        return FaceError(f"{label}: edge {k} of wire {index} has no usable pcurve ({exc})")
+
+    curves, failure = [], None
     for k, edge in enumerate(ordered):
         try:
             c2d = BRepAdaptor_Curve2d(edge, topo)
@@ -292,26 +298,60 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
                                 f"beyond {ABSURD:g}: corrupt geometry")  # fmt: skip
             if edge.Orientation() == TopAbs_REVERSED:
                 t0, t1 = t1, t0
-            curve = _curve(c2d)
-            t, uv, s = _arc_table(curve, t0, t1, surface)
-        except GridError:
-            raise
-        except Exception as exc:  # OpenCASCADE's Standard_Failure, as Python sees it
-            raise FaceError(f"{label}: edge {k} of wire {index} has no usable pcurve ({exc})") from None
+            curves.append((pcurve_values(c2d), t0, t1))
+        except Exception as exc:
+            failure = unusable(k, exc)
+            break
+    # every edge's table in one pass over the wire; the checks edge by edge in order,
+    # then the first edge that failed: as edge by edge (an edge's error before a later one's)
+    tables, failed = arc_tables(curves, surface)
+    if failed is not None:
+        failure = unusable(*failed)
+    out = []
+    for k, ((curve, _, _), table) in enumerate(zip(curves, tables)):
+        edge = ordered[k]
+        t, uv, s = _checked(table)
         degenerate = bool(BRep_Tool.Degenerated_s(edge)) or s[-1] <= _ZERO * surface.size
         if degenerate:
             out.append(OccEdge(edge, curve, t, uv, np.zeros_like(s), np.zeros(2), True, False))
             continue
         seam = bool(BRep_Tool.IsClosed_s(edge, topo))
         out.append(OccEdge(edge, curve, t, uv, s, np.zeros(2), False, seam))
+    if failure is not None:
+        raise failure from None
     span = np.ptp(np.concatenate([e.uv for e in out]), axis=0).max()
     kept = [e for e in out if not (e.degenerate and np.ptp(e.uv, axis=0).max() <= _SLIVER * span)]
-    for k, e in enumerate(kept):
-        if _doubles_back(e, surface):
-            raise FaceError(f"{label}: edge {k} of wire {index} runs along a line and back onto itself (a "
-                            "section collapsed to its chord: the surface closes on itself there, and no block "
-                            "can have that edge for a side)")
+    k = _doubling_back(kept, surface)
+    if k is not None:
+        raise FaceError(f"{label}: edge {k} of wire {index} runs along a line and back onto itself (a "
+                        "section collapsed to its chord: the surface closes on itself there, and no block "
+                        "can have that edge for a side)")
     return kept
+
+
+def _doubling_back(edges: list[OccEdge], surface: FaceSurface) -> int | None:
+    """The first of the edges that doubles back (see :func:`_doubles_back`), or None.
+
+    Every edge's points are evaluated on the surface in one call (each point's result is
+    its own; a call costs more than a point); where that raises, edge by edge, to raise
+    as they do.
+    """
+    used, ends = [], []
+    try:
+        for k, e in enumerate(edges):
+            if e.length > 0.0:
+                s = np.linspace(0.0, e.length, _DOUBLE)
+                used.append(k)
+                ends += [e.at(s), e.at(e.length - s)]
+        points = surface.evaluate(np.concatenate(ends)) if ends else np.empty((0, 3))
+    except Exception:
+        return next((k for k, e in enumerate(edges) if _doubles_back(e, surface)), None)
+    pairs = points.reshape(len(used), 2, _DOUBLE, 3)
+    gaps = np.linalg.norm(pairs[:, 0] - pairs[:, 1], axis=-1).max(axis=-1)
+    for k, gap in zip(used, gaps):
+        if float(gap) <= 1e-4 * edges[k].length:
+            return k
+    return None
 
 
 def _doubles_back(e: OccEdge, surface: FaceSurface) -> bool:
@@ -319,28 +359,23 @@ def _doubles_back(e: OccEdge, surface: FaceSurface) -> bool:
     at length - s, within 1e-4 of its length (a closed edge that is no loop)."""
     if e.length <= 0.0:
         return False
-    s = np.linspace(0.0, e.length, 33)
+    s = np.linspace(0.0, e.length, _DOUBLE)
     a, b = surface.evaluate(e.at(s)), surface.evaluate(e.at(e.length - s))
     return float(np.linalg.norm(a - b, axis=1).max()) <= 1e-4 * e.length
 
 
-def _curve(c2d):
-    return pcurve_values(c2d)
-
-
 def _arc_table(curve, t0: float, t1: float, surface: FaceSurface):
-    """Parameters, (u, v) and cumulative 3-D arc length along a pcurve, refined once
-    by placing a second set of parameters equidistant in the first pass's arc length."""
-    t = np.linspace(t0, t1, _TABLE)
-    s = _cumulative(surface.evaluate(curve(t)))
-    if s[-1] > 0.0 and t1 != t0:
-        extra = np.interp(np.linspace(0.0, s[-1], _TABLE)[1:-1], s, t)
-        key = (np.concatenate([t, extra]) - t0) / (t1 - t0)
-        order = np.argsort(key, kind="stable")
-        t = np.concatenate([t, extra])[order]
-        t = t[np.concatenate([[True], np.diff(key[order]) > 0.0])]
-    uv = curve(t)
-    s = _cumulative(surface.evaluate(uv))
+    """(t, uv, s): the arc-length table of one curve (:func:`~nurbsgrid.occ.topology.arc_tables`),
+    checked; the curve's or the surface's exception raised as it is."""
+    tables, failed = arc_tables([(curve, t0, t1)], surface)
+    if failed is not None:
+        raise failed[1]
+    return _checked(tables[0])
+
+
+def _checked(table):
+    """An arc-length table, refused where its (u, v) or length is not finite."""
+    t, uv, s = table
     if not (np.isfinite(uv).all() and np.isfinite(s[-1])):
         raise FaceError("a pcurve has non-finite points: corrupt geometry")
     return t, uv, s

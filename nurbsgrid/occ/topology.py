@@ -38,7 +38,7 @@ from .surface import ABSURD, FaceSurface, curve_evaluator
 
 __all__ = [
     "LoopEdge", "Side", "FaceLoop", "GridLayout", "face_loop", "split_loop", "grid_layout",
-    "alternative_layouts", "corner_angles", "face_label", "face_surface", "SHARP",
+    "alternative_layouts", "corner_angles", "face_label", "face_surface", "arc_tables", "pcurve_values", "SHARP",
 ]
 
 # Dense samples per edge for its arc-length table (twice this after refinement).
@@ -173,8 +173,10 @@ def pcurve_values(c2d) -> Callable[[np.ndarray], np.ndarray]:
     return values
 
 
-def _arc_tables(curves: Sequence[tuple[Callable, float, float]], surface: FaceSurface):
-    """Parameters, (u, v) and cumulative 3-D arc length along curves on the surface.
+def arc_tables(curves: Sequence[tuple[Callable, float, float]], surface: FaceSurface):
+    """Parameters, (u, v) and cumulative 3-D arc length along curves on the surface:
+    the arc-length tables of a face's edges, for its loop here and for its records
+    (:func:`nurbsgrid.occ.loops.face_records`).
 
     Each table is refined once by placing a second set of parameters equidistant in
     the first pass's arc length, so that clustered parameterizations are resolved.
@@ -499,7 +501,7 @@ def _wire_loop(wire, topo, surface: FaceSurface, label: str) -> tuple[list[LoopE
         curves.append((curve, t0, t1))
     # the edges' tables, their checks in order, then the first edge that failed: as
     # edge by edge (an edge's error before any of a later one's)
-    tables, failed = _arc_tables(curves, surface)
+    tables, failed = arc_tables(curves, surface)
     if failed is not None:
         failure = unusable(*failed)
     raw = []
@@ -586,7 +588,7 @@ def _natural_loop(surface: FaceSurface, label: str = "face") -> list[LoopEdge]:
     u0, u1, v0, v1 = surface.bounds
     corners = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
     curves = [(_iso_curve(corners[k], corners[(k + 1) % 4]), 0.0, 1.0) for k in range(4)]
-    tables, failure = _arc_tables(curves, surface)
+    tables, failure = arc_tables(curves, surface)
     edges = []
     for k, ((curve, _, _), (t, uv, s)) in enumerate(zip(curves, tables)):
         if not np.isfinite(s).all():
@@ -893,12 +895,16 @@ def _check_corners(corners: Sequence[int], n: int, label: str) -> tuple[int, int
 
 def _sides(n: int, corners: tuple[int, int, int, int]) -> tuple[Side, Side, Side, Side]:
     """The four sides between ``corners``; ValueError unless they run once around."""
-    gaps = [(corners[(s + 1) % 4] - corners[s]) % n for s in range(4)]
-    if sum(gaps) != n:
+    if sum((corners[(s + 1) % 4] - corners[s]) % n for s in range(4)) != n:
         raise ValueError(f"corners {corners} do not run once around a loop of {n} edges")
-    return tuple(  # type: ignore[return-value]
-        Side(tuple((corners[s] + k) % n for k in range(gaps[s])), corners[s]) for s in range(4)
-    )
+    return tuple(Side(run, corners[s]) for s, run in enumerate(_runs(n, corners)))  # type: ignore[return-value]
+
+
+def _runs(n: int, corners: tuple[int, int, int, int]) -> list[tuple[int, ...]]:
+    """The loop positions of the edges of the four sides between ``corners`` (which run
+    once around): what :func:`_sides` makes its sides of, without the Side records (the
+    corner choices' costs read thousands of them)."""
+    return [tuple((corners[s] + k) % n for k in range((corners[(s + 1) % 4] - corners[s]) % n)) for s in range(4)]
 
 
 def _collapsed(loop: FaceLoop, side: Side) -> bool:
@@ -1009,7 +1015,7 @@ def _costs(loop: FaceLoop, phi: np.ndarray) -> Callable[[tuple[int, int, int, in
     length = [e.length for e in loop.edges]
 
     def cost(corners: tuple[int, int, int, int]) -> float:
-        runs = [run.edges for run in _sides(n, corners)]
+        runs = _runs(n, corners)  # the candidates run once around
         collapsed = [all(degenerate[k] for k in run) for run in runs]
         for s in range(4):
             if collapsed[s] and collapsed[(s + 1) % 4]:
@@ -1036,4 +1042,4 @@ def _costs(loop: FaceLoop, phi: np.ndarray) -> Callable[[tuple[int, int, int, in
 
 
 def _sq(x: float) -> float:
-    return 0.0 if np.isnan(x) else float(x) * float(x)
+    return 0.0 if math.isnan(x) else float(x) * float(x)
