@@ -413,6 +413,28 @@ def test_compiled_de_boor_matches_ndbspline_at_knots_ends_and_beyond():
         np.testing.assert_allclose(out, ref(uv), rtol=1e-12, atol=1e-12)
 
 
+def test_compiled_de_boor_of_points_in_lines_equals_each_point_alone_bit_for_bit():
+    # the kernel starts each point's span search at its predecessor's and reuses its
+    # basis where u (or v) repeats: along grid lines, jumps, at knots, 0.0 / -0.0, NaN
+    from nurbsgrid.occ.surface import _de_boor
+
+    rng = np.random.default_rng(7)
+    pu, pv = 3, 2
+    tu = np.concatenate([[-1.0] * (pu + 1), [-0.5, 0.0, 0.0, 0.4, 0.9], [1.0] * (pu + 1)])
+    tv = np.concatenate([[0.0] * (pv + 1), [0.25, 0.5, 0.75], [1.0] * (pv + 1)])
+    coef = rng.normal(size=(len(tu) - pu - 1, len(tv) - pv - 1, 4))
+    u = np.concatenate([np.linspace(-1.2, 1.2, 13), [0.0, -0.0, 0.4, 0.4, np.nan, 1.0, -1.0]])
+    v = np.concatenate([np.linspace(-0.1, 1.1, 9), [0.0, -0.0, 0.5, np.nan]])
+    lines = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1).reshape(-1, 2)
+    uv = np.concatenate([lines, lines[:, ::-1].copy(), rng.permutation(lines)])
+    out = np.empty((len(uv), 4))
+    _de_boor.compiled(tu, tv, pu, pv, coef, uv, out)
+    alone = np.empty((len(uv), 4))
+    for n in range(len(uv)):
+        _de_boor.compiled(tu, tv, pu, pv, coef, uv[n : n + 1].copy(), alone[n : n + 1])
+    assert out.tobytes() == alone.tobytes()
+
+
 @pytest.mark.parametrize("make", [
     lambda: cq.Solid.makeBox(2, 3, 4),  # planes: line pcurves
     lambda: cq.Solid.makeCylinder(1.5, 2.0),  # a seam (lines) and circles

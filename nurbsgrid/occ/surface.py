@@ -441,10 +441,11 @@ def _size(surface: FaceSurface) -> float:
 
 
 def _reals(array) -> np.ndarray:
-    """An OpenCASCADE array of reals (TColStd_Array1OfReal) as a numpy array; by index:
-    ``list(array)`` takes a hundred times as long (about 2 ms for a knot vector)."""
-    value = array.Value
-    return np.array([value(i) for i in range(array.Lower(), array.Upper() + 1)], dtype=np.float64)
+    """An OpenCASCADE array of reals (TColStd_Array1OfReal) as a numpy array, read by
+    ``np.fromiter`` over it (in index order): half the time of ``array.Value(i)`` index
+    by index, and ``list(array)`` takes a hundred times as long (about 2 ms for a knot
+    vector)."""
+    return np.fromiter(array, dtype=np.float64, count=array.Length())
 
 
 def _coords(p) -> np.ndarray:
@@ -535,6 +536,23 @@ def _span(t, p, x):
 
 
 @jit(inline="always")
+def _span_from(t, p, x, guess):
+    """:func:`_span` of x, tried first at ``guess`` (a neighbouring point's span): the
+    same span (the one k with t[k] <= x < t[k + 1], the end spans going on), without
+    the search where the guess holds it."""
+    lo, hi = p, t.size - p - 2
+    if guess <= lo:
+        if x < t[lo + 1]:
+            return lo
+    elif guess >= hi:
+        if x >= t[hi]:
+            return hi
+    elif t[guess] <= x and x < t[guess + 1]:
+        return guess
+    return _span(t, p, x)
+
+
+@jit(inline="always")
 def _basis(t, p, k, x, out, left, right):
     """The p + 1 non-zero B-spline basis functions at x in span k (Piegl & Tiller A2.2)."""
     out[0] = 1.0
@@ -615,17 +633,29 @@ def _de_boor_work(tu, tv, pu, pv, coef, uv, out):
 @jit(work=_de_boor_work, vectorized=_de_boor_vectorized)
 def _de_boor(tu, tv, pu, pv, coef, uv, out):
     """Tensor-product B-spline points: coef (nu, nv, d), d = 3 or 4 (homogeneous),
-    uv (n, 2) -> out (n, d)."""
+    uv (n, 2) -> out (n, d).
+
+    Points of a background come in lines: each point's span is looked for first where
+    its predecessor's was, and where its u (or v) is its predecessor's, bit for bit
+    (along a u- or v-line), that parameter's basis functions are its predecessor's. The
+    same functions of the same parameters: the same bits, with less work. (Equal and
+    nonzero is bit for bit: 0.0 == -0.0, NaN is equal to nothing.)
+    """
     bu = np.empty(pu + 1)
     bv = np.empty(pv + 1)
     left = np.empty(max(pu, pv) + 1)
     right = np.empty(max(pu, pv) + 1)
     d = coef.shape[2]
+    ku, kv = pu, pv
     for n in range(uv.shape[0]):
-        ku = _span(tu, pu, uv[n, 0])
-        kv = _span(tv, pv, uv[n, 1])
-        _basis(tu, pu, ku, uv[n, 0], bu, left, right)
-        _basis(tv, pv, kv, uv[n, 1], bv, left, right)
+        x0 = uv[n, 0]
+        y0 = uv[n, 1]
+        if n == 0 or not (x0 == uv[n - 1, 0] and x0 != 0.0):
+            ku = _span_from(tu, pu, x0, ku)
+            _basis(tu, pu, ku, x0, bu, left, right)
+        if n == 0 or not (y0 == uv[n - 1, 1] and y0 != 0.0):
+            kv = _span_from(tv, pv, y0, kv)
+            _basis(tv, pv, kv, y0, bv, left, right)
         x = y = z = h = 0.0
         for a in range(pu + 1):
             row = coef[ku - pu + a]
