@@ -602,6 +602,69 @@ def _not_a_knot_work(x, y, scale, lines, out):
     return int(y.shape[0] * (40 + y.size / y.shape[0] / 25)) + 100
 
 
+@jit(inline="always")
+def _not_a_knot_every(x, y, scale, out):
+    """:func:`_not_a_knot_slopes` of every line, n >= 4: the same operations in the same
+    order, each line's in place (no gather of the lines used, no copy of the slopes:
+    out holds them until they are scaled), which the compiler can vectorize."""
+    n, m, k = y.shape
+    h = np.empty((n - 1, m))
+    dd = np.empty((n - 1, m, k))
+    for i in range(n - 1):
+        for r in range(m):
+            hr = x[i + 1, r] - x[i, r]
+            h[i, r] = hr
+            for q in range(k):
+                dd[i, r, q] = (y[i + 1, r, q] - y[i, r, q]) / hr
+    lower = np.empty((n, m))
+    diag = np.empty((n, m))
+    upper = np.empty((n, m))
+    rhs = np.empty((n, m, k))
+    for i in range(1, n - 1):
+        for r in range(m):
+            h0 = h[i - 1, r]
+            h1 = h[i, r]
+            lower[i, r] = h1
+            diag[i, r] = 2.0 * (h0 + h1)
+            upper[i, r] = h0
+            for q in range(k):
+                rhs[i, r, q] = 3.0 * (h1 * dd[i - 1, r, q] + h0 * dd[i, r, q])
+    for r in range(m):
+        h0 = h[0, r]
+        h1 = h[1, r]
+        d = x[2, r] - x[0, r]
+        diag[0, r] = h1
+        upper[0, r] = d
+        for q in range(k):
+            rhs[0, r, q] = ((h0 + 2.0 * d) * h1 * dd[0, r, q] + h0 * h0 * dd[1, r, q]) / d
+        h0 = h[n - 3, r]
+        h1 = h[n - 2, r]
+        d = x[n - 1, r] - x[n - 3, r]
+        diag[n - 1, r] = h0
+        lower[n - 1, r] = d
+        for q in range(k):
+            rhs[n - 1, r, q] = (h1 * h1 * dd[n - 3, r, q] + (2.0 * d + h1) * h0 * dd[n - 2, r, q]) / d
+    # Thomas algorithm
+    for i in range(1, n):
+        for r in range(m):
+            wgt = lower[i, r] / diag[i - 1, r]
+            diag[i, r] -= wgt * upper[i - 1, r]
+            for q in range(k):
+                rhs[i, r, q] -= wgt * rhs[i - 1, r, q]
+    for r in range(m):
+        for q in range(k):
+            out[n - 1, r, q] = rhs[n - 1, r, q] / diag[n - 1, r]
+    for i in range(n - 2, -1, -1):
+        for r in range(m):
+            for q in range(k):
+                out[i, r, q] = (rhs[i, r, q] - upper[i, r] * out[i + 1, r, q]) / diag[i, r]
+    for i in range(n):
+        for r in range(m):
+            s = scale[i, r]
+            for q in range(k):
+                out[i, r, q] = out[i, r, q] * s
+
+
 @jit(work=_not_a_knot_work, vectorized=_not_a_knot_slopes_vectorized)
 def _not_a_knot_slopes(x, y, scale, lines, out):
     """dy/dx at the knots of not-a-knot cubic splines, one per line, times ``scale``.
@@ -621,6 +684,9 @@ def _not_a_knot_slopes(x, y, scale, lines, out):
         if lines[line]:
             use[m] = line
             m += 1
+    if m == nlines and n >= 4:
+        _not_a_knot_every(x, y, scale, out)
+        return
     slope = np.empty((n, m, k))
     if n == 2:
         for r in range(m):
