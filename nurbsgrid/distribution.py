@@ -63,6 +63,11 @@ def _count(n: Any) -> int:
     return int(n)
 
 
+def _isclose(a: float, b: float) -> bool:
+    """``np.isclose(a, b)`` of two finite floats (its test, without its array machinery)."""
+    return abs(a - b) <= 1e-08 + 1e-05 * abs(b)
+
+
 def _real(what: str, value: Any) -> float:
     """``value`` as a float, or InputError naming it (strings, complex, None, bools)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
@@ -138,7 +143,7 @@ class Explicit(Distribution):
         t = np.asarray(self.t, dtype=np.float64)
         if t.shape != (n,):
             raise InputError(f"Explicit distribution has {t.size} points, the side {n}")
-        if not (np.isclose(t[0], 0.0) and np.isclose(t[-1], 1.0)):
+        if not (_isclose(float(t[0]), 0.0) and _isclose(float(t[-1]), 1.0)):
             raise InputError("Explicit distribution must run from 0 to 1")
         return t.copy()
 

@@ -361,6 +361,8 @@ def _along_side(edges: Sequence, arc: np.ndarray) -> np.ndarray:
 
 def _arc_positions(ends: np.ndarray, sharp: Sequence[bool], n: int) -> np.ndarray:
     """n arc lengths from 0 to ends[-1], hitting ends[m] wherever sharp[m] holds."""
+    if not any(sharp) and ends[-1] > 0:
+        return np.linspace(0.0, float(ends[-1]), n)  # one stretch (what the shares below give)
     breaks = [0.0] + [float(ends[m]) for m, flag in enumerate(sharp) if flag] + [float(ends[-1])]
     pieces = np.diff(breaks)
     keep = pieces > 0
@@ -585,7 +587,9 @@ def _inside_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     """
     a = np.ascontiguousarray(polygon, dtype=np.float64)
     b = np.roll(a, -1, axis=0)
-    order = np.argsort(points[:, 1], kind="stable")
+    # any order of equal v will do: each edge's run holds the same points, and the
+    # parity of a point's toggles does not depend on their order
+    order = np.argsort(points[:, 1])
     inside = np.zeros(len(points), dtype=np.bool_)
     _crossings(a, b, np.ascontiguousarray(points, dtype=np.float64), order, points[order, 1], inside)
     return inside
