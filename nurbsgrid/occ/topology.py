@@ -902,9 +902,13 @@ def _sides(n: int, corners: tuple[int, int, int, int]) -> tuple[Side, Side, Side
 
 def _runs(n: int, corners: tuple[int, int, int, int]) -> list[tuple[int, ...]]:
     """The loop positions of the edges of the four sides between ``corners`` (which run
-    once around): what :func:`_sides` makes its sides of, without the Side records (the
-    corner choices' costs read thousands of them)."""
-    return [tuple((corners[s] + k) % n for k in range((corners[(s + 1) % 4] - corners[s]) % n)) for s in range(4)]
+    once around): what :func:`_sides` makes its sides of."""
+    return [_run(n, corners[s], (corners[(s + 1) % 4] - corners[s]) % n) for s in range(4)]
+
+
+def _run(n: int, start: int, count: int) -> tuple[int, ...]:
+    """The loop positions of ``count`` edges from vertex ``start`` on."""
+    return tuple((start + k) % n for k in range(count))
 
 
 def _collapsed(loop: FaceLoop, side: Side) -> bool:
@@ -1013,29 +1017,41 @@ def _costs(loop: FaceLoop, phi: np.ndarray) -> Callable[[tuple[int, int, int, in
     angle = [float(x) for x in phi]
     degenerate = [e.degenerate for e in loop.edges]
     length = [e.length for e in loop.edges]
+    sides: dict[tuple[int, int], tuple[bool, bool, float, bool, float]] = {}
+
+    def side(start: int, count: int) -> tuple[bool, bool, float, bool, float]:
+        # a side's terms, once for all the corner choices that share it (thousands of
+        # choices on a long loop, from n * n sides): whether it has edges, whether it
+        # is collapsed, its own cost (inner turning squared, a hidden pole), its length
+        got = sides.get((start, count))
+        if got is None:
+            run = _run(n, start, count)
+            turn = sum(0.0 if math.isnan(angle[k]) else angle[k] for k in run[1:])
+            hidden = len(run) > 1 and any(degenerate[k] for k in run)
+            got = sides[start, count] = (bool(run), all(degenerate[k] for k in run), turn * turn, hidden,
+                                         sum(length[k] for k in run))
+        return got
 
     def cost(corners: tuple[int, int, int, int]) -> float:
-        runs = _runs(n, corners)  # the candidates run once around
-        collapsed = [all(degenerate[k] for k in run) for run in runs]
+        # the candidates run once around
+        runs = [side(corners[s], (corners[(s + 1) % 4] - corners[s]) % n) for s in range(4)]
         for s in range(4):
-            if collapsed[s] and collapsed[(s + 1) % 4]:
+            if runs[s][1] and runs[(s + 1) % 4][1]:
                 return math.inf
         total = 0.0
         for s in range(4):
-            if not runs[s]:
+            if not runs[s][0]:
                 total += _sq(angle[corners[s]] - math.pi)
-            elif runs[(s + 1) % 4]:
+            elif runs[(s + 1) % 4][0]:
                 total += _sq(angle[corners[(s + 1) % 4]] - math.pi / 2)
-        lengths = []
-        for run in runs:
-            turn = sum(0.0 if math.isnan(angle[k]) else angle[k] for k in run[1:])
-            total += turn * turn
-            if len(run) > 1 and any(degenerate[k] for k in run):
+        for _, _, turn2, hidden, _ in runs:
+            total += turn2
+            if hidden:
                 total += _HIDDEN_POLE
-            lengths.append(sum(length[k] for k in run))
         for a, b in ((0, 2), (1, 3)):
-            if lengths[a] > 0 and lengths[b] > 0:
-                total += _BALANCE * math.log(lengths[a] / lengths[b]) ** 2
+            la, lb = runs[a][4], runs[b][4]
+            if la > 0 and lb > 0:
+                total += _BALANCE * math.log(la / lb) ** 2
         return total
 
     return cost
