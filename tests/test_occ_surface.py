@@ -413,10 +413,11 @@ def test_compiled_de_boor_matches_ndbspline_at_knots_ends_and_beyond():
         np.testing.assert_allclose(out, ref(uv), rtol=1e-12, atol=1e-12)
 
 
-def test_compiled_de_boor_of_points_in_lines_equals_each_point_alone_bit_for_bit():
-    # the kernel starts each point's span search at its predecessor's and reuses its
-    # basis where u (or v) repeats: along grid lines, jumps, at knots, 0.0 / -0.0, NaN
-    from nurbsgrid.occ.surface import _de_boor
+@pytest.mark.parametrize("order", [None, 1, 2])
+def test_compiled_de_boor_of_points_in_lines_equals_each_point_alone_bit_for_bit(order):
+    # the kernels start each point's span search at the last point's and reuse its basis
+    # where u (or v) repeats: along grid lines, jumps, at knots, 0.0 / -0.0, NaN
+    from nurbsgrid.occ.surface import _de_boor, _de_boor_derivatives
 
     rng = np.random.default_rng(7)
     pu, pv = 3, 2
@@ -427,12 +428,18 @@ def test_compiled_de_boor_of_points_in_lines_equals_each_point_alone_bit_for_bit
     v = np.concatenate([np.linspace(-0.1, 1.1, 9), [0.0, -0.0, 0.5, np.nan]])
     lines = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1).reshape(-1, 2)
     uv = np.concatenate([lines, lines[:, ::-1].copy(), rng.permutation(lines)])
-    out = np.empty((len(uv), 4))
-    _de_boor.compiled(tu, tv, pu, pv, coef, uv, out)
-    alone = np.empty((len(uv), 4))
-    for n in range(len(uv)):
-        _de_boor.compiled(tu, tv, pu, pv, coef, uv[n : n + 1].copy(), alone[n : n + 1])
-    assert out.tobytes() == alone.tobytes()
+
+    def run(points):
+        if order is None:
+            out = np.empty((len(points), 4))
+            _de_boor.compiled(tu, tv, pu, pv, coef, points, out)
+        else:
+            out = np.empty((len(points), order + 1, order + 1, 4))
+            _de_boor_derivatives.compiled(tu, tv, pu, pv, coef, points, order, out)
+        return out
+
+    alone = np.concatenate([run(uv[n : n + 1].copy()) for n in range(len(uv))])
+    assert run(uv).tobytes() == alone.tobytes()
 
 
 @pytest.mark.parametrize("make", [

@@ -255,8 +255,10 @@ def _seam_pairs(loop: list[OccEdge]) -> list[tuple[int, int]]:
 
 def _increasing(param: np.ndarray) -> list[int]:
     """Indices of a strictly increasing subsequence from the first to the last point."""
-    keep = [0]
     tiny = 1e-12 * max(float(param[-1]), 1e-300)
+    if np.all(param[1:] - param[:-1] > tiny):
+        return list(range(len(param)))  # each point advances on its predecessor: all kept
+    keep = [0]
     for i in range(1, len(param)):
         if param[i] - param[keep[-1]] > tiny:
             keep.append(i)

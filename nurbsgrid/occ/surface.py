@@ -693,6 +693,23 @@ def _interval(t, p, x):
 
 
 @jit(inline="always")
+def _interval_from(t, p, x, guess):
+    """:func:`_interval` of x, tried first at ``guess`` (the last point's): the same span
+    (the last l in [p, t.size - p - 2] with t[l] <= x, p below the first; -1 for NaN),
+    without the search where the guess is it."""
+    lo, hi = p, t.size - p - 2
+    if guess == lo:
+        if x < t[lo + 1]:
+            return lo
+    elif guess == hi:
+        if x >= t[hi]:
+            return hi
+    elif lo < guess < hi and t[guess] <= x and x < t[guess + 1]:
+        return guess
+    return _interval(t, p, x)
+
+
+@jit(inline="always")
 def _basis_d(t, p, ell, x, m, h, hh):
     """The p + 1 non-zero B-spline basis functions' m-th derivatives at x in span ell:
     scipy's ``_deBoor_D``, operation for operation (NdBSpline's bits)."""
@@ -828,19 +845,28 @@ def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
     operations in the same order: its bits): coef (nu, nv, d), d = 3 or 4, uv (n, 2) -> out
     (n, order + 1, order + 1, d), ``out[:, k, l]`` = d^(k+l) / du^k dv^l (zero where k
     or l is above the degree)."""
-    # each derivative's basis once per point (NdBSpline makes them again for each (k, l))
+    # each derivative's basis once per point (NdBSpline makes them again for each (k, l)),
+    # and not again where u (or v) is the last point's whose basis was made, bit for bit
+    # (equal and nonzero): along a loop's iso-parametric edges, a grid's lines; each
+    # span looked for first at the last point's (the same span, as _de_boor's)
     bu = np.empty((order + 1, 2 * pu + 2))
     bv = np.empty((order + 1, 2 * pv + 2))
     d = coef.shape[2]
+    ku = kv = -1
+    made_u = made_v = np.nan  # the parameters bu and bv are made for (none yet)
     for n in range(uv.shape[0]):
         x, y = uv[n, 0], uv[n, 1]
-        ku = _interval(tu, pu, x)
-        kv = _interval(tv, pv, y)
+        ku = _interval_from(tu, pu, x, ku)
+        kv = _interval_from(tv, pv, y, kv)
         if ku >= 0 and kv >= 0:
-            for m in range(min(order, pu) + 1):
-                _basis_d(tu, pu, ku, x, m, bu[m, : pu + 1], bu[m, pu + 1 :])
-            for m in range(min(order, pv) + 1):
-                _basis_d(tv, pv, kv, y, m, bv[m, : pv + 1], bv[m, pv + 1 :])
+            if not (x == made_u and x != 0.0):
+                for m in range(min(order, pu) + 1):
+                    _basis_d(tu, pu, ku, x, m, bu[m, : pu + 1], bu[m, pu + 1 :])
+                made_u = x
+            if not (y == made_v and y != 0.0):
+                for m in range(min(order, pv) + 1):
+                    _basis_d(tv, pv, kv, y, m, bv[m, : pv + 1], bv[m, pv + 1 :])
+                made_v = y
         for k in range(order + 1):
             for l in range(order + 1):
                 if k > pu or l > pv or ku < 0 or kv < 0:
