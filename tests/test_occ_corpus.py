@@ -135,6 +135,8 @@ SHELL_REASONS = dict(
     GRID_REASONS,
     decomposition=r"cannot be decomposed: ",
     blocks=r"the counts the faces around it force on its edges cannot be met by the blocks of its decomposition",
+    # its one block's counts conflict with its neighbours' (then its blocks failed too)
+    conflict=r"its opposite sides cannot get equal point counts with the faces around it: .*; as blocks: ",
     duplicate=r"the same surface as \S+ \(face \d+\), on the same vertices: the file holds it twice",
     # a face whose grid folded with its edges' counts doubled too (the try its reason
     # names first, then the others)
@@ -233,7 +235,7 @@ def test_both_modes_return_no_folded_block_and_skip_a_face_for_its_own_reason_in
     assert all(kinds[1].get(k) == kind for k, kind in kinds[0].items())
     folded = {k for k, reason in shape.skipped if _kind(reason[len(model.names[k]) + 2:]) == "grid_folds"}
     for k in set(kinds[1]) - set(kinds[0]):
-        if kinds[1][k] in ("decomposition", "blocks"):
+        if kinds[1][k] in ("decomposition", "blocks", "conflict"):
             # its blocks depend on the counts its neighbours give its edges; shape
             # mode, choosing them, grids it (its grid may fold at this resolution)
             assert k in shape.indices or k in folded, (k, kinds[1][k])
