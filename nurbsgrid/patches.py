@@ -616,6 +616,26 @@ def _not_a_knot_every(x, y, scale, out):
             h[i, r] = hr
             for q in range(k):
                 dd[i, r, q] = (y[i + 1, r, q] - y[i, r, q]) / hr
+    first = np.empty(m)
+    last = np.empty(m)
+    for r in range(m):
+        first[r] = x[2, r] - x[0, r]
+        last[r] = x[n - 1, r] - x[n - 3, r]
+    _not_a_knot_solve(h, dd, first, last, out)
+    for i in range(n):
+        for r in range(m):
+            s = scale[i, r]
+            for q in range(k):
+                out[i, r, q] = out[i, r, q] * s
+
+
+@jit(inline="always")
+def _not_a_knot_solve(h, dd, first, last, slope):
+    """Kernel helper: the not-a-knot slopes of m lines of n >= 4 knots into ``slope``
+    (n, m, k), from their intervals' widths h (n - 1, m) and slopes dd (n - 1, m, k)
+    and the spans of their first and last two intervals (x[2] - x[0], x[n - 1] -
+    x[n - 3]; each (m,)): the equations, then the Thomas algorithm across the lines."""
+    n, m, k = slope.shape
     lower = np.empty((n, m))
     diag = np.empty((n, m))
     upper = np.empty((n, m))
@@ -632,19 +652,18 @@ def _not_a_knot_every(x, y, scale, out):
     for r in range(m):
         h0 = h[0, r]
         h1 = h[1, r]
-        d = x[2, r] - x[0, r]
+        d = first[r]
         diag[0, r] = h1
         upper[0, r] = d
         for q in range(k):
             rhs[0, r, q] = ((h0 + 2.0 * d) * h1 * dd[0, r, q] + h0 * h0 * dd[1, r, q]) / d
         h0 = h[n - 3, r]
         h1 = h[n - 2, r]
-        d = x[n - 1, r] - x[n - 3, r]
+        d = last[r]
         diag[n - 1, r] = h0
         lower[n - 1, r] = d
         for q in range(k):
             rhs[n - 1, r, q] = (h1 * h1 * dd[n - 3, r, q] + (2.0 * d + h1) * h0 * dd[n - 2, r, q]) / d
-    # Thomas algorithm
     for i in range(1, n):
         for r in range(m):
             wgt = lower[i, r] / diag[i - 1, r]
@@ -653,16 +672,11 @@ def _not_a_knot_every(x, y, scale, out):
                 rhs[i, r, q] -= wgt * rhs[i - 1, r, q]
     for r in range(m):
         for q in range(k):
-            out[n - 1, r, q] = rhs[n - 1, r, q] / diag[n - 1, r]
+            slope[n - 1, r, q] = rhs[n - 1, r, q] / diag[n - 1, r]
     for i in range(n - 2, -1, -1):
         for r in range(m):
             for q in range(k):
-                out[i, r, q] = (rhs[i, r, q] - upper[i, r] * out[i + 1, r, q]) / diag[i, r]
-    for i in range(n):
-        for r in range(m):
-            s = scale[i, r]
-            for q in range(k):
-                out[i, r, q] = out[i, r, q] * s
+                slope[i, r, q] = (rhs[i, r, q] - upper[i, r] * slope[i + 1, r, q]) / diag[i, r]
 
 
 @jit(work=_not_a_knot_work, vectorized=_not_a_knot_slopes_vectorized)
@@ -716,49 +730,13 @@ def _not_a_knot_slopes(x, y, scale, lines, out):
                 h[i, r] = x[i + 1, line] - x[i, line]
                 for q in range(k):
                     dd[i, r, q] = (y[i + 1, line, q] - y[i, line, q]) / h[i, r]
-        lower = np.empty((n, m))
-        diag = np.empty((n, m))
-        upper = np.empty((n, m))
-        rhs = np.empty((n, m, k))
-        for i in range(1, n - 1):
-            for r in range(m):
-                h0 = h[i - 1, r]
-                h1 = h[i, r]
-                lower[i, r] = h1
-                diag[i, r] = 2.0 * (h0 + h1)
-                upper[i, r] = h0
-                for q in range(k):
-                    rhs[i, r, q] = 3.0 * (h1 * dd[i - 1, r, q] + h0 * dd[i, r, q])
+        first = np.empty(m)
+        last = np.empty(m)
         for r in range(m):
             line = use[r]
-            h0 = h[0, r]
-            h1 = h[1, r]
-            d = x[2, line] - x[0, line]
-            diag[0, r] = h1
-            upper[0, r] = d
-            for q in range(k):
-                rhs[0, r, q] = ((h0 + 2.0 * d) * h1 * dd[0, r, q] + h0 * h0 * dd[1, r, q]) / d
-            h0 = h[n - 3, r]
-            h1 = h[n - 2, r]
-            d = x[n - 1, line] - x[n - 3, line]
-            diag[n - 1, r] = h0
-            lower[n - 1, r] = d
-            for q in range(k):
-                rhs[n - 1, r, q] = (h1 * h1 * dd[n - 3, r, q] + (2.0 * d + h1) * h0 * dd[n - 2, r, q]) / d
-        # Thomas algorithm
-        for i in range(1, n):
-            for r in range(m):
-                wgt = lower[i, r] / diag[i - 1, r]
-                diag[i, r] -= wgt * upper[i - 1, r]
-                for q in range(k):
-                    rhs[i, r, q] -= wgt * rhs[i - 1, r, q]
-        for r in range(m):
-            for q in range(k):
-                slope[n - 1, r, q] = rhs[n - 1, r, q] / diag[n - 1, r]
-        for i in range(n - 2, -1, -1):
-            for r in range(m):
-                for q in range(k):
-                    slope[i, r, q] = (rhs[i, r, q] - upper[i, r] * slope[i + 1, r, q]) / diag[i, r]
+            first[r] = x[2, line] - x[0, line]
+            last[r] = x[n - 1, line] - x[n - 3, line]
+        _not_a_knot_solve(h, dd, first, last, slope)
     for i in range(n):
         for r in range(m):
             line = use[r]
