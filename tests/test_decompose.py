@@ -269,6 +269,32 @@ def test_contradictory_fixed_counts_are_refused():
         assign_intervals(face, {e.id: 10.0 for e in face.edges}, fixed={"e0": 10, "e2": 11})
 
 
+def test_a_count_problem_solved_before_is_not_solved_again_and_gives_the_same_counts(monkeypatch):
+    """A shell plans its decomposed faces again each round with the same counts: the
+    solution of the same problem is kept, and a problem refused before is refused
+    again in the words of the face that asks it."""
+    import dataclasses
+
+    import scipy.optimize
+
+    calls = []
+    milp = scipy.optimize.milp
+    monkeypatch.setattr(scipy.optimize, "milp", lambda *a, **k: calls.append(1) or milp(*a, **k))
+    face = face_of("L")
+    targets = {e.id: e.length / 0.0913 for e in face.edges}  # a spacing no other test asks
+    first = assign_intervals(face, targets)
+    again = assign_intervals(face, dict(targets))
+    assert first == again and len(calls) == 1
+    assign_intervals(face, {**targets, "e0": targets["e0"] + 1.0})
+    assert len(calls) == 2  # another target, another problem
+    box = face_of("rectangle")
+    bad = {e.id: 10.37 for e in box.edges}
+    for name in ("first", "second"):
+        with pytest.raises(FaceError, match=f"face '{name}': no integer counts"):
+            assign_intervals(dataclasses.replace(box, name=name), bad, fixed={"e0": 10, "e2": 11})
+    assert len(calls) == 3
+
+
 # ---------------------------------------------------------------- decompositions
 def test_method_and_block_count(case):
     name, _, dec = case

@@ -9,6 +9,9 @@ fixed values (edges shared with faces already counted).
 
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,6 +19,14 @@ import numpy as np
 from ..errors import FaceError
 
 __all__ = ["solve_counts"]
+
+# Solutions of problems solved before, by a digest of what HiGHS is given (a shell
+# plans its decomposed faces again each round with the same counts: over the corpus
+# in conformal mode, 48 distinct problems of 217): the same problem, the same answer,
+# without HiGHS's 10 ms or so a call. Bounded; a lock for threads sharing a process.
+_SOLVED: OrderedDict[bytes, tuple[np.ndarray | None, str]] = OrderedDict()
+_SOLVED_MAX = 1024
+_SOLVED_LOCK = threading.Lock()
 
 _BREAKS = (0.1, 0.2, np.inf)  # widths of the pieces of a deviation, as fractions of its target
 _PRICES = (1.0, 2.0, 4.0)
@@ -84,9 +95,27 @@ def solve_counts(
         lb.append(float(value))
         ub.append(float(value))
     integrality = np.concatenate([np.ones(n), np.zeros(m)])
-    bounds = Bounds(np.concatenate([np.ones(n), np.zeros(m)]), upper)
-    constraints = [LinearConstraint(np.array(rows), lb, ub)] if rows else []
-    res = milp(c, integrality=integrality, bounds=bounds, constraints=constraints)
-    if res.status != 0 or res.x is None:
-        raise FaceError(f"face {name!r}: no integer counts satisfy its blocks' side constraints ({res.message})")
-    return np.rint(res.x[:n]).astype(int)
+    lower = np.concatenate([np.ones(n), np.zeros(m)])
+    a = np.array(rows, dtype=np.float64).reshape(len(rows), nv)
+    bl, bu = np.array(lb, dtype=np.float64), np.array(ub, dtype=np.float64)
+    key = hashlib.blake2b(np.array([n, nv, len(rows)]).tobytes(), digest_size=20)
+    for part in (c, integrality, lower, upper, a, bl, bu):
+        key.update(np.ascontiguousarray(part, dtype=np.float64).tobytes())
+    digest = key.digest()
+    with _SOLVED_LOCK:
+        known = _SOLVED.get(digest)
+        if known is not None:
+            _SOLVED.move_to_end(digest)
+    if known is None:
+        constraints = [LinearConstraint(a, bl, bu)] if rows else []
+        res = milp(c, integrality=integrality, bounds=Bounds(lower, upper), constraints=constraints)
+        ok = res.status == 0 and res.x is not None
+        known = (np.rint(res.x[:n]).astype(int) if ok else None, str(res.message))
+        with _SOLVED_LOCK:
+            _SOLVED[digest] = known
+            while len(_SOLVED) > _SOLVED_MAX:
+                _SOLVED.popitem(last=False)
+    x, message = known
+    if x is None:
+        raise FaceError(f"face {name!r}: no integer counts satisfy its blocks' side constraints ({message})")
+    return x.copy()
