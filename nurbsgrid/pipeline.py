@@ -227,9 +227,9 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     A cell folds where its orientation is reversed: in the parameter space (the TFI
     or smoothed grid ``w`` turns over there), or on the surface (its normal turns by
     more than 120 degrees from the normal of the background patch its first corner
-    lies in: a patch that overshoots), or where it lies on background patches that
-    fold themselves (:func:`nurbsgrid.metrics.fold_mask`: the surface doubles back, a
-    bow tie); and wherever :func:`nurbsgrid.metrics.fold_mask` of the grid itself
+    lies in, or for a cell at a knife point the corner across from it: a patch that
+    overshoots), or where it lies on background patches that fold themselves (:func:`nurbsgrid.metrics.fold_mask`: the surface
+    doubles back, a bow tie); and wherever :func:`nurbsgrid.metrics.fold_mask` of the grid itself
     finds a cell turned by more than 120 degrees from a neighbour, which also refuses
     grids too coarse for their surface (a few cells around a thin leading edge, a
     thread), as :func:`nurbsgrid.quality` reports them. Cells collapsed at a pole
@@ -256,13 +256,19 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     sign = 1.0 if a.sum() >= 0 else -1.0
     reversed_uv = sign * a < -1e-12 * scale
     b = np.ascontiguousarray(background, dtype=np.float64)
-    i = np.ascontiguousarray(loc.i[:-1, :-1])
-    j = np.ascontiguousarray(loc.j[:-1, :-1])
-    knife = knife_points(points)[:-1, :-1]
+    i = np.array(loc.i[:-1, :-1], order="C")  # copies: changed below at knife points
+    j = np.array(loc.j[:-1, :-1], order="C")
+    knife = knife_points(points)
     if knife.any():
-        # a cell whose first corner is a knife point: that point is on both sheets (both
-        # of its patches), so the cell is judged by the patch of its opposite corner
-        i[knife], j[knife] = loc.i[1:, 1:][knife], loc.j[1:, 1:][knife]
+        # a cell with a knife point for a corner is judged by the patch of the corner
+        # across from it: the knife point is on both sheets, and the corners beside it
+        # on a leading edge as thin, either of whose patches they may have been put in
+        nl, nm = knife.shape
+        for dl in (0, 1):
+            for dm in (0, 1):
+                at = knife[dl : nl - 1 + dl, dm : nm - 1 + dm]  # cells whose corner (l + dl, m + dm) it is
+                i[at] = loc.i[1 - dl : nl - dl, 1 - dm : nm - dm][at]
+                j[at] = loc.j[1 - dl : nl - dl, 1 - dm : nm - dm][at]
     turned = np.empty(a.shape, dtype=np.bool_)
     cells_turned(np.ascontiguousarray(points, dtype=np.float64), b, i, j, turned)
     doubled = fold_mask(background)[i, j]

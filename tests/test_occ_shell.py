@@ -279,6 +279,22 @@ def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_th
 
 
 @pytest.mark.corpus
+def test_cells_beside_a_knife_point_are_judged_by_the_patch_across_from_it():
+    """777-200LR_nosplit.stp at 1/30 of its diagonal: with eight times its counts, a
+    cell of face 10 beside the knife point where its tip section turns has its first
+    corner on the leading edge's line, which so close to the tip is as thin as a
+    knife: that corner's patch may be the other sheet's. Each cell with a knife point
+    for a corner is judged by the patch of the corner across from it: every face is
+    gridded, and the shell is open only where the CAD is after sewing."""
+    path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
+    model = read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 30)
+    assert not result.skipped and 10 in result.indices
+    assert len(result.shell.open_edges) == result.shell.sewing.free_after == 26
+    assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
+
+
+@pytest.mark.corpus
 def test_a_face_skipped_says_each_try_once_in_the_order_tried():
     """The screw's thread flank 12 at 1/40 of its diagonal folds with every count and
     as blocks, in every space: its reason says each try once, the finer counts by how
