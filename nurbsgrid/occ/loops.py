@@ -332,38 +332,31 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
 
 
 def _doubling_back(edges: list[OccEdge], surface: FaceSurface) -> int | None:
-    """The first of the edges that doubles back (see :func:`_doubles_back`), or None.
+    """The first of the edges that returns along its own way, or None: its point at arc
+    length s is the one at length - s, within 1e-4 of its length (a closed edge that is
+    no loop).
 
     Every edge's points are evaluated on the surface in one call (each point's result is
-    its own; a call costs more than a point); where that raises, edge by edge, to raise
-    as they do.
+    its own; a call costs more than a point); where that raises, edge by edge, so that
+    an edge's exception is raised as it would be alone, after the earlier edges' checks.
     """
-    used, ends = [], []
+    used = [k for k, e in enumerate(edges) if e.length > 0.0]
+
+    def ends(k: int) -> list[np.ndarray]:
+        e = edges[k]
+        s = np.linspace(0.0, e.length, _DOUBLE)
+        return [e.at(s), e.at(e.length - s)]
+
+    def returns(k: int, a: np.ndarray, b: np.ndarray) -> bool:
+        return float(np.linalg.norm(a - b, axis=-1).max()) <= 1e-4 * edges[k].length
+
     try:
-        for k, e in enumerate(edges):
-            if e.length > 0.0:
-                s = np.linspace(0.0, e.length, _DOUBLE)
-                used.append(k)
-                ends += [e.at(s), e.at(e.length - s)]
-        points = surface.evaluate(np.concatenate(ends)) if ends else np.empty((0, 3))
+        uv = [p for k in used for p in ends(k)]
+        points = surface.evaluate(np.concatenate(uv)) if uv else np.empty((0, 3))
     except Exception:
-        return next((k for k, e in enumerate(edges) if _doubles_back(e, surface)), None)
+        return next((k for k in used if returns(k, *(surface.evaluate(p) for p in ends(k)))), None)
     pairs = points.reshape(len(used), 2, _DOUBLE, 3)
-    gaps = np.linalg.norm(pairs[:, 0] - pairs[:, 1], axis=-1).max(axis=-1)
-    for k, gap in zip(used, gaps):
-        if float(gap) <= 1e-4 * edges[k].length:
-            return k
-    return None
-
-
-def _doubles_back(e: OccEdge, surface: FaceSurface) -> bool:
-    """Whether an edge returns along its own way: its point at arc length s is the one
-    at length - s, within 1e-4 of its length (a closed edge that is no loop)."""
-    if e.length <= 0.0:
-        return False
-    s = np.linspace(0.0, e.length, _DOUBLE)
-    a, b = surface.evaluate(e.at(s)), surface.evaluate(e.at(e.length - s))
-    return float(np.linalg.norm(a - b, axis=1).max()) <= 1e-4 * e.length
+    return next((k for k, (a, b) in zip(used, pairs) if returns(k, a, b)), None)
 
 
 def _arc_table(curve, t0: float, t1: float, surface: FaceSurface):
