@@ -15,6 +15,7 @@ commands that need them.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -638,19 +639,23 @@ def _interrupted() -> int:
 def run() -> None:
     """The program: :func:`main`, then exit with its status.
 
-    Interrupted while extension modules were half imported, the interpreter's own
-    shutdown may raise the interrupt again and end the process by SIGINT instead of
-    status 130: after an interrupt the process ends at once (every output file was
-    already removed or kept whole by the ``with`` blocks the interrupt unwound).
+    The process ends by ``os._exit`` once the streams are flushed and the ``atexit``
+    functions have run: every output file is closed and every worker stopped by then
+    (``with`` blocks), and the interpreter's own teardown (unloading OpenCASCADE's
+    bindings, their static objects, every module) takes 0.3-0.4 s that a command of
+    1.5 s need not pay. Interrupted while extension modules were half imported, that
+    teardown could also raise the interrupt again and end the process by SIGINT
+    instead of status 130.
     """
+    import atexit
     import os
 
     code = main()
-    if code == EXIT_INTERRUPTED:
-        sys.stderr.flush()
-        sys.stdout.flush()
-        os._exit(code)
-    sys.exit(code)
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # a closed or broken pipe: nothing to add
+            stream.flush()
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -540,6 +540,33 @@ def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
     assert not (tmp_path / "w.x").exists()
 
 
+def test_the_command_ends_at_once_after_its_streams_and_atexit_functions(tmp_path):
+    """run() leaves by os._exit (the interpreter's teardown is skipped), but only
+    after what was printed is flushed to a pipe and the atexit functions have run;
+    the grid file is whole and the status is main()'s."""
+    import plot3d
+
+    out, mark = tmp_path / "w.x", tmp_path / "atexit-ran"
+    script = f"""
+import atexit, sys
+from pathlib import Path
+atexit.register(lambda: Path({str(mark)!r}).write_text("ran"))
+sys.argv = ["nurbsgrid", "mesh", {str(ROOT / "models" / "wing.step")!r}, "-o", {str(out)!r}, "--shape", "9x7"]
+print("before the command", end="")  # no newline: held in the buffer of a pipe
+from nurbsgrid.cli import run
+run()
+"""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # buffered, as a pipe's are
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("before the command") and "1 block, 63 points" in done.stdout
+    assert mark.read_text() == "ran"
+    (block,) = plot3d.read_plot3D(str(out))
+    assert (block.IMAX, block.JMAX, block.KMAX) == (9, 7, 1)
+    bad = subprocess.run([sys.executable, "-c", script.replace("9x7", "9")], capture_output=True, text=True, env=env)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
 def test_spacing_reports_sewing_and_open_edges_and_writes_one_mesh_per_solid(tmp_path, capsys):
     import cadquery as cq
     import trimesh
