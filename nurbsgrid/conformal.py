@@ -684,7 +684,9 @@ class ShellGrid:
         :func:`nurbsgrid.occ.sew.sew_faces`); None when they were not sewn.
     notes : list of (int, str)
         Faces (position in the input) gridded only in a milder parameter space than
-        the one asked for (``GridOptions.space_fallback``), and why.
+        the one asked for (``GridOptions.space_fallback``), and why; and faces whose
+        blocks' smoothing stopped short of its tolerance (the blocks named, and what
+        stopped them).
     """
 
     grids: list

@@ -4,7 +4,7 @@ Data flows one way: a file is read into faces (:mod:`nurbsgrid.occ.read`); each 
 is planned either by a fixed ``shape`` or, for conformal shells, by the shared points
 of its sides (counts from :mod:`nurbsgrid.conformal`, points from
 :mod:`nurbsgrid.occ.shell`); :func:`grid_face` samples it (:mod:`nurbsgrid.occ.sample`)
-and grids it (:func:`nurbsgrid.pipeline.make_grid`). Every mode — ``mesh_cad`` with
+and grids it (:func:`nurbsgrid.pipeline.build_grid`). Every mode — ``mesh_cad`` with
 ``shape=`` or ``spacing=``, :func:`grid_shell`, the cadquery plugin and the command
 line — goes through :func:`grid_face`, and a face that cannot be gridded is skipped
 the same way in all of them (:func:`attempt`): a reason naming the face, never an
@@ -38,7 +38,7 @@ from .errors import (
 )
 from .grid import BackgroundGrid, SurfaceGrid
 from .options import GridOptions, milder_space
-from .pipeline import check_folds, check_size, make_grid
+from .pipeline import build_grid, check_folds, check_size, smoothing_shortfall
 
 __all__ = [
     "MeshResult", "mesh_cad", "mesh_many", "grid_faces", "grid_shell", "grid_face", "grid_shaped", "grid_decomposed",
@@ -92,9 +92,10 @@ class MeshResult:
     lost : tuple of str
         Entities of the file that failed to load (see :attr:`CADModel.lost`).
     notes : list of (int, str)
-        Face index and how it was made, for each face that could be gridded only in a
-        milder parameter space than the one asked for (``GridOptions.space_fallback``),
-        with what the asked space gave.
+        Face index and how it was made where that is not quite as asked: gridded only
+        in a milder parameter space than the one asked for
+        (``GridOptions.space_fallback``), with what the asked space gave; smoothed
+        short of the tolerance (the blocks named, and what stopped them).
     """
 
     grids: list[SurfaceGrid]
@@ -222,12 +223,12 @@ def grid_face(
             raise InputError("grid_face needs shape= or sides=")
         if not options.exact:
             bg = sample_face(face, background or BACKGROUND, name=name, surface=surface)
-            return FaceGrid(make_grid(bg, shape, options))
+            return FaceGrid(build_grid(bg, shape, options))
         # on the true surface, the boundary on the true edges too (not the chords of
         # the background's samples); the cells it moves are checked again for folds
         loop, layout = face_layout(face, name=name, surface=surface)
         bg, flipped = sample_layout(loop, layout, background or BACKGROUND, name=name)
-        grid = make_grid(bg, shape, replace(options, folds="mark"))
+        grid = build_grid(bg, shape, replace(options, folds="mark"))
         pts, uv = onto_edges(loop, layout, flipped, grid.points, grid.native_uv)
         folded = _rim_folds(pts) if grid.folded is None else grid.folded | _rim_folds(pts)
         grid = replace(grid, points=pts, native_uv=uv, folded=folded if folded.any() else None)
@@ -254,7 +255,7 @@ def grid_face(
             r = [SideRun(q.edge, not q.forward, m - q.stop, m - q.start, q.last, q.first) for q in r][::-1]
         target[side], dist[side], side_runs[side] = x, Explicit(tuple(t.tolist())), tuple(r)
     nl, nm = len(target["jmin"]), len(target["imin"])
-    grid = make_grid(bg, (nl, nm), replace(options, distribution=dist, folds="mark"))
+    grid = build_grid(bg, (nl, nm), replace(options, distribution=dist, folds="mark"))
     pts = grid.points.copy()
     views = {"imin": pts[0, :], "imax": pts[-1, :], "jmin": pts[:, 0], "jmax": pts[:, -1]}
     moved = 0.0
@@ -363,6 +364,21 @@ def _in_space(exc: BaseException) -> bool:
     the grid made in it does (a surface that collapses, a background that folds in
     (u, v) or a loop no lattice closes on fail alike in every space)."""
     return isinstance(exc, (FoldedParameterSpaceError, FoldedGridError)) or getattr(exc, "in_space", False)
+
+
+def with_smoothing_notes(
+    notes: list[tuple[int, str]], grids: list[SurfaceGrid], indices: list[int], options: GridOptions
+) -> list[tuple[int, str]]:
+    """``notes`` (face, what it says) with the faces whose blocks' smoothing stopped
+    short of its tolerance: each such block named, with what stopped it
+    (:func:`nurbsgrid.pipeline.smoothing_shortfall`), after the face's own note; by face.
+    ``grids`` and ``indices`` are parallel (a decomposed face's blocks repeat its index)."""
+    said = {n: [text] for n, text in notes}
+    for grid, n in zip(grids, indices):
+        why = smoothing_shortfall(grid, options)
+        if why is not None:
+            said.setdefault(n, []).append(why)
+    return [(n, "; ".join(said[n])) for n in sorted(said)]
 
 
 def _milder_note(name: str, space: str, asked: str, why: str) -> str:
@@ -923,7 +939,8 @@ def grid_shell(
     are not gridded again), and the round that skips fewest faces is returned. Faces
     still skipped are then tried every way again in the next milder parameter space
     (``options.space_fallback``: centripetal, then uniform), at most three rounds each,
-    the other faces as they were; :attr:`ShellGrid.notes` names the faces made so. A
+    the other faces as they were; :attr:`ShellGrid.notes` names the faces made so (and
+    the blocks whose smoothing stopped short of its tolerance). A
     face skipped says what each try gave it (the counts of the spacing, twice, four
     and eight times them, as blocks, in each space).
 
@@ -1217,6 +1234,7 @@ def grid_shell(
         reasons = sorted((e.face, str(e)) for e in skipped)
         notes = [(n, _milder_note(names[n], spaces[n].space, opts.space, _unlabel(names[n], milder_why[n])))
                  for n in sorted(set(indices)) if n in spaces]  # fmt: skip
+        notes = with_smoothing_notes(notes, grids, indices, opts)
         shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing,
                           notes)  # fmt: skip
         return shell, failed
@@ -1585,6 +1603,7 @@ def mesh_cad(
         background=background, progress=progress, executor=executor, jobs=jobs,
         path=path, indices=selected,
     )  # fmt: skip
+    notes = with_smoothing_notes(notes, grids, indices, opts)
     return MeshResult(
         grids=grids,
         skipped=[(selected[e.face], str(e)) for e in skipped],

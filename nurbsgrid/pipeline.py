@@ -5,11 +5,13 @@ See :func:`generate`.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from . import _validate
 from .edges import DistributionSpec, boundary_sides
-from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, OptionError
+from .errors import FoldedGridError, InputError, LimitError, OffSurfaceError, OptionError, SmoothingWarning
 from .grid import BackgroundGrid, SurfaceGrid
 from .locate import Location, locate_in
 from .metrics import cells_turned, fold_mask, knife_points
@@ -18,7 +20,7 @@ from .parameter_space import check_unfolded, parameterize_lengths, segment_lengt
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
-__all__ = ["generate", "make_grid", "check_size", "check_folds", "grid_folds", "Mapper"]
+__all__ = ["generate", "make_grid", "build_grid", "smoothing_shortfall", "check_size", "check_folds", "grid_folds", "Mapper"]
 
 
 class Mapper:
@@ -154,6 +156,12 @@ def generate(
     FoldedGridError
         The grid has folded cells (with ``folds="raise"``).
 
+    Warns
+    -----
+    SmoothingWarning
+        With ``smoothing``: it stopped short of its tolerance (the background named;
+        the grid is its last unfolded iterate, ``SurfaceGrid.smoothing`` says why).
+
     See Also
     --------
     make_grid : the same with the options as one :class:`~nurbsgrid.GridOptions`.
@@ -166,7 +174,8 @@ def generate(
     if max_points is not None:
         given["max_points"] = max_points
     given.update(unknown)
-    return make_grid(bg, shape, GridOptions.from_keywords(given))
+    options = GridOptions.from_keywords(given)
+    return _warned(build_grid(bg, shape, options), options)
 
 
 def make_grid(bg: BackgroundGrid, shape: tuple[int, int], options: GridOptions) -> SurfaceGrid:
@@ -181,7 +190,38 @@ def make_grid(bg: BackgroundGrid, shape: tuple[int, int], options: GridOptions) 
     Returns
     -------
     SurfaceGrid
+
+    Warns
+    -----
+    SmoothingWarning
+        The smoothing stopped short of its tolerance (the background named; the grid
+        is still its last unfolded iterate).
     """
+    return _warned(build_grid(bg, shape, options), options)
+
+
+def _warned(grid: SurfaceGrid, options: GridOptions) -> SurfaceGrid:
+    """``grid``, after warning of its smoothing's shortfall (at the line that called
+    the caller: :func:`generate`'s or :func:`make_grid`'s)."""
+    why = smoothing_shortfall(grid, options)
+    if why is not None:
+        warnings.warn(why, SmoothingWarning, stacklevel=3)
+    return grid
+
+
+def smoothing_shortfall(grid: SurfaceGrid, options: GridOptions) -> str | None:
+    """What stopped a grid's smoothing short of its tolerance, naming the grid; None
+    where it was not smoothed or converged."""
+    if grid.smoothing is None or options.smoothing is None:
+        return None
+    why = grid.smoothing.shortfall(options.smoothing.tolerance)
+    return None if why is None else f"{grid.name}: {why}"
+
+
+def build_grid(bg: BackgroundGrid, shape: tuple[int, int], options: GridOptions) -> SurfaceGrid:
+    """:func:`make_grid` without its warning: a caller that reports a smoothing
+    shortfall itself (:func:`smoothing_shortfall`) as the face gridding of ``mesh_cad``
+    does, in the face's note."""
     if not isinstance(bg, BackgroundGrid):
         raise InputError(f"generate needs a BackgroundGrid; got {type(bg).__name__}")
     if not isinstance(options, GridOptions):

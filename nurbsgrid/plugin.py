@@ -17,10 +17,11 @@ from typing import Any
 import cadquery as cq
 
 from . import _validate
-from .errors import InputError, SpaceFallbackWarning
+from .errors import InputError, SmoothingWarning, SpaceFallbackWarning
 from .grid import SurfaceGrid
 from .mesh import grid_faces, grid_options
 from .options import GridOptions
+from .pipeline import smoothing_shortfall
 
 __all__ = ["surfaceGrid"]
 
@@ -46,7 +47,9 @@ def surfaceGrid(
         Leave out the faces that cannot be gridded instead of raising.
         A face gridded only in a milder parameter space than the one asked for
         (``GridOptions.space_fallback``) is kept, with a
-        :class:`~nurbsgrid.errors.SpaceFallbackWarning` that says why.
+        :class:`~nurbsgrid.errors.SpaceFallbackWarning` that says why; a grid whose
+        smoothing stopped short of its tolerance, with a
+        :class:`~nurbsgrid.errors.SmoothingWarning` naming it.
     options : GridOptions, optional
         The grid options as one value; keyword options override its fields.
     **generate_options
@@ -76,6 +79,10 @@ def surfaceGrid(
     grids, skipped, _, notes = grid_faces(faces, names, shape, opts, background=background)
     for _, note in notes:
         warnings.warn(note, SpaceFallbackWarning, stacklevel=2)
+    for grid in grids:
+        why = smoothing_shortfall(grid, opts)
+        if why is not None:
+            warnings.warn(why, SmoothingWarning, stacklevel=2)
     if skipped and not skip:
         first = skipped[0]
         if len(skipped) > 1:

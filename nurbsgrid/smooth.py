@@ -70,6 +70,7 @@ __all__ = [
     "SmoothingError",
     "SmoothingWarning",
     "smooth",
+    "smooth_quietly",
     "smooth_grid",
     "mapper_derivatives",
     "folded_cells_uv",
@@ -124,6 +125,17 @@ class SmoothResult:
     evaluations: int
     omega: float
 
+    def shortfall(self, tolerance: float) -> str | None:
+        """What stopped the smoothing short of ``tolerance``, in a sentence; None
+        where it converged."""
+        if self.converged:
+            return None
+        last = self.history[-1] if len(self.history) else float("nan")
+        return (
+            f"elliptic smoothing of a {self.w.shape[0]}x{self.w.shape[1]} grid stopped before its tolerance "
+            f"{tolerance:g}: {self.status} after {self.iterations} iterations (last change {last:.3g})"
+        )
+
     def __repr__(self) -> str:
         last = f"{self.history[-1]:.2e}" if self.history.size else "-"
         return (
@@ -167,6 +179,17 @@ def smooth(w0: np.ndarray, surface_map: SurfaceMap, smoothing: Smoothing | None 
         The tolerance was not reached (iteration bound, stall, divergence); the
         result is still the last unfolded iterate.
     """
+    result = smooth_quietly(w0, surface_map, smoothing)
+    why = result.shortfall((Smoothing() if smoothing is None else smoothing).tolerance)
+    if why is not None:
+        warnings.warn(why, SmoothingWarning, stacklevel=2)
+    return result
+
+
+def smooth_quietly(w0: np.ndarray, surface_map: SurfaceMap, smoothing: Smoothing | None = None) -> SmoothResult:
+    """:func:`smooth` without its warning, for a caller that reports the shortfall
+    itself (:meth:`SmoothResult.shortfall`): the face gridding of ``mesh_cad``, which
+    names the face."""
     opts = Smoothing() if smoothing is None else smoothing
     if not isinstance(opts, Smoothing):
         raise InputError(f"smoothing must be a Smoothing; got {type(opts).__name__}")
@@ -255,15 +278,6 @@ def smooth(w0: np.ndarray, surface_map: SurfaceMap, smoothing: Smoothing | None 
     if good is not w:
         status += ", kept the last unfolded iterate"
         converged = False
-    if not converged:
-        last = history[-1] if len(history) else float("nan")
-        warnings.warn(
-            f"elliptic smoothing of a {nl}x{nm} grid stopped before its tolerance "
-            f"{opts.tolerance:g}: {status} after {len(history)} iterations "
-            f"(last change {last:.3g})",
-            SmoothingWarning,
-            stacklevel=2,
-        )
     return SmoothResult(
         w=good,
         history=np.asarray(history, dtype=np.float64),
@@ -706,9 +720,11 @@ def smooth_grid(mapper, w: np.ndarray, smoothing: Smoothing) -> tuple[np.ndarray
     w : (nl, nm, 2) float64
         The smoothed grid in the parameter space.
     result : SmoothResult
-        Its residual history, iterations and status (``SurfaceGrid.smoothing``).
+        Its residual history, iterations and status (``SurfaceGrid.smoothing``);
+        a shortfall is not warned of here but by the caller, who names the grid
+        (:func:`nurbsgrid.pipeline.make_grid`, or a face's note in ``mesh_cad``).
     """
-    result = smooth(w, mapper_derivatives(mapper), smoothing)
+    result = smooth_quietly(w, mapper_derivatives(mapper), smoothing)
     return result.w, result
 
 

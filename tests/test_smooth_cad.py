@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import cadquery as cq
 import numpy as np
+import pytest
 import trimesh
 
 import nurbsgrid as ng
@@ -58,3 +59,46 @@ def test_the_plugin_and_the_command_smooth_too(tmp_path):
     plain = ng.mesh_cad(REPO / "models" / "wing.step", (21, 21)).grids[0].points
     assert block.shape == (21, 21, 3) and not np.array_equal(block, plain)
     assert np.array_equal(block[:, 0], plain[:, 0])  # boundary points stay
+
+
+def test_a_smoothing_stopped_short_is_a_note_naming_the_face_not_a_warning(tmp_path):
+    """In mesh_cad (shape mode and conformal shells, decomposed faces too) a face whose
+    smoothing stops short of its tolerance is said in ``notes``, by its name; no
+    Python warning escapes (a command would print it with a source line, naming no
+    face). generate and make_grid still warn, naming the background."""
+    import warnings
+
+    from nurbsgrid.pipeline import make_grid
+
+    short = ng.Smoothing(max_iterations=2)
+    path = REPO / "models" / "distorted_patch.step"
+    plate = tmp_path / "plate.step"
+    cq.Workplane().box(2.0, 2.0, 0.2).faces(">Z").workplane().hole(0.6).val().exportStep(str(plate))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        shaped = ng.mesh_cad(path, (21, 21), smoothing=short)
+        holed = ng.mesh_cad(plate, (11, 11), smoothing=short)
+        shell = ng.mesh_cad(plate, spacing=0.25, smoothing=short)
+    (grid,) = shaped.grids
+    assert not grid.smoothing.converged
+    assert shaped.notes == [(0, f"{grid.name}: {grid.smoothing.shortfall(short.tolerance)}")]
+    assert "stopped before its tolerance 1e-06: max_iterations after 2 iterations" in shaped.notes[0][1]
+    # the plate's top and bottom faces have the hole: blocks, each named in its face's note
+    for result in (holed, shell):
+        noted = dict(result.notes)
+        decomposed = {n for n in result.indices if len(result.blocks_of(n)) > 1}
+        assert decomposed and decomposed <= set(noted)
+        for n in decomposed:
+            blocks = result.blocks_of(n)
+            assert any(not g.smoothing.converged for g in blocks)  # the larger blocks, after 2 sweeps
+            for g in blocks:  # a block is named where it stopped short, only there
+                assert (f"{g.name}: elliptic smoothing" in noted[n]) == (not g.smoothing.converged)
+    with pytest.warns(ng.SmoothingWarning, match=r"^face0: elliptic smoothing of a 21x21 grid stopped"):
+        cq.importers.importStep(str(path)).surfaceGrid(shape=(21, 21), smoothing=short)
+    bg = ng.sample_face(ng.read_cad(path)[0], shape=(41, 41), name="patch")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ng.generate(bg, (21, 21), smoothing=short)
+        make_grid(bg, (21, 21), ng.GridOptions(smoothing=short))
+    assert [str(w.message).split(":")[0] for w in caught] == ["patch", "patch"]
+    assert all(w.category is ng.SmoothingWarning and w.filename == __file__ for w in caught)
