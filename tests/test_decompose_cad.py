@@ -460,3 +460,31 @@ def test_cuts_follow_their_feet_to_the_shared_points_on_curved_pcurves():
         for b in block_backgrounds(records, dec, shared=shared):
             for s in range(4):
                 assert (b.lines[s][-1] == b.lines[(s + 1) % 4][0]).all()
+
+
+@pytest.mark.corpus
+def test_a_submap_lattice_with_a_dead_end_is_laid_out_again_at_twice_the_resolution():
+    """The Onshape 777's skin at 1/20 of its diagonal: faces 25 and 30 (a notch's
+    bends made vertices, then submapped) have lattice lines from two reflex vertices
+    that meet in a dead end at the topology resolution's counts. Laid out again at
+    twice them, they close into blocks; the count system a shell solves is that
+    layout's too (its counts, given back, rebuild the same blocks)."""
+    import nurbsgrid as ng
+    from nurbsgrid.decompose import count_system, decompose
+    from nurbsgrid.occ.loops import block_backgrounds, face_records, plan_decomposition
+    from nurbsgrid.occ.sew import outer_skin
+
+    model = ng.read_cad(corpus_file("afem/777-200LR_Onshape.step"))  # skips without the corpus
+    spacing = model.shape.BoundingBox().DiagonalLength / 20
+    skin, origin = outer_skin(model.occ_shape, model.occ_faces)
+    for k in (25, 30):
+        records = face_records(skin[origin.index(k)])
+        dec = plan_decomposition(records, None, spacing=spacing)  # raised "the submap lattice has a dead end"
+        assert dec.method.startswith("bends") and len(dec.blocks) >= 2
+        assert len(block_backgrounds(records, dec)) == len(dec.blocks)
+        system = count_system(records.loops, spacing=spacing, equal=records.seams, method="bends")
+        again = decompose(records.loops, spacing=spacing, equal=records.seams, method="bends",
+                          fixed=dec.edge_counts)  # fmt: skip
+        assert len(again.blocks) == len(dec.blocks) and again.edge_counts == dec.edge_counts
+        # laid out at the coarse counts it would raise the dead end too
+        assert system.method == "bends" and set(system.edges) == set(dec.edge_counts) and system.rows

@@ -18,7 +18,7 @@ from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
 from ._bends import bend_run, bends, turning_beside
 from ._spike import cut_spikes, spikes
-from ._submap import submap
+from ._submap import LatticeError, submap
 
 Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends"]
 _METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends")
@@ -294,9 +294,21 @@ def _skewness(dec: Decomposition) -> float:
 
 
 def _build(face, method, **job) -> Decomposition:
-    g, method, used = _topology(face, method, **job)
+    g, method, used = _laid_out(face, method, job)
     _final_counts(g, job["t"], job["density"], job["fixed"], job["ids"], job["equal"], face.name)
     return _assemble(g, method, used)
+
+
+def _laid_out(face, method, job: dict) -> tuple[Graph, str, tuple[str, ...]]:
+    """:func:`_topology` at the topology resolution, or at twice it where the submap
+    lattice does not close there: lattice lines that coincide at the coarser counts (a
+    dead end where a cut from a reflex vertex meets another's line) may not at the
+    finer. The one layout of both :func:`decompose` and :func:`count_system`."""
+    try:
+        return _topology(face, method, **job)
+    except LatticeError:
+        finer = 2.0 * job["scale"]
+        return _topology(face, method, **dict(job, scale=finer, prov=np.maximum(2, np.rint(job["t"] * finer)).astype(int)))
 
 
 def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corners, convex, outer, holes, density,
@@ -511,7 +523,7 @@ def count_system(
         return CountSystem("annulus", tuple(float(x) for x in t), {e.id: (k,) for k, e in enumerate(edges)},
                            ((tuple(k for k, _ in outer), tuple(k for k, _ in hole)),))
     job = _job(face, loops, t, {}, ring, equal)
-    g, _, _ = _topology(face, method, **job)
+    g, _, _ = _laid_out(face, method, job)
     return CountSystem(
         method,
         tuple(_chain_targets(g, job["t"], job["density"])),

@@ -17,6 +17,12 @@ from ..errors import FaceError
 from . import _geometry as geo
 from ._graph import Graph, Run
 
+
+class LatticeError(FaceError):
+    """The submap's lattice, at the counts it was laid out with, does not close into
+    blocks (a line from a reflex vertex meets no boundary, ends in a dead end, or a
+    region overlaps itself): lines that coincide at those counts may not at finer ones."""
+
 _DIRS = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)])
 
 
@@ -99,7 +105,7 @@ def submap(g: Graph, outer: Run, classes: np.ndarray, density: float, obstacles:
             crosses = any(geo.segment_crosses(pv, ph, ob, closed=True) for ob in obstacles)
             options.append((crosses, float(np.linalg.norm(ph - pv)), D, hit))
         if not options:
-            raise FaceError(f"face {name!r}: no lattice line from reflex vertex {j} meets the boundary")
+            raise LatticeError(f"face {name!r}: no lattice line from reflex vertex {j} meets the boundary")
         _, length, D, (t, node, c, off) = min(options, key=lambda o: (o[0], o[1]))
         if node is None:
             node = g.split(c, off)
@@ -146,13 +152,13 @@ def _blocks_from_lattice(g: Graph, lat, lattice_chains, boundary, outer_run, nam
                     if (D + turn) % 4 in out.get(v, {}):
                         break
                 else:
-                    raise FaceError(f"face {name!r}: the submap lattice has a dead end")
+                    raise LatticeError(f"face {name!r}: the submap lattice has a dead end")
                 turns.append(turn)
                 u, D = v, (D + turn) % 4
             if (u, D) != (u0, D0):
-                raise FaceError(f"face {name!r}: the submap lattice does not close into blocks")
+                raise LatticeError(f"face {name!r}: the submap lattice does not close into blocks")
             if turns.count(1) != 4 or -1 in turns:
-                raise FaceError(f"face {name!r}: a submap region has {turns.count(1)} corners and "
+                raise LatticeError(f"face {name!r}: a submap region has {turns.count(1)} corners and "
                                 f"{turns.count(-1)} reflex corners (the lattice polygon overlaps itself)")
             # corners are the nodes where the walk turns left: the end of piece i when turns[i] == 1
             corners = [i for i, t in enumerate(turns) if t == 1]
