@@ -20,7 +20,9 @@ from .parameter_space import check_unfolded, parameterize_lengths, segment_lengt
 from .patches import evaluate, hermite_data
 from .tfi import tfi
 
-__all__ = ["generate", "make_grid", "build_grid", "smoothing_shortfall", "check_size", "check_folds", "grid_folds", "Mapper"]
+__all__ = [
+    "generate", "make_grid", "build_grid", "smoothing_shortfall", "check_size", "check_folds", "grid_folds", "Mapper",
+]  # fmt: skip
 
 
 class Mapper:
@@ -268,9 +270,10 @@ def grid_folds(background: np.ndarray, w: np.ndarray, points: np.ndarray, loc: L
     or smoothed grid ``w`` turns over there), or on the surface (its normal turns by
     more than 120 degrees from the normal of the background patch its first corner
     lies in, or for a cell at a knife point the corner across from it: a patch that
-    overshoots), or where it lies on background patches that fold themselves (:func:`nurbsgrid.metrics.fold_mask`: the surface
-    doubles back, a bow tie); and wherever :func:`nurbsgrid.metrics.fold_mask` of the grid itself
-    finds a cell turned by more than 120 degrees from a neighbour, which also refuses
+    overshoots), or where it lies on background patches that fold themselves
+    (:func:`nurbsgrid.metrics.fold_mask`: the surface doubles back, a bow tie); and
+    wherever :func:`nurbsgrid.metrics.fold_mask` of the grid itself finds a cell
+    turned by more than 120 degrees from a neighbour, which also refuses
     grids too coarse for their surface (a few cells around a thin leading edge, a
     thread), as :func:`nurbsgrid.quality` reports them. Cells collapsed at a pole
     are not folds, nor are the two cells back to back at a knife point (a section

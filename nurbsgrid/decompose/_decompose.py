@@ -275,7 +275,12 @@ def _job(face: FaceLoops, loops, t: np.ndarray, fixed: dict, ring: float | None,
     return dict(t=t, fixed=fixed, ids=ids, equal=tuple(equal), ring=ring, classes=closed_classes(angles, 4),
                 angles=angles, corners=[k for k in range(len(angles)) if angles[k] < _REAL_CORNER],
                 convex=bool(np.all(angles < np.pi + np.radians(20))), outer=outer, holes=holes, density=density,
-                bent=bent, scale=scale, prov=np.maximum(2, np.rint(t * scale)).astype(int))
+                bent=bent, scale=scale, prov=_provisional(t, scale))
+
+
+def _provisional(t: np.ndarray, scale: float) -> np.ndarray:
+    """The counts a layout is made at: the targets at the topology resolution, at least 2."""
+    return np.maximum(2, np.rint(t * scale)).astype(int)
 
 
 def _keeping(dec: Decomposition, fixed: Mapping[Hashable, int], name: str) -> Decomposition:
@@ -308,7 +313,7 @@ def _laid_out(face, method, job: dict) -> tuple[Graph, str, tuple[str, ...]]:
         return _topology(face, method, **job)
     except LatticeError:
         finer = 2.0 * job["scale"]
-        return _topology(face, method, **dict(job, scale=finer, prov=np.maximum(2, np.rint(job["t"] * finer)).astype(int)))
+        return _topology(face, method, **dict(job, scale=finer, prov=_provisional(job["t"], finer)))
 
 
 def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corners, convex, outer, holes, density,

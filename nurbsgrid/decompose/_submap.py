@@ -23,6 +23,7 @@ class LatticeError(FaceError):
     blocks (a line from a reflex vertex meets no boundary, ends in a dead end, or a
     region overlaps itself): lines that coincide at those counts may not at finer ones."""
 
+
 _DIRS = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)])
 
 

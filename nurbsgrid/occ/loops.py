@@ -281,6 +281,7 @@ def _wire_edges(wire, topo, surface: FaceSurface, label: str, index: int) -> lis
         ex.Next()
     if len(ordered) != count or not ordered:
         raise FaceError(f"{label}: its wire {index} cannot be walked in order ({len(ordered)} of {count} edges)")
+
     def unusable(k: int, exc: Exception) -> GridError:
         if isinstance(exc, GridError):
             return exc
