@@ -23,6 +23,9 @@ from __future__ import annotations
 
 import math
 import os
+import threading
+import weakref
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
@@ -632,9 +635,16 @@ def _label(name: str, message: str) -> str:
 
 # -- tasks, serial or on an executor ---------------------------------------------------------
 
-# Models read in this process, by file identity: a worker reads a file once, and
-# workers forked from the caller find the caller's model here already.
-_MODELS: dict[tuple[str, int, int, bool], Any] = {}
+# Models read in this process, by file identity (path, modification time, size): every
+# model still held anywhere in the process (weakly: a job's own models, which its tasks,
+# and workers forked from it, find here instead of reading the file again), and the last
+# ones read (strongly, up to _RECENT_BYTES of their files: a worker reads a file once for
+# all the tasks it gets of it, and again only after many other files). A model takes
+# about its file's size in memory.
+_HELD: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+_RECENT: OrderedDict[tuple[str, int, int], Any] = OrderedDict()
+_RECENT_BYTES = 256 * 2**20
+_MODELS_LOCK = threading.Lock()
 
 
 def _read_model(path: str, strict: bool = False) -> Any:
@@ -644,13 +654,18 @@ def _read_model(path: str, strict: bool = False) -> Any:
         st = os.stat(path)
     except OSError:
         return read_cad(path)  # which says what is wrong with the path
-    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size, bool(strict))
-    model = _MODELS.get(key)
-    if model is None:
+    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
+    with _MODELS_LOCK:
+        model = _HELD.get(key)
+    # a model read leniently that lost entities is not what a strict read gives
+    if model is None or (strict and model.lost):
         model = read_cad(path, strict=strict)
-        if len(_MODELS) >= 8:
-            _MODELS.pop(next(iter(_MODELS)))
-        _MODELS[key] = model
+    with _MODELS_LOCK:
+        _HELD[key] = model
+        _RECENT[key] = model
+        _RECENT.move_to_end(key)
+        while len(_RECENT) > 1 and sum(k[2] for k in _RECENT) > _RECENT_BYTES:
+            _RECENT.popitem(last=False)
     return model
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import cadquery as cq
 import numpy as np
@@ -78,6 +79,36 @@ def test_mesh_many_is_mesh_cad_file_by_file(wing_with_skips):
         assert_same(ng.mesh_cad(path, (11, 9)), result)
     total = sum(len(r.grids) + len(r.skipped) for r in many)
     assert calls[-1] == (total, total)
+
+
+def test_a_job_reads_each_file_once_and_a_changed_file_again(tmp_path, monkeypatch):
+    # more files than the old cache of eight held: each was read twice, once to count
+    # its faces and again by its task, as the cache went round
+    from nurbsgrid.occ import read
+
+    files = []
+    for k in range(10):
+        files.append(tmp_path / f"wing{k}.step")
+        files[-1].write_bytes((REPO / "models" / "wing.step").read_bytes())
+    reads = []
+    real = read.read_cad
+
+    def counted(path, **kw):
+        reads.append(Path(path).name)
+        return real(path, **kw)
+
+    monkeypatch.setattr(read, "read_cad", counted)
+    first = ng.mesh_many(files, (9, 7))
+    assert sorted(reads) == sorted(f.name for f in files)
+    reads.clear()
+    again = ng.mesh_many(files, (9, 7))
+    assert reads == []
+    for a, b in zip(first, again, strict=True):
+        assert_same(a, b)
+    text = files[3].read_text()
+    files[3].write_text(text.replace("wing", "Wing", 1) if "wing" in text else text + "\n")
+    ng.mesh_many(files, (9, 7))
+    assert reads == ["wing3.step"]
 
 
 def test_bad_parallel_arguments_are_refused():
