@@ -4,7 +4,9 @@ For each corpus file ($NURBSGRID_CORPUS, default ../shared/corpus), ``mesh_cad(p
 shape=(21, 21))`` (101 x 101 backgrounds), and for every grid with a known surface each
 point projected onto the surface from its native (u, v) (``FaceSurface.distance``):
 the largest distance relative to the grid's size, the median over the grids, how
-many grids lie more than 1e-4 of their size off, and the worst. ``--exact`` grids
+many grids lie more than 1e-4 of their size off, and the worst; beside them, how many
+grids the run itself says lie off (``SurfaceGrid.off_surface``: beyond 1e-4 of the
+face's surface's size, ``FaceSurface.size``, which is not the grid's). ``--exact`` grids
 with ``exact=True`` instead (their points are evaluated on the surface).
 
     python benchmarks/off_surface.py [--exact] [--only supersonic.stp ...]
@@ -33,8 +35,8 @@ def main() -> None:
     files = [p for p in files if not args.only or p.name in args.only]
     if not files:
         raise SystemExit(f"no corpus files at {CORPUS}: set NURBSGRID_CORPUS (or check --only)")
-    print("| file | grids | largest / size | median / size | grids above 1e-4 | worst grid |")
-    print("|---|---|---|---|---|---|")
+    print("| file | grids | largest / size | median / size | grids above 1e-4 | worst grid | the run's notes |")
+    print("|---|---|---|---|---|---|---|")
     for path in files:
         result = ng.mesh_cad(path, shape=(21, 21), exact=args.exact)
         off = []
@@ -47,8 +49,9 @@ def main() -> None:
             off.append((d / size if size > 0 else 0.0, g.name))
         off.sort()
         rel = np.array([r for r, _ in off])
+        noted = sum(1 for g in result.grids if g.off_surface)
         print(f"| {path.name} | {len(off)} | {rel.max():.2e} | {np.median(rel):.2e} | {int((rel > 1e-4).sum())} | "
-              f"{off[-1][1]} |")  # fmt: skip
+              f"{off[-1][1]} | {noted} |")  # fmt: skip
 
 
 if __name__ == "__main__":

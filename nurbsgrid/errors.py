@@ -16,6 +16,7 @@ __all__ = [
     "SmoothingError",
     "SmoothingWarning",
     "SpaceFallbackWarning",
+    "OffSurfaceWarning",
     "CADError",
     "FaceError",
     "FoldedGridError",
@@ -75,6 +76,12 @@ class SmoothingWarning(UserWarning):
 class SpaceFallbackWarning(UserWarning):
     """A face could be gridded only in a milder parameter space than the one asked for
     (``GridOptions.space_fallback``); the message says which face, and why."""
+
+
+class OffSurfaceWarning(UserWarning):
+    """A grid made without ``exact`` lies off its face's exact surface by more than
+    :data:`nurbsgrid.mesh.OFF_SURFACE` of the face's size; the message says which
+    grid, and how far."""
 
 
 class CADError(GridError):

@@ -195,6 +195,12 @@ class SurfaceGrid:
     smoothing : Any
         The elliptic smoother's record (residual history, iterations) when the grid
         was smoothed (see :mod:`nurbsgrid.smooth`); None for an algebraic grid.
+    off_surface : float or None
+        For a grid of a CAD face made without ``exact``: the largest distance of its
+        points from the face's exact surface where some lie farther than
+        :data:`nurbsgrid.mesh.OFF_SURFACE` of the face's size, else 0.0 (the patches
+        of the background interpolate the surface between its samples); None where it
+        was not checked (``exact=True`` grids lie on the surface).
     """
 
     points: np.ndarray
@@ -205,6 +211,7 @@ class SurfaceGrid:
     surface: Any = field(default=None, repr=False)
     folded: np.ndarray | None = field(default=None, repr=False)
     smoothing: Any = field(default=None, repr=False)
+    off_surface: float | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", _validate.grid_array("points", self.points, 3))

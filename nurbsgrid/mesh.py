@@ -45,7 +45,7 @@ from .pipeline import build_grid, check_folds, check_size, smoothing_shortfall
 
 __all__ = [
     "MeshResult", "mesh_cad", "mesh_many", "grid_faces", "grid_shell", "grid_face", "grid_shaped", "grid_decomposed",
-    "attempt", "grid_options",
+    "attempt", "grid_options", "with_grid_notes", "off_surface_note", "OFF_SURFACE",
 ]
 
 #: progress(done, total), called after each face.
@@ -54,6 +54,10 @@ T = TypeVar("T")
 
 # Default background of a face in shape mode.
 BACKGROUND = (101, 101)
+#: A grid made without ``exact`` whose points lie farther than this fraction of its
+#: face's size (``FaceSurface.size``) from the face's exact surface says so in its
+#: face's note (:attr:`SurfaceGrid.off_surface`, :func:`off_surface_note`).
+OFF_SURFACE = 1e-4
 # Rounds of a conformal shell: faces whose grid folds get finer counts (doubled at
 # most _DOUBLINGS times), or are cut into blocks, and the counts are solved again, at
 # most this many times in all.
@@ -226,7 +230,7 @@ def grid_face(
             raise InputError("grid_face needs shape= or sides=")
         if not options.exact:
             bg = sample_face(face, background or BACKGROUND, name=name, surface=surface)
-            return FaceGrid(build_grid(bg, shape, options))
+            return FaceGrid(_off_surface(build_grid(bg, shape, options)))
         # on the true surface, the boundary on the true edges too (not the chords of
         # the background's samples); the cells it moves are checked again for folds
         loop, layout = face_layout(face, name=name, surface=surface)
@@ -267,7 +271,30 @@ def grid_face(
         view[...] = target[side]
     # the boundary moved by ``moved`` only (edge tolerance): the folds stand
     grid = check_folds(replace(grid, points=pts), options.folds)
-    return FaceGrid(grid, side_runs, moved)
+    return FaceGrid(grid if options.exact else _off_surface(grid), side_runs, moved)
+
+
+def _off_surface(grid: SurfaceGrid) -> SurfaceGrid:
+    """``grid`` (made without ``exact``) with its :attr:`~SurfaceGrid.off_surface`: how
+    far beyond :data:`OFF_SURFACE` of its face's size it lies from the exact surface."""
+    surface = grid.surface
+    if grid.native_uv is None or not callable(getattr(surface, "distance_beyond", None)):
+        return grid
+    found = surface.distance_beyond(grid.points, grid.native_uv, OFF_SURFACE * surface.size)
+    return replace(grid, off_surface=found)
+
+
+def off_surface_note(grid: SurfaceGrid) -> str | None:
+    """What a grid that lies off its face's surface says (its name, the distance and its
+    fraction of the face's size); None for a grid within :data:`OFF_SURFACE` of it, or
+    not checked."""
+    if not grid.off_surface:
+        return None
+    size = grid.surface.size
+    return (
+        f"{grid.name}: lies up to {grid.off_surface:.3g} off the face's surface ({grid.off_surface / size:.1e} "
+        f"of its size {size:.3g}), between the background's samples (exact=True, --exact, puts it on the surface)"
+    )
 
 
 def _rim_folds(points: np.ndarray, depth: int = 3) -> np.ndarray:
@@ -369,18 +396,19 @@ def _in_space(exc: BaseException) -> bool:
     return isinstance(exc, (FoldedParameterSpaceError, FoldedGridError)) or getattr(exc, "in_space", False)
 
 
-def with_smoothing_notes(
+def with_grid_notes(
     notes: list[tuple[int, str]], grids: list[SurfaceGrid], indices: list[int], options: GridOptions
 ) -> list[tuple[int, str]]:
-    """``notes`` (face, what it says) with the faces whose blocks' smoothing stopped
-    short of its tolerance: each such block named, with what stopped it
-    (:func:`nurbsgrid.pipeline.smoothing_shortfall`), after the face's own note; by face.
+    """``notes`` (face, what it says) with what the faces' blocks say of themselves:
+    smoothing that stopped short of its tolerance
+    (:func:`nurbsgrid.pipeline.smoothing_shortfall`) and points off the surface
+    (:func:`off_surface_note`), each block named, after the face's own note; by face.
     ``grids`` and ``indices`` are parallel (a decomposed face's blocks repeat its index)."""
     said = {n: [text] for n, text in notes}
     for grid, n in zip(grids, indices):
-        why = smoothing_shortfall(grid, options)
-        if why is not None:
-            said.setdefault(n, []).append(why)
+        for why in (smoothing_shortfall(grid, options), off_surface_note(grid)):
+            if why is not None:
+                said.setdefault(n, []).append(why)
     return [(n, "; ".join(said[n])) for n in sorted(said)]
 
 
@@ -1249,7 +1277,7 @@ def grid_shell(
         reasons = sorted((e.face, str(e)) for e in skipped)
         notes = [(n, _milder_note(names[n], spaces[n].space, opts.space, _unlabel(names[n], milder_why[n])))
                  for n in sorted(set(indices)) if n in spaces]  # fmt: skip
-        notes = with_smoothing_notes(notes, grids, indices, opts)
+        notes = with_grid_notes(notes, grids, indices, opts)
         shell = ShellGrid(grids, all_sides, points, [tuple(f) for f in edge_faces], shift, indices, reasons, sewing,
                           notes)  # fmt: skip
         return shell, failed
@@ -1618,7 +1646,7 @@ def mesh_cad(
         background=background, progress=progress, executor=executor, jobs=jobs,
         path=path, indices=selected,
     )  # fmt: skip
-    notes = with_smoothing_notes(notes, grids, indices, opts)
+    notes = with_grid_notes(notes, grids, indices, opts)
     return MeshResult(
         grids=grids,
         skipped=[(selected[e.face], str(e)) for e in skipped],
@@ -1688,16 +1716,21 @@ def mesh_many(
     results = _run(tasks, faces, executor, jobs, progress)
     out = []
     for model, start in zip(models, offsets):
-        grids, skipped, indices = [], [], []
+        grids, skipped, indices, notes = [], [], [], []
         for k in range(len(model)):
             r = results[start + k]
             if isinstance(r, FaceError):
                 skipped.append((k, str(r)))
-            else:
-                for block in r if isinstance(r, tuple) else (r,):
-                    grids.append(block.grid)
-                    indices.append(k)
-        out.append(MeshResult(grids=grids, skipped=skipped, unit=model.unit, indices=indices))
+                continue
+            blocks = r if isinstance(r, tuple) else (r,)
+            if blocks[0].note is not None:
+                notes.append((k, blocks[0].note))
+            for block in blocks:
+                grids.append(block.grid)
+                indices.append(k)
+        out.append(MeshResult(grids=grids, skipped=skipped, unit=model.unit, indices=indices,
+                              unread=model.unread, lost=model.lost,
+                              notes=with_grid_notes(notes, grids, indices, opts)))  # fmt: skip
     return out
 
 

@@ -17,9 +17,9 @@ from typing import Any
 import cadquery as cq
 
 from . import _validate
-from .errors import InputError, SmoothingWarning, SpaceFallbackWarning
+from .errors import InputError, OffSurfaceWarning, SmoothingWarning, SpaceFallbackWarning
 from .grid import SurfaceGrid
-from .mesh import grid_faces, grid_options
+from .mesh import grid_faces, grid_options, off_surface_note
 from .options import GridOptions
 from .pipeline import smoothing_shortfall
 
@@ -80,9 +80,10 @@ def surfaceGrid(
     for _, note in notes:
         warnings.warn(note, SpaceFallbackWarning, stacklevel=2)
     for grid in grids:
-        why = smoothing_shortfall(grid, opts)
-        if why is not None:
-            warnings.warn(why, SmoothingWarning, stacklevel=2)
+        said = ((smoothing_shortfall(grid, opts), SmoothingWarning), (off_surface_note(grid), OffSurfaceWarning))
+        for why, kind in said:
+            if why is not None:
+                warnings.warn(why, kind, stacklevel=2)
     if skipped and not skip:
         first = skipped[0]
         if len(skipped) > 1:

@@ -254,6 +254,20 @@ def test_bspline_derivatives_are_ndbsplines_bit_for_bit_uncompiled_and_compiled(
         _same(d[0], expected)  # the same operations as scipy's, in its order
 
 
+def test_bspline_projection_is_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
+    from nurbsgrid.occ.read import read_cad
+    from nurbsgrid.occ.surface import FaceSurface
+
+    surface = FaceSurface(read_cad(REPO / "models" / "wing.step").occ_faces[0])
+    umin, umax, vmin, vmax = surface.bounds
+    rng = np.random.default_rng(7)
+    uv = np.stack([rng.uniform(umin, umax, 12), rng.uniform(vmin, vmax, 12)], -1)
+    points = surface.evaluate(uv) + rng.normal(scale=0.05, size=(12, 3))
+    points[0] = np.nan  # no foot point: its distance NaN, in both modes
+    guess = uv + rng.normal(scale=0.02, size=(12, 2))
+    _same(*_modes(monkeypatch, lambda: surface.project(points, guess)))
+
+
 def test_bspline_curve_derivatives_are_bitwise_the_same_uncompiled_and_compiled(monkeypatch):
     from nurbsgrid.occ.surface import _curve_derivatives
 

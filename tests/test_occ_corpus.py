@@ -165,9 +165,14 @@ def test_every_corpus_face_is_gridded_without_folds_on_its_true_surface_or_skipp
     for grid, k in zip(result.grids, result.indices):
         assert grid.folded is None and quality(grid.points).folded == 0, grid.name
         assert np.isfinite(grid.points).all()
+    notes = dict(result.notes)
     for k, note in result.notes:  # gridded in a milder space than asked: said
-        assert k in gridded and re.match(rf"{re.escape(model.names[k])}: made in the (centripetal|uniform) "
-                                         r"parameter space; in the arclength space: ", note), note
+        name = re.escape(model.names[k])
+        assert k in gridded and re.match(rf"{name}: made in the (centripetal|uniform) parameter space; in the "
+                                         r"arclength space: ", note), note
+    for grid, k in zip(result.grids, result.indices):
+        assert grid.off_surface is None  # exact grids: on the surface, not checked
+        assert f"{grid.name}: lies up to " not in notes.get(k, "")
     kinds = Counter()
     for k, reason in result.skipped:
         name = model.names[k]

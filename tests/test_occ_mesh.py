@@ -318,6 +318,43 @@ def _gmsh_transfinite_quads(path: Path, n: int) -> np.ndarray:
         gmsh.finalize()
 
 
+def test_a_grid_off_its_surface_says_how_far_and_exact_puts_it_on(tmp_path, capsys):
+    # an 11 x 11 background is too coarse for the wing's leading edge: its patches
+    # leave the surface between their samples
+    import warnings
+
+    from nurbsgrid.cli import main
+
+    wing = model("wing.step")
+    coarse = mesh_cad(wing, (21, 21), background=(11, 11))
+    grid = coarse.grids[0]
+    geom = BRep_Tool.Surface_s(read_cad(wing).occ_faces[0])
+    farthest = max(GeomAPI_ProjectPointOnSurf(gp_Pnt(*p), geom).LowerDistance() for p in grid.points.reshape(-1, 3))
+    size = grid.surface.size
+    assert farthest > 1e-3 * size and grid.off_surface == pytest.approx(farthest, rel=1e-9)
+    ((k, note),) = coarse.notes
+    assert k == 0 and note.startswith(f"{grid.name}: lies up to {farthest:.3g} off the face's surface")
+    assert "exact=True" in note
+    # the same in a job of several files, and from the command line
+    (many,) = ng.mesh_many([wing], (21, 21), background=(11, 11))
+    assert many.notes == coarse.notes
+    assert main(["mesh", str(wing), "-o", str(tmp_path / "w.x"), "--shape", "21x21", "--background", "11x11"]) == 0
+    assert f"face 0: {note}" in capsys.readouterr().err
+    # on the default background it lies within 1e-4 of its size; exact grids are not checked
+    fine = mesh_cad(wing, (21, 21))
+    assert fine.grids[0].off_surface == 0.0 and not fine.notes
+    exact = mesh_cad(wing, (21, 21), background=(11, 11), exact=True)
+    assert exact.grids[0].off_surface is None and not exact.notes
+    # the cadquery plugin warns
+    import nurbsgrid.plugin  # noqa: F401  (registers Workplane.surfaceGrid)
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cq.importers.importStep(str(wing)).surfaceGrid((21, 21), background=(11, 11))
+    assert [type(w.message) for w in caught] == [ng.OffSurfaceWarning]
+    assert str(caught[0].message).startswith("face0: lies up to")
+
+
 def test_arclength_space_is_near_uniform_where_native_parameterization_and_gmsh_are_not():
     path = model("distorted_patch.step")
     n = 41
@@ -420,5 +457,7 @@ def test_a_face_whose_arc_length_space_folds_is_made_in_the_centripetal_space_an
         warnings.simplefilter("always")
         grids = cq.Workplane().add(cq.Face(face)).surfaceGrid(shape=(21, 21), background=(40, 40))
     assert len(grids) == 1 and np.array_equal(grids[0].points, made.grid.points)
-    assert [w.category for w in caught] == [SpaceFallbackWarning]
+    # on its 40 x 40 background the tip's grid also lies off the surface: said too
+    assert [w.category for w in caught] == [SpaceFallbackWarning, ng.OffSurfaceWarning]
     assert str(caught[0].message).startswith("face0: made in the centripetal parameter space; in the arclength space")
+    assert str(caught[1].message).startswith(f"face0: lies up to {grids[0].off_surface:.3g} off the face's surface")

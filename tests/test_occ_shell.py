@@ -265,7 +265,11 @@ def test_faces_whose_grids_fold_at_a_thin_leading_edge_get_finer_counts_until_th
     path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
     model = read_cad(path)
     result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
-    assert not result.skipped and not result.notes
+    assert not result.skipped
+    # nothing made in a milder space: the notes only say which blocks lie off the surface
+    off = {k for g, k in zip(result.grids, result.indices) if g.off_surface}
+    assert {k for k, _ in result.notes} == off and all(" off the face's surface " in n for _, n in result.notes)
+    assert not any("made in the" in n for _, n in result.notes)
     assert {6, 8, 10} <= set(result.indices)
     shell = result.shell
     assert len(shell.open_edges) == shell.sewing.free_after == 26

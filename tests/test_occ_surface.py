@@ -461,3 +461,40 @@ def test_pcurve_values_equal_opencascades_value_bit_for_bit(make):
             np.testing.assert_array_equal(pcurve_values(c2d)(t), expected)
             checked += 1
     assert checked >= 5
+
+
+def test_project_on_a_located_rational_periodic_bspline_agrees_with_geomapi():
+    # the compiled iteration: the face's location, the weights and both periods
+    face = _nurbs(cq.Solid.makeTorus(3, 1).Faces()[0]).moved(cq.Location(cq.Vector(1, 2, 3), cq.Vector(1, 0, 1), 30))
+    surface = FaceSurface(face)
+    assert surface.kind == "Geom_BSplineSurface" and surface._eval.rational and not face.wrapped.Location().IsIdentity()
+    assert surface.periodic_u and surface.periodic_v
+    geom = BRep_Tool.Surface_s(face.wrapped)  # with the location applied
+    rng = np.random.default_rng(8)
+    uv = random_uv(surface.bounds, 60, seed=8)
+    points = surface.evaluate(uv) + rng.normal(scale=0.2, size=(60, 3))
+    found_uv, dist = surface.project(points, uv + rng.normal(scale=0.05, size=(60, 2)))
+    for p, d, q in zip(points, dist, surface.evaluate(found_uv)):
+        proj = GeomAPI_ProjectPointOnSurf(gp_Pnt(*p), geom)
+        assert d == pytest.approx(proj.LowerDistance(), abs=1e-12 * surface.size)
+        assert d == pytest.approx(np.linalg.norm(q - p), abs=1e-12 * surface.size)
+    umin, umax, vmin, vmax = surface.bounds
+    assert (found_uv[:, 0] >= umin).all() and (found_uv[:, 0] < umax).all()
+    assert (found_uv[:, 1] >= vmin).all() and (found_uv[:, 1] < vmax).all()
+
+
+@pytest.mark.parametrize("name", ["bspline", "cylinder"])
+def test_distance_beyond_is_the_farthest_point_s_distance_or_zero(name):
+    surface = FaceSurface(FACES[name][0]())
+    umin, umax, vmin, vmax = surface.bounds
+    du, dv = umax - umin, vmax - vmin
+    uv = random_uv((umin + 0.2 * du, umax - 0.2 * du, vmin + 0.2 * dv, vmax - 0.2 * dv), 200, seed=9)
+    normal = surface.normal(uv)
+    offsets = np.linspace(0.0, 1e-3, 200) * surface.size
+    points = surface.evaluate(uv) + offsets[:, None] * normal
+    # from a (u, v) that is off the foot point: the bound alone would say more
+    guess = uv + 0.01 * np.array([du, dv])
+    assert surface.distance_beyond(points, guess, 5e-4 * surface.size) == pytest.approx(offsets[-1], rel=1e-9)
+    assert surface.distance_beyond(points, guess, 2e-3 * surface.size) == 0.0
+    assert surface.distance_beyond(points[:5], uv[:5], 2.5e-5 * surface.size) == 0.0  # the first offsets, 0 to 2e-5
+    assert surface.distance_beyond(points[:5], uv[:5], 1.5e-5 * surface.size) == pytest.approx(offsets[4], rel=1e-9)

@@ -166,7 +166,10 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     # the counts 25's blocks give their shared edge, as one block and as blocks) and 50
     # (a spike whose rest has a corner of 162 degrees where a rounded edge begins: its
     # blocks' space folds)
-    notes = dict(skin.notes)
+    # (beside what the blocks that lie off the surface say of themselves: dropped here)
+    notes = {k: "; ".join(part for part in note.split("; ") if " off the face's surface (" not in part)
+             for k, note in skin.notes}  # fmt: skip
+    notes = {k: note for k, note in notes.items() if note}
     assert sorted(notes) == [24, 26, 49, 50]
     for k in (24, 26, 49, 50):
         assert notes[k].startswith(f"{model.names[k]}: made in the centripetal parameter space; in the "
@@ -187,7 +190,8 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
     # without the fallback they are skipped, with the arc-length space's reasons, each
     # said once
     strict = ng.mesh_cad(path, spacing=diagonal / 40, solids="skin", space_fallback=False)
-    assert sorted(k for k, _ in strict.skipped) == [24, 26, 49, 50] and not strict.notes
+    assert sorted(k for k, _ in strict.skipped) == [24, 26, 49, 50]
+    assert all(" off the face's surface (" in note and "made in the" not in note for _, note in strict.notes)
     for k, reason in strict.skipped:
         assert reason.startswith(f"{model.names[k]}: ") and "; as blocks: " in reason, reason
         assert "centripetal" not in reason and "tried in" not in reason, reason

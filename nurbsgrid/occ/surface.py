@@ -300,7 +300,10 @@ class FaceSurface:
             if g.shape != lead + (2,):
                 raise InputError(f"uv_guess must have shape {lead + (2,)}; got {g.shape}")
             uv = self._clamp(g.reshape(-1, 2).copy())
-        uv, dist = self._newton(p, uv, iterations)
+        if isinstance(self._eval, _BSplineSurface):
+            uv, dist = self._eval.project(p, uv, self, iterations)
+        else:
+            uv, dist = self._newton(p, uv, iterations)
         return uv.reshape(lead + (2,)), dist.reshape(lead)
 
     def distance(self, points: Any, uv_guess: Any = None) -> np.ndarray:
@@ -317,6 +320,42 @@ class FaceSurface:
         (...,) float64
         """
         return self.project(points, uv_guess)[1]
+
+    def distance_beyond(self, points: Any, uv_guess: Any, beyond: float) -> float:
+        """The largest distance from the surface of the points farther than ``beyond``.
+
+        Parameters
+        ----------
+        points : (..., 3) float
+        uv_guess : (..., 2) float
+            Native (u, v) near each point's foot (a grid's ``native_uv``).
+        beyond : float
+            The distance below which a point is not looked at further.
+
+        Returns
+        -------
+        float
+            The largest distance found above ``beyond``; 0.0 where every point is
+            within it.
+
+        Notes
+        -----
+        The distance to the surface point at each point's own (u, v) bounds its
+        distance from above; only the points whose bound is beyond ``beyond`` are
+        projected (:meth:`project` from their (u, v)), so a grid that lies on its
+        surface costs one evaluation.
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        uv = np.asarray(uv_guess, dtype=np.float64).reshape(-1, 2)
+        if len(p) != len(uv):
+            raise InputError(f"{len(p)} points but {len(uv)} (u, v)")
+        bound = np.linalg.norm(self.evaluate(uv) - p, axis=-1)
+        far = np.flatnonzero(~(bound <= beyond))
+        if far.size == 0:
+            return 0.0
+        _, dist = self.project(p[far], uv[far])
+        found = float(np.fmin(dist, bound[far]).max())
+        return found if found > beyond else 0.0
 
     def _seed(self, p: np.ndarray) -> np.ndarray:
         umin, umax, vmin, vmax = self.bounds
@@ -893,6 +932,167 @@ def _de_boor_derivatives(tu, tv, pu, pv, coef, uv, order, out):
                     out[n, k, l, 3] = h
 
 
+@jit()  # not inlined: it is called twice, and compiled once (a third of the kernel's compile time)
+def _surface_d2(tu, tv, pu, pv, coef, rational, matrix, shift, u, v, bu, bv, h, out):
+    """The point and first and second derivatives of a B-spline surface at (u, v), in
+    model space (``matrix`` and ``shift``: the face's location): ``out[k, l]`` =
+    d^(k+l) S / du^k dv^l, k + l <= 2 (NaN at a NaN parameter). ``h`` (3, 3, d), ``bu``
+    (3, 2 pu + 2) and ``bv`` (3, 2 pv + 2) are scratch."""
+    ku = _interval(tu, pu, u)
+    kv = _interval(tv, pv, v)
+    d = coef.shape[2]
+    if ku < 0 or kv < 0:
+        for k in range(3):
+            for l in range(3):
+                for c in range(3):
+                    out[k, l, c] = np.nan
+        return
+    for m in range(3):
+        if m <= pu:
+            _basis_d(tu, pu, ku, u, m, bu[m, : pu + 1], bu[m, pu + 1 :])
+        if m <= pv:
+            _basis_d(tv, pv, kv, v, m, bv[m, : pv + 1], bv[m, pv + 1 :])
+    for k in range(3):
+        for l in range(3 - k):
+            for c in range(d):
+                h[k, l, c] = 0.0
+            if k > pu or l > pv:
+                continue
+            for a in range(pu + 1):
+                row = coef[ku - pu + a]
+                for b in range(pv + 1):
+                    factor = bu[k, a] * bv[l, b]
+                    cc = row[kv - pv + b]
+                    for c in range(d):
+                        h[k, l, c] += cc[c] * factor
+    if rational:
+        # Leibniz on A = w S (Piegl & Tiller, algorithm A4.4), up to second order
+        w = h[0, 0, 3]
+        if w == 0.0:  # no point there (corrupt weights): NaN, without dividing by zero
+            w = np.nan
+        for c in range(3):
+            s00 = h[0, 0, c] / w
+            s10 = (h[1, 0, c] - h[1, 0, 3] * s00) / w
+            s01 = (h[0, 1, c] - h[0, 1, 3] * s00) / w
+            h[2, 0, c] = (h[2, 0, c] - 2.0 * h[1, 0, 3] * s10 - h[2, 0, 3] * s00) / w
+            h[1, 1, c] = (h[1, 1, c] - h[1, 0, 3] * s01 - h[0, 1, 3] * s10 - h[1, 1, 3] * s00) / w
+            h[0, 2, c] = (h[0, 2, c] - 2.0 * h[0, 1, 3] * s01 - h[0, 2, 3] * s00) / w
+            h[0, 0, c], h[1, 0, c], h[0, 1, c] = s00, s10, s01
+    for k in range(3):
+        for l in range(3 - k):
+            for r in range(3):
+                acc = 0.0
+                for c in range(3):
+                    acc += matrix[r, c] * h[k, l, c]
+                out[k, l, r] = acc + (shift[r] if k == 0 and l == 0 else 0.0)
+
+
+@jit(inline="always")
+def _into_bounds(x, lo, hi, period):
+    """x wrapped into [lo, lo + period) where ``period`` > 0, clamped to [lo, hi] elsewhere."""
+    if period > 0.0:
+        return lo + (x - lo) % period
+    return min(max(x, lo), hi)
+
+
+@jit(inline="always")
+def _wrapped(x, first, period):
+    """x in the spline's one period from ``first`` (as :func:`_wrap`), where ``period`` > 0."""
+    if period > 0.0:
+        return first + (x - first) % period
+    return x
+
+
+def _project_work(tu, tv, pu, pv, coef, rational, matrix, shift, firsts, periods, bounds, size, points, uv,
+                  iterations, dist):
+    """The microseconds of :func:`_project_bspline` uncompiled: about 20 us a basis
+    function's term a surface evaluation, a few evaluations an iteration."""
+    return int(points.shape[0] * min(iterations, 10) * 3 * (60 + 20 * (pu + 1) * (pv + 1)))
+
+
+@jit(work=_project_work)
+def _project_bspline(tu, tv, pu, pv, coef, rational, matrix, shift, firsts, periods, bounds, size, points, uv,
+                     iterations, dist):
+    """Foot points of ``points`` (n, 3) on a B-spline surface by Newton iteration from
+    ``uv`` (n, 2), in place, and their distances ``dist`` (n,): the iteration of
+    :meth:`FaceSurface.project` point by point (Gauss-Newton steps, full Newton steps
+    from the seventh where the Hessian is positive definite, step halving, (u, v)
+    wrapped or clamped into ``bounds``). ``periods``: the face's periods in u and v
+    (0 where not periodic); ``firsts`` and the spline's own periods (0 where not
+    periodic) wrap parameters into the spline's first period as it is evaluated."""
+    d = coef.shape[2]
+    bu = np.empty((3, 2 * pu + 2))
+    bv = np.empty((3, 2 * pv + 2))
+    h = np.empty((3, 3, d))
+    cur = np.empty((3, 3, 3))
+    trial = np.empty((3, 3, 3))
+    tol = 1e-15 * max(size, 1e-300)
+    for n in range(points.shape[0]):
+        px, py, pz = points[n, 0], points[n, 1], points[n, 2]
+        u = _into_bounds(uv[n, 0], bounds[0], bounds[1], periods[0])
+        v = _into_bounds(uv[n, 1], bounds[2], bounds[3], periods[1])
+        _surface_d2(tu, tv, pu, pv, coef, rational, matrix, shift, _wrapped(u, firsts[0], periods[2]),
+                    _wrapped(v, firsts[1], periods[3]), bu, bv, h, cur)
+        best = math.sqrt((cur[0, 0, 0] - px) ** 2 + (cur[0, 0, 1] - py) ** 2 + (cur[0, 0, 2] - pz) ** 2)
+        for it in range(iterations):
+            rx, ry, rz = cur[0, 0, 0] - px, cur[0, 0, 1] - py, cur[0, 0, 2] - pz
+            su, sv = cur[1, 0], cur[0, 1]
+            gu = rx * su[0] + ry * su[1] + rz * su[2]
+            gv = rx * sv[0] + ry * sv[1] + rz * sv[2]
+            a = su[0] * su[0] + su[1] * su[1] + su[2] * su[2]
+            b = su[0] * sv[0] + su[1] * sv[1] + su[2] * sv[2]
+            c = sv[0] * sv[0] + sv[1] * sv[1] + sv[2] * sv[2]
+            if it >= 6:
+                a2 = a + rx * cur[2, 0, 0] + ry * cur[2, 0, 1] + rz * cur[2, 0, 2]
+                b2 = b + rx * cur[1, 1, 0] + ry * cur[1, 1, 1] + rz * cur[1, 1, 2]
+                c2 = c + rx * cur[0, 2, 0] + ry * cur[0, 2, 1] + rz * cur[0, 2, 2]
+                if a2 > 0.0 and a2 * c2 - b2 * b2 > 0.0:
+                    a, b, c = a2, b2, c2
+            scale = max(a + c, 1e-300)
+            # a small ridge keeps the step finite where S_u x S_v vanishes (poles)
+            a += 1e-14 * scale
+            c += 1e-14 * scale
+            det = a * c - b * b
+            du = dv = np.nan
+            if det != 0.0:  # (both modes: numba would raise where numpy gives inf)
+                du = -(c * gu - b * gv) / det
+                dv = -(a * gv - b * gu) / det
+            if not (math.isfinite(du) and math.isfinite(dv)):
+                du, dv = -gu / scale, -gv / scale  # a gradient step where the system is singular
+            if not math.isfinite(du):
+                du = 0.0
+            if not math.isfinite(dv):
+                dv = 0.0
+            lam = 1.0
+            accepted = False
+            nu, nv, found = u, v, best
+            for _ in range(12):
+                tu_ = _into_bounds(u + lam * du, bounds[0], bounds[1], periods[0])
+                tv_ = _into_bounds(v + lam * dv, bounds[2], bounds[3], periods[1])
+                _surface_d2(tu, tv, pu, pv, coef, rational, matrix, shift, _wrapped(tu_, firsts[0], periods[2]),
+                            _wrapped(tv_, firsts[1], periods[3]), bu, bv, h, trial)
+                td = math.sqrt((trial[0, 0, 0] - px) ** 2 + (trial[0, 0, 1] - py) ** 2 + (trial[0, 0, 2] - pz) ** 2)
+                if td <= best:
+                    nu, nv, found, accepted = tu_, tv_, td, True
+                    break
+                lam *= 0.5
+            if not accepted:
+                break
+            mu, mv = nu - u, nv - v
+            moved = math.sqrt((mu * su[0] + mv * sv[0]) ** 2 + (mu * su[1] + mv * sv[1]) ** 2
+                              + (mu * su[2] + mv * sv[2]) ** 2)
+            gain = best - found
+            u, v, best = nu, nv, found
+            for k in range(3):
+                for l in range(3 - k):
+                    for r in range(3):
+                        cur[k, l, r] = trial[k, l, r]
+            if moved <= tol or gain <= 1e-3 * tol:
+                break
+        uv[n, 0], uv[n, 1] = u, v
+        dist[n] = best
+
+
 def _check_spline(knots: tuple[np.ndarray, ...], coef: np.ndarray, degrees: tuple[int, ...]) -> None:
     """Raise ValueError where scipy's NdBSpline would refuse the spline, before it is
     made (its checks: too few knots, decreasing or non-finite knots, a single internal
@@ -981,6 +1181,20 @@ class _BSplineSurface:
                             acc -= math.comb(k, i) * math.comb(l, j) * w[:, i, j, None] * s[:, k - i, l - j]
                 s[:, k, l] = acc / w0
         return s
+
+    def project(self, p: np.ndarray, uv: np.ndarray, surface: FaceSurface, iterations: int):
+        """:meth:`FaceSurface.project` by the compiled iteration (:func:`_project_bspline`)."""
+        matrix = np.eye(3) if surface._matrix is None else surface._matrix
+        shift = np.zeros(3) if surface._shift is None else surface._shift
+        periods = np.array([surface.periods[0] or 0.0, surface.periods[1] or 0.0,
+                            self.periods[0] or 0.0, self.periods[1] or 0.0])  # fmt: skip
+        uv = np.ascontiguousarray(uv, dtype=np.float64).copy()
+        dist = np.empty(len(p))
+        tu, tv = self.knots
+        _project_bspline(tu, tv, self.degrees[0], self.degrees[1], self.coef, self.rational, matrix, shift,
+                         np.array(self.firsts), periods, np.array(surface.bounds), surface.size,
+                         np.ascontiguousarray(p), uv, iterations, dist)  # fmt: skip
+        return uv, dist
 
 
 class _Plane:
