@@ -9,7 +9,8 @@ In one run, on every corpus file ($NURBSGRID_CORPUS, default ../shared/corpus):
    area so that its node count is near nurbsgrid's points; the ratio of the times;
 3. the speed-up of ``jobs=2`` (forked worker processes) on ``supersonic.stp`` and on
    the whole corpus as one ``mesh_many`` job, and of a Dask ``LocalCluster`` with two
-   worker processes (its start-up reported apart, as the overhead);
+   worker processes (its start-up reported apart, as the overhead), with its workers'
+   statistical profiler on (Dask's default) and off, ``jobs=2`` beside each;
 4. the command ``nurbsgrid mesh models/wing.step -o w.x --shape 21x21``, whole process
    (after a warm-up run, with its bytecode cached as an installed package has it), and
    the top entries of ``python -X importtime`` for it.
@@ -267,18 +268,24 @@ def main() -> None:
         print(f"| {name} | {s1:.2f} | {s2:.2f} | {s1 / s2:.2f} |", flush=True)
 
     if not args.skip_dask:
+        import dask
         from distributed import Client, LocalCluster
 
-        t = time.perf_counter()
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-            with Client(cluster) as client:
+        for profiled in (True, False):  # Dask's default, and its workers' profiler off
+            t = time.perf_counter()
+            with dask.config.set({"distributed.worker.profile.enabled": profiled}), \
+                    LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
                 started = time.perf_counter() - t
                 pool = client.get_executor()
                 ng.mesh_cad(REPO / "models" / "wing.step", SHAPE, executor=pool)  # workers import and compile
+                ng.mesh_many(files, SHAPE, executor=pool)  # and read the files once
                 s1, _ = median(lambda: ng.mesh_many(files, SHAPE), args.repeat)
                 s2, _ = median(lambda: ng.mesh_many(files, SHAPE, executor=pool), args.repeat)
-        print(f"\nDask LocalCluster, 2 worker processes: start-up {started:.1f} s; whole corpus serial {s1:.2f} s, "
-              f"on the cluster {s2:.2f} s, speed-up {s1 / s2:.2f}\n")  # fmt: skip
+                s3, _ = median(lambda: ng.mesh_many(files, SHAPE, jobs=2), args.repeat)
+            print(f"\nDask LocalCluster, 2 worker processes, workers' profiler {'on' if profiled else 'off'}: "
+                  f"start-up {started:.1f} s; whole corpus serial {s1:.2f} s, on the cluster {s2:.2f} s "
+                  f"(speed-up {s1 / s2:.2f}), jobs=2 {s3:.2f} s (speed-up {s1 / s3:.2f})\n")  # fmt: skip
 
     seconds, rows = command(args.repeat)
     print(f"## The command\n\n`nurbsgrid mesh models/wing.step -o w.x --shape 21x21`: {seconds:.2f} s "
