@@ -927,11 +927,19 @@ def grid_faces(
     tasks = [_Task(items=tuple(c), shape=shape, background=background, options=options, **source)
              for c in _chunks(items, executor, jobs)]  # fmt: skip
     results = _run(tasks, faces, executor, jobs, progress)
+    grids, skipped, kept, notes = _gathered(results, range(len(faces)))
+    return grids, [e for _, e in skipped], kept, notes
+
+
+def _gathered(results: Mapping[int, Any], keys: Sequence[int]):
+    """The faces ``keys`` of :func:`_run`'s results, in order: their grids (a decomposed
+    face's blocks in turn), the (position in ``keys``, FaceError) of those skipped, the
+    position of each grid's face, and (position, note) of those whose grid has a note."""
     grids, skipped, kept, notes = [], [], [], []
-    for n in range(len(faces)):
-        out = results[n]
+    for n, key in enumerate(keys):
+        out = results[key]
         if isinstance(out, FaceError):
-            skipped.append(out)
+            skipped.append((n, out))
             continue
         blocks = out if isinstance(out, tuple) else (out,)
         if blocks[0].note is not None:
@@ -1716,20 +1724,9 @@ def mesh_many(
     results = _run(tasks, faces, executor, jobs, progress)
     out = []
     for model, start in zip(models, offsets):
-        grids, skipped, indices, notes = [], [], [], []
-        for k in range(len(model)):
-            r = results[start + k]
-            if isinstance(r, FaceError):
-                skipped.append((k, str(r)))
-                continue
-            blocks = r if isinstance(r, tuple) else (r,)
-            if blocks[0].note is not None:
-                notes.append((k, blocks[0].note))
-            for block in blocks:
-                grids.append(block.grid)
-                indices.append(k)
-        out.append(MeshResult(grids=grids, skipped=skipped, unit=model.unit, indices=indices,
-                              unread=model.unread, lost=model.lost,
+        grids, skipped, indices, notes = _gathered(results, range(start, start + len(model)))
+        out.append(MeshResult(grids=grids, skipped=[(k, str(e)) for k, e in skipped], unit=model.unit,
+                              indices=indices, unread=model.unread, lost=model.lost,
                               notes=with_grid_notes(notes, grids, indices, opts)))  # fmt: skip
     return out
 
