@@ -196,11 +196,13 @@ class SurfaceGrid:
         The elliptic smoother's record (residual history, iterations) when the grid
         was smoothed (see :mod:`nurbsgrid.smooth`); None for an algebraic grid.
     off_surface : float or None
-        For a grid of a CAD face made without ``exact``: the largest distance of its
-        points from the face's exact surface where some lie farther than
+        For a grid of a CAD face made without ``exact`` by ``mesh_cad``,
+        ``grid_shell``, ``mesh_many``, the plugin or the command: the largest distance
+        of its points from the face's exact surface where some lie farther than
         :data:`nurbsgrid.mesh.OFF_SURFACE` of the face's size, else 0.0 (the patches
-        of the background interpolate the surface between its samples); None where it
-        was not checked (``exact=True`` grids lie on the surface).
+        of the background interpolate the surface between its samples). None where it
+        was not checked: ``exact=True`` grids lie on the surface, and :func:`generate`
+        leaves the check to its caller (``FaceSurface.distance_beyond``).
     """
 
     points: np.ndarray
