@@ -70,6 +70,17 @@ def median(fn, repeat):
     return statistics.median(times), out
 
 
+def alternating(fns, repeat):
+    """The median seconds of each of ``fns``, run in turn ``repeat`` times."""
+    times = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, seconds in zip(fns, times):
+            t = time.perf_counter()
+            fn()
+            seconds.append(time.perf_counter() - t)
+    return [statistics.median(t) for t in times]
+
+
 def gmsh(path: Path, nodes: int, timeout: float) -> tuple[float, int] | None:
     try:
         proc = subprocess.run([sys.executable, "-c", _GMSH, str(path), str(nodes)],
@@ -280,9 +291,10 @@ def main() -> None:
                 pool = client.get_executor()
                 ng.mesh_cad(REPO / "models" / "wing.step", SHAPE, executor=pool)  # workers import and compile
                 ng.mesh_many(files, SHAPE, executor=pool)  # and read the files once
-                s1, _ = median(lambda: ng.mesh_many(files, SHAPE), args.repeat)
-                s2, _ = median(lambda: ng.mesh_many(files, SHAPE, executor=pool), args.repeat)
-                s3, _ = median(lambda: ng.mesh_many(files, SHAPE, jobs=2), args.repeat)
+                # taking turns: the machine's load drifts over the seconds each takes
+                s1, s2, s3 = alternating([lambda: ng.mesh_many(files, SHAPE),
+                                          lambda: ng.mesh_many(files, SHAPE, executor=pool),
+                                          lambda: ng.mesh_many(files, SHAPE, jobs=2)], args.repeat)  # fmt: skip
             print(f"\nDask LocalCluster, 2 worker processes, workers' profiler {'on' if profiled else 'off'}: "
                   f"start-up {started:.1f} s; whole corpus serial {s1:.2f} s, on the cluster {s2:.2f} s "
                   f"(speed-up {s1 / s2:.2f}), jobs=2 {s3:.2f} s (speed-up {s1 / s3:.2f})\n")  # fmt: skip
