@@ -17,9 +17,9 @@ HSCT = REPO / "models" / "hsct_wing_body.step"
 
 
 def assert_same(a: ng.MeshResult, b: ng.MeshResult) -> None:
-    assert a.indices == b.indices and a.skipped == b.skipped and a.unit == b.unit
+    assert a.indices == b.indices and a.skipped == b.skipped and a.unit == b.unit and a.notes == b.notes
     for x, y in zip(a.grids, b.grids, strict=True):
-        assert x.name == y.name and x.stats == y.stats
+        assert x.name == y.name and x.stats == y.stats and x.off_surface == y.off_surface
         for field in ("points", "uv", "native_uv"):
             assert np.array_equal(getattr(x, field), getattr(y, field)), (x.name, field)
 
@@ -48,6 +48,13 @@ def test_an_executor_of_the_callers_own_gives_the_serial_result(tmp_path):
     assert_same(serial, parallel)
     assert progress[-1] == (len(serial.grids) + len(serial.skipped),) * 2
     assert [d for d, _ in progress] == sorted(d for d, _ in progress)
+
+
+def test_grids_off_their_surface_say_so_in_workers_as_in_serial():
+    # coarse backgrounds: blocks lie off their faces; the check runs where they are made
+    serial = ng.mesh_cad(HSCT, (17, 13), background=(11, 11))
+    assert any(g.off_surface for g in serial.grids) and serial.notes
+    assert_same(serial, ng.mesh_cad(HSCT, (17, 13), background=(11, 11), jobs=2))
 
 
 def test_a_conformal_shell_is_made_edges_first_then_blocks_in_parallel():
