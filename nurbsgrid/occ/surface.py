@@ -1067,13 +1067,13 @@ def _project_bspline(tu, tv, pu, pv, coef, rational, matrix, shift, firsts, peri
             accepted = False
             nu, nv, found = u, v, best
             for _ in range(12):
-                tu_ = _into_bounds(u + lam * du, bounds[0], bounds[1], periods[0])
-                tv_ = _into_bounds(v + lam * dv, bounds[2], bounds[3], periods[1])
-                _surface_d2(tu, tv, pu, pv, coef, rational, matrix, shift, _wrapped(tu_, firsts[0], periods[2]),
-                            _wrapped(tv_, firsts[1], periods[3]), bu, bv, h, trial)
+                u1 = _into_bounds(u + lam * du, bounds[0], bounds[1], periods[0])
+                v1 = _into_bounds(v + lam * dv, bounds[2], bounds[3], periods[1])
+                _surface_d2(tu, tv, pu, pv, coef, rational, matrix, shift, _wrapped(u1, firsts[0], periods[2]),
+                            _wrapped(v1, firsts[1], periods[3]), bu, bv, h, trial)
                 td = math.sqrt((trial[0, 0, 0] - px) ** 2 + (trial[0, 0, 1] - py) ** 2 + (trial[0, 0, 2] - pz) ** 2)
                 if td <= best:
-                    nu, nv, found, accepted = tu_, tv_, td, True
+                    nu, nv, found, accepted = u1, v1, td, True
                     break
                 lam *= 0.5
             if not accepted:
