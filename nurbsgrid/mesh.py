@@ -278,7 +278,7 @@ def _off_surface(grid: SurfaceGrid) -> SurfaceGrid:
     """``grid`` (made without ``exact``) with its :attr:`~SurfaceGrid.off_surface`: how
     far beyond :data:`OFF_SURFACE` of its face's size it lies from the exact surface."""
     surface = grid.surface
-    if grid.native_uv is None or not callable(getattr(surface, "distance_beyond", None)):
+    if grid.native_uv is None or not callable(getattr(surface, "distance_beyond", None)) or not surface.size > 0:
         return grid
     found = surface.distance_beyond(grid.points, grid.native_uv, OFF_SURFACE * surface.size)
     return replace(grid, off_surface=found)
