@@ -160,7 +160,7 @@ def _blocks_from_lattice(g: Graph, lat, lattice_chains, boundary, outer_run, nam
                 raise LatticeError(f"face {name!r}: the submap lattice does not close into blocks")
             if turns.count(1) != 4 or -1 in turns:
                 raise LatticeError(f"face {name!r}: a submap region has {turns.count(1)} corners and "
-                                f"{turns.count(-1)} reflex corners (the lattice polygon overlaps itself)")
+                                   f"{turns.count(-1)} reflex corners (the lattice polygon overlaps itself)")
             # corners are the nodes where the walk turns left: the end of piece i when turns[i] == 1
             corners = [i for i, t in enumerate(turns) if t == 1]
             # start side 0 along +i
