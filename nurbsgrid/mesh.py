@@ -21,6 +21,7 @@ order, and a face that fails in a worker is a skip with its reason.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import threading
@@ -1235,9 +1236,9 @@ def grid_shell(
         edge_faces: list[list[int]] = [[] for _ in topo.edges]
         by_face = {topo.faces[b]: b for b in todo}
         by_face.update({d.face: None for d in topo.decomposed if d.face in made})
-        # faces that could not be gridded: the error, whether as one block, and the
-        # counts their edges got
-        failed: dict[int, tuple[FaceError, bool, dict[int, int]]] = {}
+        # faces that could not be gridded: the error, whether as one block (and as one
+        # block with a spike, see ``ShellTopology.spiked``), and the counts their edges got
+        failed: dict[int, tuple[FaceError, bool, bool, dict[int, int]]] = {}
         for n in sorted(by_face):
             if n not in results:
                 continue  # its sides could not be made: skipped above
@@ -1250,7 +1251,8 @@ def grid_shell(
                     on = {g for g, _ in d.edges.values()}
                 else:
                     on = {r.edge for side in topo.blocks[b].layouts[plan.choice[b]].sides for r in side}
-                failed[n] = (out, b is not None, {g: max(counts_of[g]) for g in on if max(counts_of[g]) > 0})
+                failed[n] = (out, b is not None, b is not None and n in topo.spiked,
+                             {g: max(counts_of[g]) for g in on if max(counts_of[g]) > 0})
                 continue
             b = by_face[n]
             if b is None:
@@ -1304,10 +1306,13 @@ def grid_shell(
     tries: dict[int, dict[tuple[int, bool, str], str]] = {}
     best, best_tries = None, {}
     spaced: set[int] = set()  # faces a try of which failed in a way the space may decide
+    began: dict[int, int] = {}  # per face refined, the round its refinement began in
+    round_no = itertools.count()
 
     def rounds(budget: int) -> None:
         nonlocal best, best_tries
         for _ in range(budget):
+            now = next(round_no)
             least: dict[int, int] = {}
             for counts in finer.values():
                 for g, c in counts.items():
@@ -1317,19 +1322,32 @@ def grid_shell(
                      for n, _ in shell.skipped}  # fmt: skip
             for n, reason in shell.skipped:
                 tries.setdefault(n, {}).setdefault(level[n], reason)
-            if best is None or len(shell.skipped) < len(best.skipped):
+            if best is None or (len(shell.skipped), shell.points) < (len(best.skipped), best.points):
                 best, best_tries = shell, level
-            again = False
-            spaced.update(n for n, (error, _, _) in failed.items() if error.in_space)
-            for n, (error, alone, counts) in failed.items():
+            spaced.update(n for n, (error, _, _, _) in failed.items() if error.in_space)
+            # faces whose finer counts did not help them: their neighbours keep their
+            # counts, and so do the faces refined since, which those finer counts may
+            # have folded (through the strips between, they raise the counts all around)
+            given_up = [n for n, (error, _, spike, _) in failed.items() if finer.get(n) and not spike
+                        and not (error.folded and doubled.get(n, 0) < _DOUBLINGS)]  # fmt: skip
+            undone = {m for m, c in finer.items() if c and any(m == n or began[m] > began[n] for n in given_up)}
+            for m in undone:
+                finer[m] = {}
+            again = bool(undone)
+            for n, (error, alone, spike, counts) in failed.items():
+                if spike and n not in decompose:
+                    decompose[n] = str(error)  # its blocks before finer counts, which keep its fold at the tip
+                    again = True
+                    continue
+                if n in undone and n not in given_up:
+                    continue  # folded with counts now undone: tried again without them
                 if error.folded and doubled.get(n, 0) < _DOUBLINGS:
                     doubled[n] = doubled.get(n, 0) + 1
+                    if not finer.get(n):
+                        began[n] = now
                     finer[n] = {g: 2 * c for g, c in counts.items()}
                     again = True
                     continue
-                if finer.get(n):
-                    finer[n] = {}  # finer did not help it: its neighbours keep their counts
-                    again = True
                 if alone and n not in decompose:
                     decompose[n] = str(error)
                     again = True

@@ -234,39 +234,47 @@ def test_a_slender_thread_flank_is_one_block_of_square_cells():
     assert 1 / 3 < along / across < 3
 
 
-def test_a_thread_flank_with_a_spike_is_a_block_with_a_pole_and_the_rest():
+def test_a_thread_flank_with_a_spike_is_a_short_wedge_with_a_pole_and_the_rest():
     """The screw's face 12, a thread's flank, narrows to a tip of 7.4 degrees beside a
     vertex of 343: no block lattice closes on it, and its one block and its square
-    cells fold. The wedge at the tip is cut off as a block whose side there is
-    collapsed (one point, bitwise), the rest is one block; both unfolded, on the
-    surface, their outer sides on the face's edges."""
+    cells fold. The wedge at the tip is cut off along the perpendicular from the
+    reflex vertex (not to the far end of the tip's 13.5 mm edge, a sliver whose sides
+    along the tip would differ 36 times in length) as a block whose side there is
+    collapsed (one point, bitwise); the rest, its reflex vertex now a corner, is two
+    blocks. All unfolded, on the surface, their outer sides on the face's edges."""
     path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
     face = read_cad(path)[12]
     result = mesh_cad(path, SHAPE, faces=[12], exact=True)
     assert result.skipped == []
     blocks = result.blocks_of(12)
-    assert len(blocks) == 2
+    assert len(blocks) == 3
     sides = lambda g: (g.points[:, 0], g.points[-1], g.points[:, -1], g.points[0])  # noqa: E731
     collapsed = [[bool((s == s[0]).all()) for s in sides(g)] for g in blocks]
-    assert sorted(sum(c) for c in collapsed) == [0, 1]  # the pole block's one side
+    assert sorted(sum(c) for c in collapsed) == [0, 0, 1]  # the pole block's one side
     for g in blocks:
         assert g.folded is None and quality(g.points).folded == 0
         np.testing.assert_allclose(g.surface.evaluate(g.native_uv), g.points, rtol=0, atol=1e-9)
-    # the pole block: its sides along the tip's edges on them, the side across from its
-    # pole the cut, whose points the rest has bitwise; every other point of the rest's
-    # boundary on the edges
+    # the pole block: its sides along the tip's edges on them and of about one length,
+    # the side across from its pole the cut, whose points the rest has bitwise; every
+    # other point of the rest's boundary on the edges
     tol = max_edge_tolerance(face) + 1e-9
     (p,) = [k for k, c in enumerate(collapsed) if any(c)]
-    pole, rest = blocks[p], blocks[1 - p]
+    pole, rest = blocks[p], [g for k, g in enumerate(blocks) if k != p]
     s = collapsed[p].index(True)
     cut = sides(pole)[(s + 2) % 4]
-    for q in (1, 3):
-        assert edge_distance(sides(pole)[(s + q) % 4], face).max() <= tol
-    rim = np.concatenate(sides(rest))
+    length = lambda line: float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())  # noqa: E731
+    along = [sides(pole)[(s + q) % 4] for q in (1, 3)]
+    for line in along:
+        assert edge_distance(line, face).max() <= tol
+    assert 0.5 < length(along[0]) / length(along[1]) < 2.0
+    rim = np.concatenate([line for g in rest for line in sides(g)])
     shared = (rim[:, None, :] == cut[None, :, :]).all(axis=2)
     assert shared.any(axis=0).all()  # every point of the cut, bitwise
-    assert edge_distance(rim[~shared.any(axis=1)], face).max() <= tol
-    assert edge_distance(cut[1:-1], face).min() > 10 * tol  # the cut runs inside the face
+    assert length(cut) < 0.25 * min(map(length, along))  # across the wedge, near its tip
+    # the rest's two blocks share their cut bitwise; their other boundary points lie on the edges
+    inner = (rim[:, None, :] == rim[None, :, :]).all(axis=2).sum(axis=1) > 1  # points on two sides
+    off = ~shared.any(axis=1) & ~inner
+    assert edge_distance(rim[off], face).max() <= tol
 
 
 def test_a_slot_across_the_seam_is_a_hole_of_a_face_cut_along_a_new_seam():

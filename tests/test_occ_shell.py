@@ -299,26 +299,34 @@ def test_cells_beside_a_knife_point_are_judged_by_the_patch_across_from_it():
 
 
 @pytest.mark.corpus
-def test_a_face_skipped_says_each_try_once_in_the_order_tried():
-    """The screw's thread flank 12 at 1/40 of its diagonal folds with every count and
-    as blocks, in every space: its reason says each try once, the finer counts by how
-    many times, the milder spaces by name, and which spaces were tried."""
+def test_a_spiked_flank_is_cut_before_finer_counts_and_a_face_skipped_says_each_try_once():
+    """The screw at 1/40 of its diagonal. Its thread flank 12 (a tip of 7.4 degrees
+    beside a vertex of 343) folds as one block at the tip whatever its counts: it is cut
+    into blocks at once, unfolded, instead of refined. The run-out's face 3 folds with
+    every count: its reason says each try once, in the order tried, the finer counts by
+    how many times, and which spaces were tried; once its finer counts are given up,
+    those they forced on the faces around are undone (no edge keeps more than about
+    twice the intervals of the spacing: they had 8 times)."""
     path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
     model = read_cad(path)
-    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 40)
-    why = dict(result.skipped)[12]
-    assert why.startswith(f"{model.names[12]}: its ") and "grid folds" in why
+    spacing = model.shape.BoundingBox().DiagonalLength / 40
+    result = ng.mesh_cad(path, spacing=spacing)
+    assert 12 not in dict(result.skipped) and len(result.blocks_of(12)) == 3
+    assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
+    for p in result.shell.edge_points:
+        length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+        if length > 2 * spacing:
+            assert (len(p) - 1) * spacing / length < 3.0, (len(p), length)
+    why = dict(result.skipped)[3]
+    assert why.startswith(f"{model.names[3]}: its ") and "grid folds" in why
     tries = ["; with twice its edges' counts: its ", "; with 4 times its edges' counts: its ",
-             "; with 8 times its edges' counts: its ", "; as blocks: its ",
-             "; in the centripetal space, with the counts of the spacing: its ",
-             "; in the centripetal space, as blocks: its ",
-             "; in the uniform space, with the counts of the spacing: its ", "; in the uniform space, as blocks: its "]
+             "; with 8 times its edges' counts: its "]
     at = [why.find(t) for t in tries]
     assert all(why.count(t) == 1 for t in tries), why
     assert at == sorted(at), why
     assert why.endswith("; tried in the arclength, centripetal and uniform spaces"), why
     assert "finer grid" not in why  # finer counts were tried
-    assert 12 not in result.indices and not any(n == 12 for n, _ in result.notes)
+    assert 3 not in result.indices and not any(n == 3 for n, _ in result.notes)
 
 
 @pytest.mark.corpus

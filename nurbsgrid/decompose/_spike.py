@@ -53,6 +53,9 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
     the perpendicular on it, or to that edge's far vertex, whichever leaves the rest
     of the loop nearer a lattice (the least largest deviation of its vertices from
     their classes); on a tie the foot, whose block has no sharp corner but the tip.
+    The far vertex is a choice only where the foot lies beyond the middle of that
+    edge: closer to the tip, the wedge up to the far vertex is a sliver whose two
+    sides along the tip's edges, opposite in its block, differ many times in length.
 
     Parameters
     ----------
@@ -96,12 +99,15 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
         r_node = g.start(run[r])
         p_r = g.position(r_node)
         far = g.start(other) if ahead else g.end(other)  # the other edge's vertex away from the tip
-        foot_i, foot = _foot(g, other, p_r)
+        foot_i, foot = _foot(g, other, p_r, tip_at_end=ahead)
+        tip = g.position(g.start(tip_piece) if ahead else g.end(tip_piece))
         options = []
         for to_vertex in (False, True):
             q = g.position(far) if to_vertex else foot
             if q is None or _crosses(p_r, q, polygon):
                 continue
+            if to_vertex and options and np.linalg.norm(foot - tip) < 0.5 * np.linalg.norm(q - tip):
+                continue  # the foot's wedge is short: to the far vertex, a sliver the edge long
             k = (before if ahead else after) if to_vertex else t
             at_r, at_k = _rest_angles(g, run, angles, t, r, ahead, q, to_vertex, foot_i)
             if not (0 < at_r < 2 * np.pi and 0 < at_k < 2 * np.pi):
@@ -152,11 +158,15 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
     return [x[0] for x in kept], np.array([x[1] for x in kept]), [x[2] for x in kept]
 
 
-def _foot(g: Graph, piece: tuple[int, bool], p: np.ndarray) -> tuple[tuple[int, float], np.ndarray | None]:
+def _foot(g: Graph, piece: tuple[int, bool], p: np.ndarray, *,
+          tip_at_end: bool) -> tuple[tuple[int, float], np.ndarray | None]:
     """Where the perpendicular from ``p`` meets a chain of an edge (on the edge's own
     polyline): the intervals from the chain's start (its node a) nearest to it at the
     provisional counts, the fraction of the line there, and the point; None for the
-    point when it is at (or within one interval of) an end."""
+    point when it is at an end, or within one interval of the far end (the cut to the
+    far vertex is that cut). Within one interval of the tip (the chain's end when
+    ``tip_at_end``, else its start) the foot keeps one interval to the tip: a short
+    wedge, where the far vertex would cut a sliver the whole edge long."""
     c, _ = piece
     ch = g.chains[c]
     e = g.edges[g.lines[ch.line].edge]
@@ -167,7 +177,11 @@ def _foot(g: Graph, piece: tuple[int, bool], p: np.ndarray) -> tuple[tuple[int, 
     k = int(np.argmin(np.linalg.norm(near - p, axis=1)))
     f = float(e.param[k] + s[k] * (e.param[k + 1] - e.param[k]))  # of the edge, as its nodes are
     i = int(round((f - ch.fa) / (ch.fb - ch.fa) * ch.count))
-    if not (0 < i < ch.count and min(ch.fa, ch.fb) < f < max(ch.fa, ch.fb)):
+    if not min(ch.fa, ch.fb) < f < max(ch.fa, ch.fb):
+        return (i, f), None
+    if ch.count >= 2:
+        i = min(i, ch.count - 1) if tip_at_end else max(i, 1)
+    if not 0 < i < ch.count:
         return (i, f), None
     return (i, f), near[k]
 

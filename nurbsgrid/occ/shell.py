@@ -144,6 +144,10 @@ class ShellTopology:
         The counts inside the decomposed faces (``Edge.inner``): counted after
         ``edges``, with them (:func:`nurbsgrid.conformal.assign_counts` on
         ``edges + inner``).
+    spiked : frozenset of int
+        Faces kept as one block whose blocks would cut a spike off (a tip of a few
+        degrees beside a near-reversal): where that block folds, finer counts do not
+        help it (its side turns back at the tip), its blocks may.
     """
 
     edges: list[Edge]
@@ -156,6 +160,7 @@ class ShellTopology:
     curves: list[_Curve]
     decomposed: list[DecomposedFace] = field(default_factory=list)
     inner: list[Edge] = field(default_factory=list)
+    spiked: frozenset[int] = frozenset()
 
 
 def shell_topology(
@@ -240,6 +245,7 @@ def shell_topology(
     loops, own, kept, skipped = [], [], [], []
     split: dict[int, int] = {}
     later: list[tuple[int, str | None]] = []  # faces to decompose, with the one block's reason
+    spiked: set[int] = set()
     twins = duplicate_faces(topo) if repeats is None else dict(repeats)
     for n, (f, name) in enumerate(zip(topo, names, strict=True)):
         if n in twins:
@@ -253,9 +259,12 @@ def shell_topology(
         if wires > 1 or n in decompose:
             later.append((n, decompose.get(n)))
             continue
-        if outer > 4 and remember(("decomposable", n), lambda: _decomposable(lambda: records_of(n), spacing)):
+        method = remember(("method", n), lambda: _own_method(lambda: records_of(n), spacing)) if outer > 4 else None
+        if method is not None and not method.startswith("spike"):
             later.append((n, None))  # more than four real corners, and blocks that fit them
             continue
+        if method is not None:
+            spiked.add(n)
         try:
             loop, cap = remember(("loop", n), lambda: block_loop(f, name))
         except GridError as exc:
@@ -306,7 +315,7 @@ def shell_topology(
         decomposed.append(d[0])
         inner.extend(d[2])
     return ShellTopology(edges, blocks, faces_kept, loops_kept, layouts, vertices, sorted(skipped), curves,
-                         decomposed, inner)
+                         decomposed, inner, frozenset(spiked.intersection(faces_kept)))
 
 
 def duplicate_faces(faces: Sequence[Any], groups: Sequence[int] | None = None) -> dict[int, int]:
@@ -387,20 +396,20 @@ def _unlabel(name: str, message: str) -> str:
     return message[len(name) + 2:] if message.startswith(f"{name}: ") else message
 
 
-def _decomposable(records_of: Callable[[], Any], spacing: float) -> bool:
-    """A face of more than four real corners that can be cut into blocks (with counts
-    of its own choosing); others are one block (their corners chosen among the real
-    ones). ``records_of()`` gives its records (:func:`nurbsgrid.occ.loops.face_records`).
-    A face whose decomposition cuts spikes off is one block first (its blocks change
-    the counts of its neighbours: it is cut only where that block fails)."""
+def _own_method(records_of: Callable[[], Any], spacing: float) -> str | None:
+    """The method of a face's decomposition (with counts of its own choosing) where it
+    has more than four real corners and can be cut into blocks; None for others, which
+    are one block (their corners chosen among the real ones). ``records_of()`` gives
+    its records (:func:`nurbsgrid.occ.loops.face_records`). A face whose decomposition
+    cuts spikes off is one block first all the same (its blocks change the counts of
+    its neighbours: it is cut only where that block fails)."""
     try:
         records = records_of()
         if records.real_corners() <= 4:
-            return False
-        dec = plan_decomposition(records, None, spacing=spacing)
+            return None
+        return plan_decomposition(records, None, spacing=spacing).method
     except GridError:
-        return False
-    return not dec.method.startswith("spike")
+        return None
 
 
 def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve], edges: list[Edge], first_block: int,
