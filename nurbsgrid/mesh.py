@@ -986,9 +986,13 @@ def grid_shell(
     thin strip, a thin leading edge) asks twice those counts of its edges (three
     times at most; an edge's count is raised to at most eight times the spacing's),
     and a face whose one block still fails is cut into blocks
-    (:mod:`nurbsgrid.decompose`); the counts are then solved again, at most five
-    rounds in all (faces whose blocks and edges' points are those of an earlier round
-    are not gridded again), and the round that skips fewest faces is returned. Faces
+    (:mod:`nurbsgrid.decompose`); a face whose one block would have a spike's tip for
+    a corner (see :attr:`nurbsgrid.occ.shell.ShellTopology.spiked`) is cut at once.
+    The counts are then solved again, at most five rounds in all (faces whose blocks
+    and edges' points are those of an earlier round are not gridded again). A face
+    whose finer counts did not help it loses them, and so do the faces
+    refined since (its finer counts may have folded them). The round that skips
+    fewest faces is returned (of those, the one of fewest points). Faces
     still skipped are then tried every way again in the next milder parameter space
     (``options.space_fallback``: centripetal, then uniform), at most three rounds each,
     the other faces as they were; :attr:`ShellGrid.notes` names the faces made so (and
@@ -1296,7 +1300,7 @@ def grid_shell(
     # strip) gets twice those counts, and a face whose one block still fails (or
     # fails otherwise: its background folds) is cut into blocks; the counts are then
     # solved again (new counts may fold a face that did not before: the round that
-    # skips fewest faces is kept, the first of them on a tie)
+    # skips fewest faces is kept, the one of fewest points of them)
     decompose: dict[int, str | None] = {}
     finer: dict[int, dict[int, int]] = {}  # per face refined, its edges' counts asked
     doubled: dict[int, int] = {}
