@@ -986,8 +986,8 @@ def grid_shell(
     thin strip, a thin leading edge) asks twice those counts of its edges (three
     times at most; an edge's count is raised to at most eight times the spacing's),
     and a face whose one block still fails is cut into blocks
-    (:mod:`nurbsgrid.decompose`); a face whose one block would have a spike's tip for
-    a corner (see :attr:`nurbsgrid.occ.shell.ShellTopology.spiked`) is cut at once.
+    (:mod:`nurbsgrid.decompose`); a face with a spike whose one block fails (see
+    :attr:`nurbsgrid.occ.shell.ShellTopology.spiked`) is cut at once, not refined.
     The counts are then solved again, at most five rounds in all (faces whose blocks
     and edges' points are those of an earlier round are not gridded again). A face
     whose finer counts did not help it loses them, and so do the faces
