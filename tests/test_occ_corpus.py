@@ -125,7 +125,7 @@ GRIDDED = {
     "afem/simple_wing.stp": 7,
     "afem/supersonic.stp": 234,
     "afem/uniform_wing.stp": 7,
-    "build123d/M6-1x12-countersunk-screw.step": 27,  # its flank 12 with a spike: a pole block and the rest
+    "build123d/M6-1x12-countersunk-screw.step": 27,  # its flank 12 with a spike: a pole block and two more
     "occt/linkrods.step": 37,
     "tmr/ucrm_final_surface.igs": 11,
 }

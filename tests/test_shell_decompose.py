@@ -201,6 +201,25 @@ def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_coun
         (k, r.split(": ", 1)[1]) for k, r in strict.skipped]
 
 
+@pytest.mark.corpus
+def test_refinements_that_did_not_help_are_undone_with_the_ones_they_caused():
+    """The Onshape 777's skin at 1/80 of its diagonal: a face whose blocks fold gets
+    finer counts, three times, that do not help it; faces around it fold at the counts
+    those raise and are refined in turn (the strip fuselage panel 25's blocks put round
+    its notch folds at 5 x 107; at its own counts, 5 x 26, it does not). Once the first
+    refinement is given up, those made since go too: panel 25 is three blocks, every
+    grid unfolded, no face skipped, and the shell open only along the CAD's 6 free
+    edges after sewing (before: panel 25 skipped, 15 open edges)."""
+    path = corpus_file("afem/777-200LR_Onshape.step")  # skips without the corpus
+    model = ng.read_cad(path)
+    diagonal = cq.Compound.makeCompound(list(model)).BoundingBox().DiagonalLength
+    skin = ng.mesh_cad(path, spacing=diagonal / 80, solids="skin")
+    assert not skin.skipped
+    assert len(skin.blocks_of(25)) == 3
+    assert all(g.folded is None and quality(g.points).folded == 0 for g in skin.grids)
+    assert len(skin.shell.open_edges) == skin.shell.sewing.free_after == 6
+
+
 def test_a_slotted_cone_is_watertight_its_apex_one_point_of_every_block(tmp_path):
     """A slot through a cone: its side is a face with two holes (the slot's windows)
     and a collapsed edge (the apex, long in (u, v)). The side is cut into blocks whose
