@@ -145,9 +145,10 @@ class ShellTopology:
         ``edges``, with them (:func:`nurbsgrid.conformal.assign_counts` on
         ``edges + inner``).
     spiked : frozenset of int
-        Faces kept as one block whose blocks would cut a spike off (a tip of a few
-        degrees beside a near-reversal): where that block folds, finer counts do not
-        help it (its side turns back at the tip), its blocks may.
+        Faces of more than four edges kept as one block whose blocks would cut a
+        spike off (a tip of a few degrees beside a near-reversal): where that block
+        fails, finer counts do not help it (its side turns back at the tip), its
+        blocks may.
     """
 
     edges: list[Edge]
