@@ -335,6 +335,7 @@ def _mesh(args: argparse.Namespace) -> int:
         result = ng.mesh_cad(args.input, args.shape, faces=args.faces, background=args.background,
                              progress=progress, options=options, jobs=args.jobs, strict=args.strict,
                              **conformal)  # fmt: skip
+    _stop_if_interrupted()
     if not result.grids:
         # one line: the reason of the first face, and how many share the fate
         index, reason = result.skipped[0] if result.skipped else (None, "the file has no faces")
@@ -405,6 +406,7 @@ def _info(args: argparse.Namespace) -> int:
             plans.append(None if info.can_grid and plan.startswith("one block") else plan)
             if progress is not None:
                 progress(k + 1, len(faces))
+    _stop_if_interrupted()
     unit = f", unit {faces.unit}" if faces.unit else ""
     unread = f"; {faces.unread} more that OpenCASCADE could not read" if faces.unread else ""
     print(f"{args.input}: {len(faces)} face{'s' if len(faces) != 1 else ''}{unit}{unread}")
@@ -461,6 +463,7 @@ def _plot(args: argparse.Namespace) -> int:
     from nurbsgrid.mesh import grid_shaped
 
     made = grid_shaped(faces[args.face], name, options, args.shape, args.background)
+    _stop_if_interrupted()
     if isinstance(made, tuple):
         # a face decomposed into blocks: all of them, each in its colour
         from nurbsgrid.plot import plot_blocks
@@ -579,7 +582,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     import signal
 
-    interrupts: list[int] = []
+    interrupts = _INTERRUPTS
+    interrupts.clear()
 
     def on_interrupt(signum: int, frame: Any) -> None:
         interrupts.append(signum)
@@ -590,7 +594,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if ours:
         signal.signal(signal.SIGINT, on_interrupt)
     try:
-        return args.handler(args)
+        code = args.handler(args)
+        return _interrupted() if interrupts else code
     except KeyboardInterrupt:
         return _interrupted()
     except Exception as exc:  # noqa: BLE001 - every failure is one line
@@ -618,6 +623,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if ours and signal.getsignal(signal.SIGINT) is on_interrupt:
             signal.signal(signal.SIGINT, previous)
+
+
+# The interrupts main() has seen. A library may swallow the KeyboardInterrupt one
+# raises (an import that catches it, or turns it into an error it catches itself);
+# the command still stops at its next step, before it writes anything.
+_INTERRUPTS: list[int] = []
+
+
+def _stop_if_interrupted() -> None:
+    """Raise KeyboardInterrupt where an interrupt came and was swallowed."""
+    if _INTERRUPTS:
+        raise KeyboardInterrupt
 
 
 def _main_thread() -> bool:

@@ -540,6 +540,60 @@ def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
     assert not (tmp_path / "w.x").exists()
 
 
+def test_ctrl_c_while_the_command_itself_is_imported_is_one_line():
+    """An interrupt while ``python -m nurbsgrid`` (and the ``nurbsgrid`` script, the
+    same function) still imports the command's own module: status 130 and one line,
+    not a traceback."""
+    script = """
+import runpy, sys
+
+class Interrupting:
+    def find_spec(self, name, path=None, target=None):
+        if name == "nurbsgrid.options":
+            raise KeyboardInterrupt
+        return None
+
+sys.meta_path.insert(0, Interrupting())
+sys.argv = ["nurbsgrid", "--help"]
+runpy.run_module("nurbsgrid", run_name="__main__")
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.strip() == "nurbsgrid: interrupted"
+    assert proc.stdout == ""
+
+
+def test_an_interrupt_a_library_swallows_still_stops_the_command_before_it_writes(tmp_path):
+    """A library that catches the KeyboardInterrupt of a Ctrl-C (here the job itself,
+    which carries on and returns its grids) does not make the command finish: it stops
+    once the job returns, status 130 and one line, and writes nothing."""
+    out = tmp_path / "w.x"
+    script = f"""
+import os, signal, sys
+import nurbsgrid as ng
+
+job = ng.mesh_cad
+
+def swallowing(*args, **kwargs):
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10 ** 6):  # the handler runs between bytecodes
+            pass
+    except BaseException:
+        pass
+    return job(*args, **kwargs)
+
+ng.mesh_cad = swallowing
+sys.argv = ["nurbsgrid", "mesh", {str(ROOT / "models" / "wing.step")!r}, "-o", {str(out)!r}, "--shape", "9x7"]
+from nurbsgrid.cli import run
+run()
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.strip() == "nurbsgrid: interrupted"
+    assert not out.exists()
+
+
 def test_the_command_ends_at_once_after_its_streams_and_atexit_functions(tmp_path):
     """run() leaves by os._exit (the interpreter's teardown is skipped), but only
     after what was printed is flushed to a pipe and the atexit functions have run;
