@@ -514,6 +514,15 @@ def test_an_output_path_that_is_a_directory_says_so(tmp_path, capsys):
     assert_one_line_error(code, err, "is a directory")
 
 
+def _sigint_default() -> None:
+    """In a child before it runs: Ctrl-C's default disposition, as in a terminal's
+    foreground. A process started in the background by a shell without job control
+    (``cmd &`` in a script) inherits SIGINT ignored, and Python then leaves it so."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
     """SIGINT while the command still loads its libraries: sent as soon as numpy's
     extension is mapped into the process (whatever the machine's load), long before
@@ -522,7 +531,7 @@ def test_ctrl_c_during_the_imports_exits_130_with_one_line(tmp_path):
 
     proc = subprocess.Popen(
         [sys.executable, "-m", "nurbsgrid", "mesh", str(ROOT / "models" / "wing.step"), "-o", str(tmp_path / "w.x")],
-        stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+        stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, preexec_fn=_sigint_default,
     )  # fmt: skip
     maps = Path(f"/proc/{proc.pid}/maps")
     deadline = time.monotonic() + 60.0
@@ -588,7 +597,8 @@ sys.argv = ["nurbsgrid", "mesh", {str(ROOT / "models" / "wing.step")!r}, "-o", {
 from nurbsgrid.cli import run
 run()
 """
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
+                          preexec_fn=_sigint_default)  # fmt: skip
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.strip() == "nurbsgrid: interrupted"
     assert not out.exists()
