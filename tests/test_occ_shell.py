@@ -305,8 +305,8 @@ def test_a_spiked_flank_is_cut_before_finer_counts_and_a_face_skipped_says_each_
     into blocks at once, unfolded, instead of refined. The run-out's face 3 folds with
     every count: its reason says each try once, in the order tried, the finer counts by
     how many times, and which spaces were tried; once its finer counts are given up,
-    those they forced on the faces around are undone (no edge keeps more than about
-    twice the intervals of the spacing: they had 8 times)."""
+    those they forced on the faces around are undone: no edge keeps three times the
+    intervals of the spacing (without the undoing, flank 12's neighbours keep 8 times)."""
     path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
     model = read_cad(path)
     spacing = model.shape.BoundingBox().DiagonalLength / 40
