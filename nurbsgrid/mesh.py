@@ -1329,11 +1329,12 @@ def grid_shell(
             if best is None or (len(shell.skipped), shell.points) < (len(best.skipped), best.points):
                 best, best_tries = shell, level
             spaced.update(n for n, (error, _, _, _) in failed.items() if error.in_space)
+            # a face whose grid folded may get finer counts, up to _DOUBLINGS times
+            refine = {n for n, (error, _, _, _) in failed.items() if error.folded and doubled.get(n, 0) < _DOUBLINGS}
             # faces whose finer counts did not help them: their neighbours keep their
             # counts, and so do the faces refined since, which those finer counts may
             # have folded (through the strips between, they raise the counts all around)
-            given_up = [n for n, (error, _, spike, _) in failed.items() if finer.get(n) and not spike
-                        and not (error.folded and doubled.get(n, 0) < _DOUBLINGS)]  # fmt: skip
+            given_up = [n for n, (_, _, spike, _) in failed.items() if finer.get(n) and not spike and n not in refine]
             undone = {m for m, c in finer.items() if c and any(m == n or began[m] > began[n] for n in given_up)}
             for m in undone:
                 finer[m] = {}
@@ -1345,7 +1346,7 @@ def grid_shell(
                     continue
                 if n in undone and n not in given_up:
                     continue  # folded with counts now undone: tried again without them
-                if error.folded and doubled.get(n, 0) < _DOUBLINGS:
+                if n in refine:
                     doubled[n] = doubled.get(n, 0) + 1
                     if not finer.get(n):
                         began[n] = now
