@@ -56,6 +56,10 @@ OUTLINES = {
     # a wedge between a tip of 18 degrees and a vertex of 346 (a boolean's cut at a
     # shallow angle): cut off as a block with a pole
     "spike": [(0, 0), (1.6, 0), (2.3, 0.05), (2.15, 0), (3, 0), (3, 0.6), (0, 0.6)],
+    # a step in the bottom edge right below a notch's reflex vertex (the screw's
+    # run-out, face 3): one cut joins the two
+    "notch above a step": [(0, 0), (6.4, 0), (6.4, -1), (9, -1), (9, 4), (6.2, 4), (6.4, 2), (3, 2), (3, 4),
+                           (0, 4)],
 }
 
 
@@ -154,6 +158,7 @@ CASES = {
     "T": ("submap", 3, 1e-9),
     "U": ("submap", 3, 1e-9),
     "two reflex steps": ("submap", 3, 1e-9),
+    "notch above a step": ("submap", 3, 0.08),
     "pentagon": ("polar", 5, 0.25),
     "fillet pentagon": ("submap", 1, 0.6),  # one block skews less than five
     "triangle": ("polar", 3, 0.4),
@@ -534,6 +539,20 @@ def _ring_area(dec, k: int) -> float:
     ring = np.concatenate([jmin[:-1], imax[:-1], jmax[::-1][:-1], imin[::-1][:-1]])
     x, y = ring[:, 0], ring[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+@pytest.mark.parametrize("spacing", [0.05, 0.3, 0.5])
+def test_a_reflex_vertex_is_cut_to_the_vertex_its_line_meets(spacing):
+    """The notch's reflex vertex (6.4, 2) lies straight above the step's (6.4, 0), but
+    the edges between them differ in length (the bottom's 2.6 against the top's 2.8
+    and the notch's slanted side): counts taken edge by edge put the two a lattice
+    interval or more apart, and the cuts from each land 0.2 beside the other, a sliver
+    block between them. The lattice is made to put them on one line: one cut joins
+    them, and the face is three blocks."""
+    dec = decompose(face_of("notch above a step"), spacing=spacing)
+    ends = [{tuple(np.round(c.points[0], 12)), tuple(np.round(c.points[-1], 12))} for c in dec.cuts]
+    assert {(6.4, 0.0), (6.4, 2.0)} in ends, ends
+    assert len(dec.blocks) == 3
 
 
 def test_a_spike_is_cut_off_as_a_block_with_a_pole_at_its_tip():

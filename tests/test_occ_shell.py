@@ -299,34 +299,51 @@ def test_cells_beside_a_knife_point_are_judged_by_the_patch_across_from_it():
 
 
 @pytest.mark.corpus
-def test_a_spiked_flank_is_cut_before_finer_counts_and_a_face_skipped_says_each_try_once():
+def test_a_spiked_flank_is_cut_before_finer_counts_and_a_notch_over_a_step_is_cut_along_it():
     """The screw at 1/40 of its diagonal. Its thread flank 12 (a tip of 7.4 degrees
     beside a vertex of 343) folds as one block at the tip whatever its counts: it is cut
-    into blocks at once, unfolded, instead of refined. The run-out's face 3 folds with
-    every count: its reason says each try once, in the order tried, the finer counts by
-    how many times, and which spaces were tried; once its finer counts are given up,
-    those they forced on the faces around are undone: no edge keeps three times the
-    intervals of the spacing (without the undoing, flank 12's neighbours keep 8 times)."""
+    into blocks at once, unfolded, instead of refined; no edge keeps three times the
+    intervals of the spacing (refinements that did not help are undone with those they
+    forced on the faces around: without the undoing, flank 12's neighbours keep 8 times).
+    The run-out's face 3 has a notch whose reflex vertex lies straight above a step of
+    its bottom edge: the lattice puts the two on one line (a node 0.1 beside the notch's
+    vertex made a sliver block that folded at every count, and the face was skipped).
+    Only face 25 is skipped: its seam's two sides cannot get equal counts."""
     path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
     model = read_cad(path)
     spacing = model.shape.BoundingBox().DiagonalLength / 40
     result = ng.mesh_cad(path, spacing=spacing)
     assert 12 not in dict(result.skipped) and len(result.blocks_of(12)) == 3
+    assert 3 not in dict(result.skipped) and len(result.blocks_of(3)) == 6
     assert all(g.folded is None and ng.quality(g.points).folded == 0 for g in result.grids)
+    assert max(ng.quality(g.points).skewness_max for g in result.blocks_of(3)) < 0.5
     for p in result.shell.edge_points:
         length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
         if length > 2 * spacing:
             assert (len(p) - 1) * spacing / length < 3.0, (len(p), length)
-    why = dict(result.skipped)[3]
-    assert why.startswith(f"{model.names[3]}: its ") and "grid folds" in why
-    tries = ["; with twice its edges' counts: its ", "; with 4 times its edges' counts: its ",
-             "; with 8 times its edges' counts: its "]
+    (n, why), = result.skipped
+    assert n == 25 and "the two sides of its seam (edges 6 and 9) equal counts" in why, why
+
+
+@pytest.mark.corpus
+def test_a_face_skipped_after_finer_counts_says_each_try_once_in_order():
+    """777-200LR_nosplit.stp at 1/20 of its diagonal: face 10, whose root section
+    collapses to its chord, folds at every count. Its reason leads with the round kept
+    (8 times its edges' counts), then says each other try once, in the order tried, and
+    which spaces were tried; with finer counts tried, it gives no hint of a finer grid."""
+    path = corpus_file("afem/777-200LR_nosplit.stp")  # skips without the corpus
+    model = read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / 20)
+    why = dict(result.skipped)[10]
+    assert why.startswith(f"{model.names[10]}: with 8 times its edges' counts: its ") and "grid folds" in why, why
+    tries = ["; with the counts of the spacing: its ", "; with twice its edges' counts: its ",
+             "; with 4 times its edges' counts: its ", "; as blocks: "]
     at = [why.find(t) for t in tries]
     assert all(why.count(t) == 1 for t in tries), why
-    assert at == sorted(at), why
+    assert at == sorted(at) and why.count("8 times") == 1, why
     assert why.endswith("; tried in the arclength, centripetal and uniform spaces"), why
-    assert "finer grid" not in why  # finer counts were tried
-    assert 3 not in result.indices and not any(n == 3 for n, _ in result.notes)
+    assert "finer grid" not in why
+    assert 10 not in result.indices and not any(n == 10 for n, _ in result.notes)
 
 
 @pytest.mark.corpus

@@ -18,7 +18,7 @@ from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
 from ._bends import bend_run, bends, turning_beside
 from ._spike import cut_spikes, spikes
-from ._submap import LatticeError, submap
+from ._submap import LatticeError, lattice_alignments, submap
 
 Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends"]
 _METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends")
@@ -33,6 +33,10 @@ _REST_DEVIATION = np.radians(45.0)
 # the short arcs at the ends of an elongated hole kept one interval, and the blocks
 # beside them too)
 _EDGE_WEIGHT, _CUT_WEIGHT = 4.0, 0.3
+# the weight of a reflex vertex's lattice line missing the vertex it meets in the
+# plane, an interval of offset (see lattice_alignments): dearer than most changes
+# of one count, so that the lattice follows the outline's own alignments
+_ALIGN_WEIGHT = 1.0
 
 
 def _targets(face: FaceLoops, spacing, targets) -> np.ndarray:
@@ -334,6 +338,10 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         eqs = _loop_terms(outer, classes, {e: i for i, e in enumerate(order)})
         terms = [({i: 1.0}, t[e] * scale, (_CUT_WEIGHT if face.edges[e].collapsed else 1.0) / (t[e] * scale))
                  for i, e in enumerate(order)]
+        polys = [face.edges[e].points if fwd else face.edges[e].points[::-1] for e, fwd in outer]
+        walls = [np.concatenate([(face.edges[e].points if fwd else face.edges[e].points[::-1])[:-1]
+                                 for e, fwd in ori]) for ori, _ in holes]
+        terms += [(row, 0.0, _ALIGN_WEIGHT) for row in lattice_alignments(polys, classes, walls)]
         x = solve_counts(len(order), terms, eqs, name=name)
         for i, e in enumerate(order):
             prov[e] = x[i]
@@ -365,12 +373,16 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         # provisional counts of what is left that close its lattice
         want = np.array(_chain_targets(g, t, density)) * scale
         eqs = _loop_terms(run, left, {c: i for i, (c, _) in enumerate(run)})
-        x = solve_counts(len(run), [({i: 1.0}, want[c], (_CUT_WEIGHT if _collapsed(g, c) else 1.0) / want[c])
-                                    for i, (c, _) in enumerate(run)], eqs, name=name)
-        for i, (c, _) in enumerate(run):
-            g.chains[c].count = int(x[i])
+        terms = [({i: 1.0}, want[c], (_CUT_WEIGHT if _collapsed(g, c) else 1.0) / want[c])
+                 for i, (c, _) in enumerate(run)]
+        polys = [g.chain_points(c) if fwd else g.chain_points(c)[::-1] for c, fwd in run]
+        terms += [(row, 0.0, _ALIGN_WEIGHT) for row in lattice_alignments(polys, left, obstacles)]
+        x = solve_counts(len(run), terms, eqs, name=name)
+        counts = np.array([ch.count for ch in g.chains])
+        counts[[c for c, _ in run]] = x
         for pole, cut in g.poles.items():
-            g.chains[pole].count = g.chains[cut].count
+            counts[pole] = counts[cut]
+        g.set_counts(counts)  # and forgets the points drawn at the old ones
         submap(g, run, left, density * scale, obstacles, name)
         of_vertex = {v: CLASS_NAMES[c - 1] for v, c in zip(vertices, left) if v >= 0}
         used = tuple(of_vertex.get(k, "end") for k in range(len(angles)))  # a tip: its block's pole, an end

@@ -107,6 +107,25 @@ def segment_crosses(p: np.ndarray, q: np.ndarray, poly: np.ndarray, *, closed: b
     return bool(hit.any())
 
 
+def ray_hit(p: np.ndarray, d: np.ndarray, polys: list[np.ndarray], margin: float) -> float:
+    """Distance along the ray from p in the unit direction d to its first crossing of
+    the polylines (each closed when its last point is its first), ignoring crossings
+    nearer than ``margin``; inf when it meets none."""
+    best = np.inf
+    for poly in polys:
+        a0, a1 = poly[:-1], poly[1:]
+        s = a1 - a0
+        den = d[0] * s[:, 1] - d[1] * s[:, 0]
+        qp = a0 - p
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / den
+            u = (qp[:, 0] * d[1] - qp[:, 1] * d[0]) / den
+        ok = (np.abs(den) > 1e-300) & (t > margin) & (u >= 0) & (u <= 1)
+        if ok.any():
+            best = min(best, float(t[ok].min()))
+    return best
+
+
 def offset_normals(poly: np.ndarray, cap: float = 2.0):
     """A function giving, at points on a closed polyline, the unit left normal scaled
     for a mitred offset (1 / cos of half the turn at a vertex, at most ``cap``).

@@ -25,6 +25,9 @@ class LatticeError(FaceError):
 
 
 _DIRS = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)])
+# a vertex within this slope of a reflex vertex's lattice line in the plane is put on
+# that line by the counts (see lattice_alignments)
+_ALIGN_SLOPE = 0.1
 
 
 def submap(g: Graph, outer: Run, classes: np.ndarray, density: float, obstacles: list[np.ndarray],
@@ -119,6 +122,69 @@ def submap(g: Graph, outer: Run, classes: np.ndarray, density: float, obstacles:
         lattice_chains.append(cut)
 
     _blocks_from_lattice(g, lat, lattice_chains, boundary, outer, name)
+
+
+def lattice_directions(classes: np.ndarray) -> list[int]:
+    """The lattice direction (an index of ``_DIRS``) of each piece of a run whose
+    vertex classes are ``classes``, the first along +i."""
+    dirs, d = [], 0
+    for j in range(len(classes)):
+        if j > 0:
+            d = (d + 2 - int(classes[j])) % 4
+        dirs.append(d)
+    return dirs
+
+
+def _tangent(poly: np.ndarray, at_end: bool) -> np.ndarray:
+    """Unit direction of a polyline leaving its start (or arriving at its end)."""
+    steps = np.diff(poly, axis=0)
+    steps = steps[np.linalg.norm(steps, axis=1) > 0]
+    t = steps[-1] if at_end else steps[0]
+    return t / np.linalg.norm(t)
+
+
+def lattice_alignments(polylines: list[np.ndarray], classes: np.ndarray, obstacles: list[np.ndarray],
+                       slope: float = _ALIGN_SLOPE) -> list[dict[int, float]]:
+    """Rows ``sum_k row[k] * count_k == 0`` that put a reflex vertex on the lattice line
+    of the vertex its cut meets in the plane.
+
+    From a reflex vertex each of its two lattice directions continues one of its
+    edges. Where that line, straight on in the plane, first meets the boundary within
+    ``slope`` (times its length) of another vertex, the lattice should put the two on
+    one line, so that the cut runs between them; counts that miss it by a few
+    intervals leave a sliver block and a node just beside the vertex. ``polylines[k]``
+    is the run's piece k in the plane, along the run; ``obstacles`` are holes.
+    """
+    m = len(polylines)
+    dirs = lattice_directions(classes)
+    starts = np.array([poly[0] for poly in polylines])
+    loop = np.vstack([np.concatenate([poly[:-1] for poly in polylines]), starts[:1]])
+    walls = [loop] + [np.vstack([ob, ob[:1]]) for ob in obstacles]
+    size = float(np.ptp(loop, axis=0).max())
+    rows = []
+    for j in range(m):
+        if classes[j] != 3:
+            continue
+        ahead = ((dirs[j - 1], _tangent(polylines[j - 1], at_end=True)),
+                 ((dirs[j] + 2) % 4, -_tangent(polylines[j], at_end=False)))
+        for D, u in ahead:
+            s = geo.ray_hit(starts[j], u, walls, margin=1e-9 * size)
+            if not np.isfinite(s):
+                continue
+            gap = np.linalg.norm(starts - (starts[j] + s * u), axis=1)
+            k = int(np.argmin(gap))
+            if k == j or gap[k] > slope * s:
+                continue
+            across = _DIRS[(D + 1) % 4]
+            row: dict[int, float] = {}
+            i = j
+            while i != k:
+                row[i] = row.get(i, 0.0) + float(_DIRS[dirs[i]] @ across)
+                i = (i + 1) % m
+            row = {i: c for i, c in row.items() if c}
+            if row:
+                rows.append(row)
+    return rows
 
 
 def _blocks_from_lattice(g: Graph, lat, lattice_chains, boundary, outer_run, name) -> None:
