@@ -74,6 +74,9 @@ MAX_GROWTH = 100
 _RAISE_UNITS = 12
 _RAISE_BANDS = np.array([0.5, 1.0, np.inf])  # after the units, as fractions of the count
 _RAISE_PRICES = 1.25 ** np.arange(_RAISE_UNITS + len(_RAISE_BANDS))
+# The price of an inner count on a piece of a shell edge away from its share of the
+# edge's count, per interval: dearer than its own target, cheaper than any raise.
+_SHARE_PRICE = 5e-4
 
 #: Interval counts: per edge, one count per segment.
 Counts = list[list[int]]
@@ -109,6 +112,12 @@ class Edge:
     least : int
         The fewest intervals of each segment (raised on the edges of a face whose
         grid folded with fewer).
+    of : int
+        For an inner count on a piece of a shell edge (a new seam cuts the edge in
+        a decomposed face): that edge; -1 otherwise.
+    share : float
+        The fraction of that edge's intervals it should take (its share of its
+        length): the edge's points spread evenly over its pieces.
     """
 
     length: float
@@ -120,6 +129,8 @@ class Edge:
     segments: int = 1
     inner: bool = False
     least: int = 1
+    of: int = -1
+    share: float = 0.0
 
     @property
     def zero(self) -> bool:
@@ -376,13 +387,19 @@ def solve_counts(cons: Sequence[Constraint], edges: Sequence[Edge], counts: Coun
     raised, free = np.flatnonzero(~inner), np.flatnonzero(inner)
     n, r, q = len(index), len(raised), len(free)
     pieces = len(_RAISE_PRICES)
-    extra = pieces * r + 2 * q  # the raises' pieces, then each inner count's deviations above and below
+    # pieces of shell edges: (inner count, the edge's segments, share)
+    shares = [(k, [index[(edges[g].of, s)] for s in range(edges[edges[g].of].segments)], edges[g].share)
+              for (g, p), k in index.items() if edges[g].inner and edges[g].of >= 0]
+    h = len(shares)
+    # the raises' pieces, then each inner count's deviations above and below, then
+    # each piece's deviations from its share
+    extra = pieces * r + 2 * q + 2 * h
     cost = np.concatenate([np.zeros(n), np.repeat(weight[raised], pieces) * np.tile(_RAISE_PRICES, r),
-                           np.repeat(1e-4 / start[free], 2)])
+                           np.repeat(1e-4 / start[free], 2), np.full(2 * h, _SHARE_PRICE)])
     bands = np.concatenate([np.ones(_RAISE_UNITS)[None].repeat(r, 0),
                             np.maximum(_RAISE_BANDS[None] * np.maximum(low[raised], 1.0)[:, None], 1.0)], axis=1)
-    caps = np.concatenate([bands.reshape(-1), np.full(2 * q, np.inf)])
-    split = lil_matrix((max(r + q, 1), n + extra))
+    caps = np.concatenate([bands.reshape(-1), np.full(2 * q + 2 * h, np.inf)])
+    split = lil_matrix((max(r + q + h, 1), n + extra))
     for row, k in enumerate(raised):  # x = low + the raise's pieces
         split[row, k] = 1.0
         for j in range(pieces):
@@ -391,7 +408,14 @@ def solve_counts(cons: Sequence[Constraint], edges: Sequence[Edge], counts: Coun
         split[r + row, k] = 1.0
         split[r + row, n + pieces * r + 2 * row] = -1.0
         split[r + row, n + pieces * r + 2 * row + 1] = 1.0
-    rhs = np.concatenate([low[raised], start[free]]) if r + q else 0.0
+    for row, (k, whole, share) in enumerate(shares):  # x = share * the edge's count + above - below
+        at = n + pieces * r + 2 * q + 2 * row
+        split[r + q + row, k] = 1.0
+        for j in whole:
+            split[r + q + row, j] -= share
+        split[r + q + row, at] = -1.0
+        split[r + q + row, at + 1] = 1.0
+    rhs = np.concatenate([low[raised], start[free], np.zeros(h)]) if r + q + h else 0.0
     pad = lambda mat: hstack([mat, csr_matrix((mat.shape[0], extra))]).tocsr()  # noqa: E731
     res = milp(
         cost,

@@ -724,3 +724,73 @@ def test_the_pieces_of_a_collapsed_edge_share_its_count_by_their_length_in_the_p
     dec = decompose(FaceLoops((Loop(tuple(edges), loop.angles),), "apex"), spacing=0.05)
     assert len(dec.blocks) == 1 and dec.edge_counts["e2"] + dec.edge_counts["e3"] == dec.edge_counts["e0"] == 80
     assert abs(dec.edge_counts["e2"] - 60) <= 1 and abs(dec.edge_counts["e3"] - 20) <= 1
+
+
+# the screw's run-out (build123d's M6 screw, face 25) unrolled: a strip round a
+# cylinder between a circle (top) and the thread's helix, cut along a seam (e6 and
+# e9, the same curve), where the helix drops by two steps (e2, e4) as the thread ends
+RUNOUT = [(0, 0.62), (5.868, 1.0), (9.581, 0.928), (9.581, 0.803), (5.868, 0.251), (5.868, 0), (15.449, 0.62),
+          (15.449, 1.126), (5.868, 1.126), (0, 1.126)]
+
+
+def _runout(mirrored: bool):
+    """The run-out face and its seam's edge ids; mirrored: x -> -x (the loop turned
+    round to stay counter-clockwise), the steps after the seam instead of before."""
+    verts = [(-x, y) for x, y in reversed(RUNOUT)] if mirrored else RUNOUT
+    loop = polygon_loop(verts, "e")
+    seam = [e.id for e in loop.edges if abs(e.points[0, 0] - e.points[-1, 0]) < 1e-12
+            and abs(abs(e.points[0, 0]) - 7.7245) > 7 and e.length > 0.5]
+    return FaceLoops((loop,), "run-out"), tuple(seam)
+
+
+@pytest.mark.parametrize("mirrored", [False, True])
+@pytest.mark.parametrize("spacing", [0.05, 0.2, 0.47])
+def test_a_run_out_s_steps_are_cut_off_by_a_block_with_a_pole_at_the_seam(spacing, mirrored):
+    """Going round the strip the helix drops by its steps (0.125 and 0.251) and rises
+    as much along its slope, which the lattice sees straight on: with the seam's two
+    sides equal, no lattice closes (each side is the other plus the steps). A cut from
+    the seam's lower end to the first step's start leaves a band that closes; the
+    steps and the helix below are a block whose side at the seam's end is a pole
+    taking the steps' intervals, and the pocket under the tongue. The band is cut
+    where its circle and helix have vertices one above the other. The seam's sides
+    get the same points, and the blocks cover the face, unfolded."""
+    face, seam = _runout(mirrored)
+    assert len(seam) == 2
+    dec = decompose(face, spacing=spacing, equal=[seam])
+    assert dec.method == "runout" and len(dec.blocks) == 4
+    a, b = dec.edge_params[seam[0]], dec.edge_params[seam[1]]
+    assert len(a) == len(b) and np.abs(a - (1.0 - b[::-1])).max() <= 1e-12
+    (pole,) = dec.poles
+    tip = np.array([-15.449 if mirrored else 15.449, 0.62])
+    assert (pole == pole[0]).all() and np.abs(pole[0] - tip).max() <= 1e-12
+    (k,) = [k for k, blk in enumerate(dec.blocks) if blk.role == "pole"]
+    sides = dec.blocks[k].sides
+    (s,) = [s for s in range(4) if sides[s][0].kind == "pole"]
+    steps = {"e2", "e4"} if not mirrored else {"e4", "e6"}
+    across = [p for p in sides[(s + 2) % 4]]
+    assert [p.kind for p in across].count("cut") == 1 and {p.id for p in across if p.kind == "edge"} <= steps
+    outline = np.asarray(face.loops[0].polyline())
+    area = 0.5 * float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1) - np.roll(outline[:, 0], -1) * outline[:, 1]))
+    assert sum(_ring_area(dec, b) for b in range(len(dec.blocks))) == pytest.approx(area, rel=1e-12)
+    for G in _grids(dec):
+        areas = _cell_areas(G)
+        assert areas.min() > -1e-15 and areas.sum() > 0  # the pole's cells: triangles, none turned
+
+
+def test_without_the_seam_s_equality_a_run_out_is_submapped():
+    """The same strip whose two vertical sides are different curves: the lattice
+    closes with the right side longer by the steps, and no pole is needed."""
+    face, _ = _runout(False)
+    dec = decompose(face, spacing=0.2)
+    assert dec.method == "submap" and not dec.poles
+
+
+def test_a_fixed_count_far_above_its_target_is_shared_by_length():
+    """A disc whose circle the shell fixed at 70 intervals (its target at the spacing
+    is 32): the butterfly's four arcs take 17 or 18 each, as their lengths share it
+    (past a fifth off their targets any split was priced alike: 11, 24, 11, 24)."""
+    face = face_of("disc")
+    spacing = 2 * np.pi / 32
+    dec = decompose(face, spacing=spacing, fixed={"c0": 70})
+    arcs = [p.count for b in dec.blocks for s in b.sides for p in s if p.kind == "edge"]
+    assert sum(arcs) == 70 and len(arcs) == 4 and max(arcs) - min(arcs) <= 1, arcs

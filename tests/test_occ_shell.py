@@ -308,7 +308,8 @@ def test_a_spiked_flank_is_cut_before_finer_counts_and_a_notch_over_a_step_is_cu
     The run-out's face 3 has a notch whose reflex vertex lies straight above a step of
     its bottom edge: the lattice puts the two on one line (a node 0.1 beside the notch's
     vertex made a sliver block that folded at every count, and the face was skipped).
-    Only face 25 is skipped: its seam's two sides cannot get equal counts."""
+    The run-out's face 25, whose seam's two sides no lattice gives equal counts, is
+    cut at a pole (see test_shell_decompose): no face is skipped."""
     path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
     model = read_cad(path)
     spacing = model.shape.BoundingBox().DiagonalLength / 40
@@ -321,8 +322,7 @@ def test_a_spiked_flank_is_cut_before_finer_counts_and_a_notch_over_a_step_is_cu
         length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
         if length > 2 * spacing:
             assert (len(p) - 1) * spacing / length < 3.0, (len(p), length)
-    (n, why), = result.skipped
-    assert n == 25 and "the two sides of its seam (edges 6 and 9) equal counts" in why, why
+    assert not result.skipped and result.shell.open_edges == []
 
 
 @pytest.mark.corpus

@@ -136,6 +136,34 @@ def test_linkrods_is_watertight_solid_by_solid_its_seam_crossing_cylinders_inclu
 
 
 @pytest.mark.corpus
+@pytest.mark.parametrize("division", [20, 40, 80])
+def test_the_screw_is_watertight_its_run_out_cut_off_at_a_pole(division):
+    """build123d's M6 screw: its thread's run-out (face 25) is a strip round the shank
+    between a circle and the helix, whose steps keep any lattice from giving its
+    seam's two sides equal counts. Its steps are cut off by a block with a pole at the
+    seam's end, the band above cut where the circle's and the helix's vertices face
+    each other, and the helix's and the circle's points spread over their pieces by
+    length (so the end cap's butterfly, on the same circle, stays square): no face is
+    skipped and the merged mesh is closed at every spacing. Its volume, measured
+    against OpenCASCADE's: 0.30% off at 1/20, 5.7% at 1/40 and 4.5% at 1/80, where the
+    thread's flanks are two intervals wide and sheared (skewness 0.97 to 0.998: the
+    counts the helix forces on them are uneven along one side)."""
+    path = corpus_file("build123d/M6-1x12-countersunk-screw.step")  # skips without the corpus
+    model = ng.read_cad(path)
+    result = ng.mesh_cad(path, spacing=model.shape.BoundingBox().DiagonalLength / division)
+    assert not result.skipped and result.shell.open_edges == [] and result.shell.nonmanifold_edges == []
+    assert edge_mismatch(result.shell) == 0.0
+    run_out = result.blocks_of(25)
+    assert len(run_out) == 4 and all(quality(g.points).folded == 0 for g in result.grids)
+    points, tris = merged_triangles(as_blocks(result.grids))
+    mesh = trimesh.Trimesh(points, tris, process=False)
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    assert abs(mesh.volume) == pytest.approx(_volume(model.shape), rel=0.06)
+    cap = result.blocks_of(27)  # the shank's end: a butterfly on the run-out's circle
+    assert max(quality(g.points).skewness_max for g in cap) < 0.5
+
+
+@pytest.mark.corpus
 def test_a_face_whose_one_block_folds_in_a_shell_is_cut_into_blocks_and_the_counts_solved_again():
     """The outer skin of the Onshape 777 (its touching solids' union): the fuselage
     panels 25 and 30, where the wing's root cuts a slot with a rounded end into them,

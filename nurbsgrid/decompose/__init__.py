@@ -13,6 +13,10 @@ and whose neighbours share their points on every cut:
 - sliver spikes (a tip of a few degrees beside a near-reversal, where a boolean's
   intersection meets an edge at a shallow angle): the wedge cut off as a block whose
   side at the tip is collapsed (a pole), the rest submapped;
+- run-outs (a strip round a periodic surface whose boundary steps one way across
+  it, as a thread's helix does where the thread ends: with its seam's two sides
+  equal no lattice closes): the steps cut off from the seam's end as a block whose
+  side there is a pole, the rest submapped;
 - bends (a slot with a rounded end: the loop turns away from the face along its
   edges, not at its vertices): new corners where it turns by quarter turns, then
   submapped;

@@ -17,11 +17,11 @@ from ._holes import _Hole, ring_holes
 from ._polar import butterfly, half_butterfly, polar
 from ._records import Block, CountSystem, Cut, Decomposition, FaceLoops, Piece
 from ._bends import bend_run, bends, turning_beside
-from ._spike import cut_spikes, spikes
+from ._spike import cut_runout, cut_spikes, runout_steps, spikes
 from ._submap import LatticeError, lattice_alignments, submap
 
-Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends"]
-_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends")
+Method = Literal["auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends", "runout"]
+_METHODS = ("auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends", "runout")
 _REAL_CORNER = np.radians(160.0)  # below this a vertex is a real corner for polar / butterfly
 _TOPOLOGY_INTERVALS = 240
 # what is left of a face with its spikes cut off (or its bends made vertices) is
@@ -166,7 +166,7 @@ def decompose(
     equal : sequence of (edge id, edge id)
         Edges that must get equal counts: one curve met twice by the loop (the two
         sides of a seam).
-    method : {"auto", "submap", "polar", "butterfly", "half", "annulus", "spike"}
+    method : {"auto", "submap", "polar", "butterfly", "half", "annulus", "spike", "bends", "runout"}
         How the outer loop is cut (``"half"``: a cap of two real corners, a half disc,
         in four blocks standing on its shorter side). ``"annulus"``: a face of one hole whose loops
         have no real corner (all vertices within 20 degrees of straight), cut into
@@ -176,8 +176,12 @@ def decompose(
         submapped (see ``_spike``). ``"bends"``: the loop turns away from the face by
         quarter turns along its edges between its corners (a slot with a rounded
         end); new corners are put where it does, and the loop submapped with them
-        (see ``_bends``).
-        ``"auto"``: submapping when its vertices close a
+        (see ``_bends``). ``"runout"``: a loop that closes a lattice but for its
+        seams (``equal``), its other edges across the strip all one way (the steps of
+        a thread's run-out round a shank): the steps cut off by a block with a pole at
+        a seam's end, the rest submapped (see ``_spike.cut_runout``).
+        ``"auto"``: submapping (a run-out's cut, where its seams keep the lattice
+        from closing) when its vertices close a
         lattice with no vertex more than ``max_deviation`` away from its class angle;
         else the polar split of a face with three or more real corners (below 160
         degrees) and none reflex (when submapping closes too, the one of the two whose
@@ -227,7 +231,7 @@ def decompose(
         # split from a centre (see above)
         plain = convex and not job["bent"]
         if submappable and deviation(angles, classes).max() <= max_deviation:
-            method = "submap"
+            method = "runout" if runout_steps(classes, _seam_pieces(job["outer"], job["ids"], equal)) else "submap"
         elif len(corners) >= 3 and plain:
             if not submappable:
                 method = "polar"
@@ -380,12 +384,42 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         x = solve_counts(len(run), terms, eqs, name=name)
         counts = np.array([ch.count for ch in g.chains])
         counts[[c for c, _ in run]] = x
-        for pole, cut in g.poles.items():
-            counts[pole] = counts[cut]
+        for pole in g.poles:
+            counts[pole] = counts[g.opposite(pole)].sum()
         g.set_counts(counts)  # and forgets the points drawn at the old ones
         submap(g, run, left, density * scale, obstacles, name)
         of_vertex = {v: CLASS_NAMES[c - 1] for v, c in zip(vertices, left) if v >= 0}
         used = tuple(of_vertex.get(k, "end") for k in range(len(angles)))  # a tip: its block's pole, an end
+    elif method == "runout":
+        if classes is None:
+            raise FaceError(f"face {name!r}: the outer loop's vertex angles cannot close a submap lattice")
+        seams = _seam_pieces(outer, ids, equal)
+        regions = cut_runout(g, outer, angles, classes, seams, density * scale, name)
+        # provisional counts of the two loops and the pole block that close their lattices
+        # and give the seams' sides equal counts
+        want = np.array(_chain_targets(g, t, density)) * scale
+        chains = sorted({c for loop, _ in regions for c, _ in loop} | {c for blk in g.blocks if blk is not None
+                                                                      for side in blk for c, _ in side})
+        index = {c: i for i, c in enumerate(chains)}
+        eqs = [row for loop, cls in regions for row in _loop_terms(loop, cls, index)]
+        for plus, minus in _block_rows(g):
+            row: dict[int, float] = {}
+            for c in plus:
+                row[index[c]] = row.get(index[c], 0.0) + 1.0
+            for c in minus:
+                row[index[c]] = row.get(index[c], 0.0) - 1.0
+            eqs.append(row)
+        run = g.loop_run(outer)
+        eqs += [{index[run[a][0]]: 1.0, index[run[b][0]]: -1.0} for a, b in seams]
+        terms = [({i: 1.0}, want[c], (1.0 if g.chains[c].line < len(g.edges) else _CUT_WEIGHT) / want[c])
+                 for i, c in enumerate(chains)]
+        x = solve_counts(len(chains), terms, eqs, name=name)
+        counts = np.array([ch.count for ch in g.chains])
+        counts[chains] = x
+        g.set_counts(counts)
+        for loop, cls in regions:
+            submap(g, loop, cls, density * scale, obstacles, name)
+        used = tuple(CLASS_NAMES[c - 1] for c in classes)
     elif method == "polar":
         if len(corners) < 3:
             raise FaceError(f"face {name!r}: the polar split needs 3 or more corners, the loop has {len(corners)}")
@@ -404,6 +438,13 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         method = method + "+holes"
     _mirror_seams(g, ids, equal)
     return g, method, used
+
+
+def _seam_pieces(outer, ids, equal) -> list[tuple[int, int]]:
+    """The seams whose two sides are both on the outer loop, as pairs of its pieces'
+    indices."""
+    at = {e: i for i, (e, _) in enumerate(outer)}
+    return [(at[ids[a]], at[ids[b]]) for a, b in equal if ids[a] in at and ids[b] in at]
 
 
 def _mirror_seams(g: Graph, ids, equal) -> None:
@@ -434,7 +475,17 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
             fx.append((coef, int(fixed[eid])))
         else:
             terms.append((coef, t[e], (_CUT_WEIGHT if g.edges[e].collapsed else _EDGE_WEIGHT) / t[e]))
-    for c, tc in enumerate(_chain_targets(g, t, density)):
+    want = _chain_targets(g, t, density)
+    for e, ln in enumerate(g.lines[: len(g.edges)]):
+        if g.edges[e].id in fixed and not g.edges[e].collapsed:
+            # an edge whose count the shell fixed, above or below its target: its
+            # pieces take their shares of that count (past a fifth off its target a
+            # piece's deviation is priced alike however it is shared, and a cap's
+            # circle at twice its target went 11, 24, 11, 24 round its butterfly)
+            scale = int(fixed[g.edges[e].id]) / max(sum(want[c] for c in ln.chains), 1e-300)
+            for c in ln.chains:
+                want[c] = max(1.0, want[c] * scale)
+    for c, tc in enumerate(want):
         if g.lines[g.chains[c].line].base:
             continue  # its count is its base's
         real = g.chains[c].line < len(g.edges) and not _collapsed(g, c)
@@ -480,8 +531,8 @@ def _chain_targets(g: Graph, t, density) -> list[float]:
         else:
             tc = density * float(np.linalg.norm(np.diff(g.chain_points(c), axis=0), axis=1).sum())
         out.append(max(float(tc), 1.0))
-    for pole, cut in g.poles.items():
-        out[pole] = out[cut]  # a collapsed side takes the count across from it
+    for pole in g.poles:
+        out[pole] = sum(out[c] for c in g.opposite(pole))  # a collapsed side takes the count across from it
     return out
 
 

@@ -62,7 +62,7 @@ class Graph:
         self.roles: list[str] = []
         self.vertex_nodes: list[list[int]] = []  # per loop, per vertex (the loop's own order)
         self.tracked: list[Run] = []  # runs kept current when a chain on them is split
-        self.poles: dict[int, int] = {}  # a block's collapsed side (its chain) -> the cut opposite it
+        self.poles: set[int] = set()  # blocks' collapsed sides (their chains)
         self._cache: dict = {}
         e = 0
         for loop in face.loops:
@@ -91,12 +91,23 @@ class Graph:
         self._cache.clear()
         return c
 
-    def add_pole(self, node: int, opposite: int) -> int:
+    def add_pole(self, node: int, count: int) -> int:
         """A collapsed side at ``node`` (a chain from the node to itself, all its points
-        there) for the block whose side across from it is chain ``opposite``; its chain."""
-        c = self.add_cut(node, node, self.chains[opposite].count)
-        self.poles[c] = opposite
+        there) of ``count`` intervals, for a block added after; its chain."""
+        c = self.add_cut(node, node, count)
+        self.poles.add(c)
         return c
+
+    def opposite(self, c: int) -> list[int]:
+        """The chains of the side across from the one-chain side ``c`` in its block (a
+        pole's: the side whose count it takes)."""
+        for blk in self.blocks:
+            if blk is None:
+                continue
+            for k, side in enumerate(blk):
+                if len(side) == 1 and side[0][0] == c:
+                    return [cc for cc, _ in blk[(k + 2) % 4]]
+        raise ValueError(f"chain {c} is no block's side")
 
     def track(self, run: Run) -> Run:
         """Keep ``run`` current (in place) when a chain on it is split; ``run``."""
@@ -213,7 +224,9 @@ class Graph:
             pts = np.column_stack([np.interp(f, e.param, e.points[:, k]) for k in range(2)])
         else:
             pa, pb = self.position(ln.a), self.position(ln.b)
-            if ln.kind == "straight":
+            if ln.a == ln.b:  # a pole: its one point
+                pts = np.tile(pa, (ch.count + 1, 1))
+            elif ln.kind == "straight":
                 pts = (1 - f[:, None]) * pa + f[:, None] * pb
             else:
                 pts = np.array(ln.fn(self.run_points(ln.base), pa, pb, ch.count), dtype=np.float64)

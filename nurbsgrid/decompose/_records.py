@@ -259,7 +259,9 @@ class Decomposition:
     ----------
     method : str
         How the outer loop was cut: ``"submap"``, ``"spike"`` (its sharp wedges cut off as
-        blocks with a pole, the rest submapped), ``"polar"`` (an n-sided face from
+        blocks with a pole, the rest submapped), ``"bends"`` (corners where its edges
+        turn, then submapped), ``"runout"`` (a run-out's steps cut off by a block
+        with a pole at a seam's end, the rest submapped), ``"polar"`` (an n-sided face from
         its centre to the middle of each side), ``"butterfly"`` (a cap), ``"half"`` (a
         cap of two corners: a half disc) or
         ``"annulus"`` (a smooth loop around one smooth hole, four ring sectors); ``"+holes"``
@@ -280,8 +282,9 @@ class Decomposition:
         The outer loop's vertex classes (``"end"``, ``"side"``, ``"corner"``,
         ``"reversal"``) as the decomposition used them.
     poles : tuple of (count + 1, 2) float
-        The collapsed sides of blocks (``"spike"``: the tip of a cut-off wedge), each
-        its one point repeated; a block's side across from its pole is a cut.
+        The collapsed sides of blocks (``"spike"``: the tip of a cut-off wedge;
+        ``"runout"``: the seam's end), each its one point repeated; a block's side
+        across from its pole ends in a cut.
     """
 
     method: str

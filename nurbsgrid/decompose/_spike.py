@@ -1,4 +1,5 @@
-"""Sliver spikes: a sharp tip beside a near-reversal, cut off as a block with a pole.
+"""Blocks with a pole: sliver spikes (a sharp tip beside a near-reversal) and run-outs
+(the steps of a thread's end round a seam), each cut off as a block with a pole.
 
 Where a boolean's intersection curve meets an edge of the face at a shallow angle (a
 wing's root cut by the fuselage), the outline gets a tip of 5 to 15 degrees next to
@@ -14,6 +15,10 @@ degrees and the foot near 90: a corner and an end of a submap lattice. Where the
 wedge is about as long as the tip's other edge (the foot would fall at its end, or
 the rest is nearer a lattice so), the cut goes to that edge's far vertex instead, and
 the reflex vertex becomes a side of the rest.
+
+A run-out (see :func:`cut_runout`) has no sharp tip: its pole is at a seam's end,
+where the helix meets the seam, and takes the intervals of the steps that keep the
+lattice from closing round the surface.
 """
 
 from __future__ import annotations
@@ -21,8 +26,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import FaceError
+from . import _geometry as geo
 from ._classify import closed_classes, deviation
 from ._graph import Graph, Run
+from ._submap import lattice_directions
 
 # A tip sharper than this beside a vertex of more than _REVERSAL is a spike.
 _TIP = np.radians(30.0)
@@ -130,7 +137,7 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
         else:
             c_node, head, tail = g.split_piece(other, *foot_i)
             cut = g.add_cut(r_node, c_node, count)
-        pole = g.add_pole(g.start(tip_piece) if ahead else g.end(tip_piece), cut)
+        pole = g.add_pole(g.start(tip_piece) if ahead else g.end(tip_piece), g.chains[cut].count)
         if ahead:
             # (foot or far) -> tip along the other edge, tip -> r, r -> back along the cut
             along = tail
@@ -169,13 +176,7 @@ def _foot(g: Graph, piece: tuple[int, bool], p: np.ndarray, *,
     wedge, where the far vertex would cut a sliver the whole edge long."""
     c, _ = piece
     ch = g.chains[c]
-    e = g.edges[g.lines[ch.line].edge]
-    a, b = e.points[:-1], e.points[1:]
-    d = b - a
-    s = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
-    near = a + s[:, None] * d
-    k = int(np.argmin(np.linalg.norm(near - p, axis=1)))
-    f = float(e.param[k] + s[k] * (e.param[k + 1] - e.param[k]))  # of the edge, as its nodes are
+    f, near = _nearest(g.edges[g.lines[ch.line].edge], p)
     i = int(round((f - ch.fa) / (ch.fb - ch.fa) * ch.count))
     if not min(ch.fa, ch.fb) < f < max(ch.fa, ch.fb):
         return (i, f), None
@@ -183,7 +184,7 @@ def _foot(g: Graph, piece: tuple[int, bool], p: np.ndarray, *,
         i = min(i, ch.count - 1) if tip_at_end else max(i, 1)
     if not 0 < i < ch.count:
         return (i, f), None
-    return (i, f), near[k]
+    return (i, f), near
 
 
 def _rest_angles(g: Graph, run: Run, angles: np.ndarray, t: int, r: int, ahead: bool, q: np.ndarray,
@@ -280,3 +281,210 @@ def _crosses(p: np.ndarray, q: np.ndarray, polygon: np.ndarray) -> bool:
     from ._geometry import segment_crosses
 
     return segment_crosses(p, q, polygon, closed=True)
+
+
+def runout_steps(classes: np.ndarray, seams: list[tuple[int, int]]) -> tuple[int, list[int]] | None:
+    """The lattice direction (an index of the submap's four) and the pieces of a loop
+    that keep it from closing once each seam's two sides get equal counts: the steps
+    of a thread's run-out, all one way across the strip, where going round the surface
+    the boundary's own rise (a helix, straight on in the lattice) makes up for them;
+    None when the loop can close. ``seams`` pairs indices of the loop's pieces."""
+    dirs = lattice_directions(classes)
+    sides = {k for pair in seams for k in pair}
+    for axis in (0, 1):
+        coef = np.array([0 if d % 2 != axis else (1 if d < 2 else -1) for d in dirs])
+        if any(coef[a] + coef[b] != 0 for a, b in seams):
+            continue  # a seam's sides run the same way: not a seam of this lattice
+        steps = [k for k in range(len(dirs)) if coef[k] and k not in sides]
+        if steps and len({int(coef[k]) for k in steps}) == 1:
+            return dirs[steps[0]], steps
+    return None
+
+
+def cut_runout(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, classes: np.ndarray,
+               seams: list[tuple[int, int]], density: float, name: str) -> list[tuple[Run, np.ndarray]]:
+    """Cut off a run-out's steps with a block that has a pole at a seam's end (added to
+    ``g``); the two loops left, each with its vertex classes, to submap.
+
+    Round a periodic face whose boundary steps one way across the strip (a thread's
+    run-out: the helix drops by a step where the thread ends) the lattice cannot close
+    with its seam's two sides equal: the helix's rise, which makes up for the steps on
+    the surface, is straight on in the lattice. A straight cut from the seam's end to
+    the first step's start leaves the seam a loop that closes; the piece cut off, the
+    steps and the helix below them, is a block whose side at the seam's end is a pole,
+    taking the steps' intervals (its side across: the first step, and a cut from that
+    step's end straight on to the helix), and what is left of it (the rest of the
+    steps, above the helix), submapped.
+
+    Raises
+    ------
+    FaceError
+        The loop's steps do not make a run-out, or no such cut stays in the face.
+    """
+    run = g.loop_run(outer)
+    m = len(run)
+    found = runout_steps(classes, seams)
+    if found is None:
+        raise FaceError(f"face {name!r}: its loop closes in the lattice with its seams' sides equal: no run-out")
+    step_dir, steps = found
+    dirs = lattice_directions(classes)
+    sides = {k for pair in seams for k in pair}
+    polygon = np.concatenate([(g.edges[e].points if fwd else g.edges[e].points[::-1])[:-1] for e, fwd in outer])
+    options = []
+    for k in sorted(sides):
+        for back in (True, False):  # the steps before the seam side's start, or after its end
+            stretch, j = [], (k - 1) % m if back else (k + 1) % m
+            while j not in sides and not set(steps) <= set(stretch):
+                stretch.append(j)
+                j = (j - 1) % m if back else (j + 1) % m
+            if not set(steps) <= set(stretch):
+                continue
+            if back:
+                stretch.reverse()
+            tip = stretch[-1] if back else stretch[0]  # the piece at the seam's end: the helix
+            if tip in steps or dirs[tip] % 2 == step_dir % 2:
+                continue
+            s = g.start(run[k]) if back else g.end(run[k])
+            w = g.start(run[stretch[0]]) if back else g.end(run[stretch[-1]])
+            ps, pw = g.position(s), g.position(w)
+            if _crosses(pw, ps, polygon) or not geo.inside(polygon, (0.5 * (pw + ps))[None])[0]:
+                continue
+            options.append((float(np.linalg.norm(ps - pw)), k, back, stretch, tip, s, w))
+    if not options:
+        raise FaceError(f"face {name!r}: its run-out's steps (edges {steps}) cannot be cut off from a seam's end "
+                        "by a straight cut inside the face")
+    _, k, back, stretch, tip, s, w = min(options, key=lambda o: o[0])
+    ps, pw = g.position(s), g.position(w)
+    # the side across from the pole: the steps' pieces from w on (from the far end
+    # back), then a cut from their end straight on to the helix
+    group = []
+    for j in (stretch if back else stretch[::-1]):
+        if dirs[j] != step_dir:
+            break
+        group.append(j)
+    if not back:
+        group.reverse()
+    r = g.end(run[group[-1]]) if back else g.start(run[group[0]])
+    pr = g.position(r)
+    way = _heading(g, run[group[-1]], at_end=True) if back else -_heading(g, run[group[0]], at_end=False)
+    e_tip = g.edges[g.lines[g.chains[run[tip][0]].line].edge]
+    margin = 1e-9 * float(np.ptp(polygon, axis=0).max())
+    reach = geo.ray_hit(pr, way, [e_tip.points], margin=margin)
+    first = geo.ray_hit(pr, way, [np.vstack([polygon, polygon[:1]])], margin=margin)
+    if not np.isfinite(reach) or reach > first * (1 + 1e-9):
+        raise FaceError(f"face {name!r}: the line on from its run-out's first step meets the boundary before "
+                        "the helix")
+    f, _ = _nearest(e_tip, pr + reach * way)
+    foot = pr + reach * way
+    ch = g.chains[run[tip][0]]
+    if ch.count < 2:
+        counts = np.array([c.count for c in g.chains])
+        counts[run[tip][0]] = 2
+        g.set_counts(counts)
+    i = int(round((f - ch.fa) / (ch.fb - ch.fa) * ch.count))
+    i = min(max(i, 1), ch.count - 1)
+    foot_node, head, tail = g.split_piece(run[tip], i, f)
+    main = g.add_cut(w, s, max(1, int(round(density * np.linalg.norm(ps - pw)))))
+    across = g.add_cut(r, foot_node, max(1, int(round(density * np.linalg.norm(foot - pr)))))
+    near = [run[j] for j in group]
+    pole = g.add_pole(s, sum(g.chains[c].count for c, _ in near) + g.chains[across].count)
+    rest = [j for j in stretch if j not in group and j != tip]
+    on, before = _beyond(e_tip, f, up=run[tip][1]), _beyond(e_tip, f, up=not run[tip][1])
+    metric = _metric(e_tip, f)
+    if back:
+        g.add_block([[tail], [(pole, True)], [(main, False)], near + [(across, True)]], "pole")
+        left = [run[j] for j in rest] + [head, (across, False)]
+        at_left = [_share(g, run, rest[0] if rest else tip, angles, foot, keep_first=True)]
+        at_left += [float(angles[j]) for j in rest[1:]] + ([float(angles[tip])] if rest else [])
+        at_left += [_ccw(foot, pr, before, metric)]
+        ring = list(range(k, m)) + list(range(k))
+        upper = [j for j in ring if j not in stretch]
+        top = [run[j] for j in upper] + [(main, True)]
+        at_top = [_share(g, run, k, angles, pw, keep_first=True)] + [float(angles[j]) for j in upper[1:]]
+        at_top += [_share(g, run, stretch[0], angles, ps, keep_first=False)]
+    else:
+        g.add_block([[(pole, True)], [head], [(across, False)] + near, [(main, True)]], "pole")
+        left = [tail] + [run[j] for j in rest] + [(across, True)]
+        at_left = [_ccw(foot, on, pr, metric)] + [float(angles[j]) for j in rest]
+        at_left += [_share(g, run, group[0], angles, foot, keep_first=False)]
+        after = (stretch[-1] + 1) % m
+        ring = list(range(after, m)) + list(range(after))
+        upper = [j for j in ring if j not in stretch]
+        top = [run[j] for j in upper] + [(main, False)]
+        at_top = [_share(g, run, after, angles, ps, keep_first=True)] + [float(angles[j]) for j in upper[1:]]
+        at_top += [_share(g, run, tip, angles, pw, keep_first=False)]
+    regions = []
+    for loop, at in [*_split_across(g, top, np.array(at_top), density), (left, np.array(at_left))]:
+        cls = closed_classes(at, 4)
+        if cls is None or np.any(cls == 4) or not np.all(np.isfinite(at)):
+            raise FaceError(f"face {name!r}: with its run-out's steps cut off, a loop left (angles "
+                            f"{np.round(np.degrees(at), 1)} degrees) is not submappable")
+        regions.append((g.track(loop), cls))
+    return regions
+
+
+def _split_across(g: Graph, loop: Run, at: np.ndarray, density: float,
+                  slope: float = 0.1) -> list[tuple[Run, np.ndarray]]:
+    """The loop, cut straight across between two of its side vertices (near 180
+    degrees) that face each other (the line into the face square to the loop at one
+    meets the other within ``slope`` of its length): the cut keeps the points of the
+    two sides in step there (the run-out's band, whose helix and circle are cut at one
+    angle round the surface). Recursively; the loop itself when no such pair."""
+    n = len(loop)
+    ends = [g.start(p) for p in loop]
+    pts = np.array([g.position(v) for v in ends])
+    poly = g.run_points(loop)[:-1]
+    side = np.abs(at - np.pi) < np.radians(20.0)
+    for i in np.flatnonzero(side):
+        out = g.run_points([loop[i]])
+        t = _unit(out[1] - out[0])
+        inward = np.array([-t[1], t[0]])
+        rel = pts - pts[i]
+        dist = rel @ inward
+        off = np.abs(rel @ t)
+        for j in np.flatnonzero(side & (dist > 0) & (off <= slope * np.maximum(dist, 1e-300))):
+            if abs(int(j) - int(i)) in (1, n - 1) or _crosses(pts[i], pts[j], poly):
+                continue
+            if not geo.inside(poly, (0.5 * (pts[i] + pts[j]))[None])[0]:
+                continue
+            a, b = sorted((int(i), int(j)))
+            cut = g.add_cut(ends[a], ends[b], max(1, int(round(density * float(np.linalg.norm(pts[b] - pts[a]))))))
+            share = []
+            for k, other in ((a, pts[b]), (b, pts[a])):
+                prev = g.run_points([loop[k - 1]])
+                nxt = g.run_points([loop[k]])
+                whole = _ccw(pts[k], nxt[1], prev[-2])
+                share.append(_ccw(pts[k], nxt[1], other) / whole)
+            one = loop[a:b] + [(cut, False)]
+            two = loop[b:] + loop[:a] + [(cut, True)]
+            at_one = np.concatenate([[at[a] * share[0]], at[a + 1 : b], [at[b] * (1 - share[1])]])
+            at_two = np.concatenate([[at[b] * share[1]], at[b + 1 :], at[:a], [at[a] * (1 - share[0])]])
+            return _split_across(g, one, at_one, density, slope) + _split_across(g, two, at_two, density, slope)
+    return [(loop, at)]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _heading(g: Graph, piece: tuple[int, bool], *, at_end: bool) -> np.ndarray:
+    """The unit direction in the plane of a piece of a whole edge, along the piece,
+    leaving its start (or arriving at its end)."""
+    c, fwd = piece
+    pts = g.edges[g.lines[g.chains[c].line].edge].points
+    pts = pts if fwd else pts[::-1]
+    steps = np.diff(pts, axis=0)
+    steps = steps[np.linalg.norm(steps, axis=1) > 0]
+    v = steps[-1] if at_end else steps[0]
+    return v / np.linalg.norm(v)
+
+
+def _nearest(e, p: np.ndarray) -> tuple[float, np.ndarray]:
+    """The point of an edge's polyline nearest to ``p`` (the foot of the perpendicular
+    where there is one) and the edge's fraction there (its ``param``, as its nodes are)."""
+    a, b = e.points[:-1], e.points[1:]
+    d = b - a
+    s = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
+    near = a + s[:, None] * d
+    k = int(np.argmin(np.linalg.norm(near - p, axis=1)))
+    return float(e.param[k] + s[k] * (e.param[k + 1] - e.param[k])), near[k]

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Hashable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -461,6 +461,11 @@ def _decomposed_face(n: int, records: Any, name: str, emap, curves: list[_Curve]
     system = dc.count_system(records.loops, spacing=spacing, equal=records.seams, method=method)
     start = len(edges) + len(inner)
     mine = [Edge(t * spacing, -1, -1, inner=True) for t in system.targets]
+    for rid, (fa, fb) in pieces.items():  # a piece's counts: their share of the edge's, by length
+        cs = system.edges[rid]
+        total = sum(system.targets[c] for c in cs)
+        for c in cs:
+            mine[c] = replace(mine[c], of=on[rid][0], share=(fb - fa) * system.targets[c] / total)
     chain = lambda cs: tuple(Run(start + c, 0, True) for c in cs)  # noqa: E731
     whole = lambda g: tuple(Run(g, p, True) for p in range(edges[g].segments))  # noqa: E731
     sides = [(chain(plus), chain(minus)) for plus, minus in system.rows]
