@@ -49,17 +49,11 @@ class _Run:
 
 def _ray_hit(run: _Run, centre: np.ndarray, direction: np.ndarray) -> float:
     """Sigma of the nearest crossing of the ray from ``centre`` with the loop."""
-    a = run.poly
-    b = np.roll(a, -1, axis=0)
     sa = run.sigma
     sb = np.concatenate([run.sigma[1:], [run.length]])
-    s = b - a
-    den = direction[0] * s[:, 1] - direction[1] * s[:, 0]
-    qp = a - centre
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / den
-        u = (qp[:, 0] * direction[1] - qp[:, 1] * direction[0]) / den
-    ok = (np.abs(den) > 1e-300) & (t > 0) & (u >= 0) & (u <= 1)
+    t, u = geo.crossings(centre, direction, np.vstack([run.poly, run.poly[:1]]))
+    with np.errstate(invalid="ignore"):
+        ok = (t > 0) & (u >= 0) & (u <= 1)
     if not ok.any():
         return float("nan")
     k = int(np.flatnonzero(ok)[np.argmin(t[ok])])

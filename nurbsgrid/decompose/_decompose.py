@@ -402,13 +402,7 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
                                                                       for side in blk for c, _ in side})
         index = {c: i for i, c in enumerate(chains)}
         eqs = [row for loop, cls in regions for row in _loop_terms(loop, cls, index)]
-        for plus, minus in _block_rows(g):
-            row: dict[int, float] = {}
-            for c in plus:
-                row[index[c]] = row.get(index[c], 0.0) + 1.0
-            for c in minus:
-                row[index[c]] = row.get(index[c], 0.0) - 1.0
-            eqs.append(row)
+        eqs += _difference_rows(_block_rows(g), index)
         run = g.loop_run(outer)
         eqs += [{index[run[a][0]]: 1.0, index[run[b][0]]: -1.0} for a, b in seams]
         terms = [({i: 1.0}, want[c], (1.0 if g.chains[c].line < len(g.edges) else _CUT_WEIGHT) / want[c])
@@ -490,15 +484,8 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
             continue  # its count is its base's
         real = g.chains[c].line < len(g.edges) and not _collapsed(g, c)
         terms.append(({c: 1.0}, tc, (1.0 if real else _CUT_WEIGHT) / tc))
-    eqs = []
     seam_rows = _equal_rows(g, ids, equal)
-    for plus, minus in _block_rows(g) + seam_rows:
-        row: dict[int, float] = {}
-        for c in plus:
-            row[c] = row.get(c, 0.0) + 1.0
-        for c in minus:
-            row[c] = row.get(c, 0.0) - 1.0
-        eqs.append(row)
+    eqs = _difference_rows(_block_rows(g) + seam_rows)
     try:
         x = solve_counts(len(g.chains), terms, eqs, fx, name=name)
     except FaceError as first:
@@ -513,6 +500,20 @@ def _final_counts(g: Graph, t, density, fixed, ids, equal, name) -> None:
                         "counts: going round the surface, the steps of its boundary (a thread's run-out) do not "
                         "cancel, so no block lattice closes around it") from None
     g.set_counts(x)
+
+
+def _difference_rows(pairs, index: Mapping[int, int] | None = None) -> list[dict[int, float]]:
+    """Per pair of chain runs, the row ``sum(plus) - sum(minus)`` (over the variables
+    ``index`` gives the chains; the chains themselves without it)."""
+    rows = []
+    for plus, minus in pairs:
+        row: dict[int, float] = {}
+        for sign, run in ((1.0, plus), (-1.0, minus)):
+            for c in run:
+                k = c if index is None else index[c]
+                row[k] = row.get(k, 0.0) + sign
+        rows.append(row)
+    return rows
 
 
 def _collapsed(g: Graph, c: int) -> bool:

@@ -88,23 +88,37 @@ def inside_face(face, pts: np.ndarray) -> np.ndarray:
     return ok
 
 
-def segment_crosses(p: np.ndarray, q: np.ndarray, poly: np.ndarray, *, closed: bool, margin: float = 1e-6) -> bool:
-    """Whether the segment p-q crosses a polyline away from its own end points.
+def tangent(poly: np.ndarray, *, at_end: bool = False) -> np.ndarray:
+    """The unit direction of a polyline leaving its start (or arriving at its end)."""
+    steps = np.diff(poly, axis=0)
+    steps = steps[np.linalg.norm(steps, axis=1) > 0]
+    t = steps[-1] if at_end else steps[0]
+    return t / np.linalg.norm(t)
 
-    Intersections within ``margin`` (a fraction of |pq|) of p or q are ignored: a cut
-    starts and ends on the boundary.
-    """
-    a = poly if not closed else np.vstack([poly, poly[:1]])
-    a0, a1 = a[:-1], a[1:]
-    r = q - p
+
+def crossings(p: np.ndarray, r: np.ndarray, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where the line p + t r meets each segment of a polyline: (t, u), u the fraction
+    along the segment; nan where they are parallel."""
+    a0, a1 = poly[:-1], poly[1:]
     s = a1 - a0
     den = r[0] * s[:, 1] - r[1] * s[:, 0]
     qp = a0 - p
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / den
         u = (qp[:, 0] * r[1] - qp[:, 1] * r[0]) / den
-    hit = (np.abs(den) > 1e-300) & (t > margin) & (t < 1 - margin) & (u >= 0) & (u <= 1)
-    return bool(hit.any())
+    flat = np.abs(den) <= 1e-300
+    return np.where(flat, np.nan, t), np.where(flat, np.nan, u)
+
+
+def segment_crosses(p: np.ndarray, q: np.ndarray, poly: np.ndarray, *, closed: bool, margin: float = 1e-6) -> bool:
+    """Whether the segment p-q crosses a polyline away from its own end points.
+
+    Intersections within ``margin`` (a fraction of |pq|) of p or q are ignored: a cut
+    starts and ends on the boundary.
+    """
+    t, u = crossings(p, q - p, poly if not closed else np.vstack([poly, poly[:1]]))
+    with np.errstate(invalid="ignore"):
+        return bool(((t > margin) & (t < 1 - margin) & (u >= 0) & (u <= 1)).any())
 
 
 def ray_hit(p: np.ndarray, d: np.ndarray, polys: list[np.ndarray], margin: float) -> float:
@@ -113,14 +127,9 @@ def ray_hit(p: np.ndarray, d: np.ndarray, polys: list[np.ndarray], margin: float
     nearer than ``margin``; inf when it meets none."""
     best = np.inf
     for poly in polys:
-        a0, a1 = poly[:-1], poly[1:]
-        s = a1 - a0
-        den = d[0] * s[:, 1] - d[1] * s[:, 0]
-        qp = a0 - p
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / den
-            u = (qp[:, 0] * d[1] - qp[:, 1] * d[0]) / den
-        ok = (np.abs(den) > 1e-300) & (t > margin) & (u >= 0) & (u <= 1)
+        t, u = crossings(p, d, poly)
+        with np.errstate(invalid="ignore"):
+            ok = (t > margin) & (u >= 0) & (u <= 1)
         if ok.any():
             best = min(best, float(t[ok].min()))
     return best

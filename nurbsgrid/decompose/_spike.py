@@ -436,8 +436,7 @@ def _split_across(g: Graph, loop: Run, at: np.ndarray, density: float,
     poly = g.run_points(loop)[:-1]
     side = np.abs(at - np.pi) < np.radians(20.0)
     for i in np.flatnonzero(side):
-        out = g.run_points([loop[i]])
-        t = _unit(out[1] - out[0])
+        t = geo.tangent(g.run_points([loop[i]]))
         inward = np.array([-t[1], t[0]])
         rel = pts - pts[i]
         dist = rel @ inward
@@ -463,20 +462,12 @@ def _split_across(g: Graph, loop: Run, at: np.ndarray, density: float,
     return [(loop, at)]
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
-
-
 def _heading(g: Graph, piece: tuple[int, bool], *, at_end: bool) -> np.ndarray:
     """The unit direction in the plane of a piece of a whole edge, along the piece,
     leaving its start (or arriving at its end)."""
     c, fwd = piece
     pts = g.edges[g.lines[g.chains[c].line].edge].points
-    pts = pts if fwd else pts[::-1]
-    steps = np.diff(pts, axis=0)
-    steps = steps[np.linalg.norm(steps, axis=1) > 0]
-    v = steps[-1] if at_end else steps[0]
-    return v / np.linalg.norm(v)
+    return geo.tangent(pts if fwd else pts[::-1], at_end=at_end)
 
 
 def _nearest(e, p: np.ndarray) -> tuple[float, np.ndarray]:

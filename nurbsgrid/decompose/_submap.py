@@ -135,14 +135,6 @@ def lattice_directions(classes: np.ndarray) -> list[int]:
     return dirs
 
 
-def _tangent(poly: np.ndarray, at_end: bool) -> np.ndarray:
-    """Unit direction of a polyline leaving its start (or arriving at its end)."""
-    steps = np.diff(poly, axis=0)
-    steps = steps[np.linalg.norm(steps, axis=1) > 0]
-    t = steps[-1] if at_end else steps[0]
-    return t / np.linalg.norm(t)
-
-
 def lattice_alignments(polylines: list[np.ndarray], classes: np.ndarray, obstacles: list[np.ndarray],
                        slope: float = _ALIGN_SLOPE) -> list[dict[int, float]]:
     """Rows ``sum_k row[k] * count_k == 0`` that put a reflex vertex on the lattice line
@@ -165,8 +157,8 @@ def lattice_alignments(polylines: list[np.ndarray], classes: np.ndarray, obstacl
     for j in range(m):
         if classes[j] != 3:
             continue
-        ahead = ((dirs[j - 1], _tangent(polylines[j - 1], at_end=True)),
-                 ((dirs[j] + 2) % 4, -_tangent(polylines[j], at_end=False)))
+        ahead = ((dirs[j - 1], geo.tangent(polylines[j - 1], at_end=True)),
+                 ((dirs[j] + 2) % 4, -geo.tangent(polylines[j])))
         for D, u in ahead:
             s = geo.ray_hit(starts[j], u, walls, margin=1e-9 * size)
             if not np.isfinite(s):
