@@ -794,3 +794,32 @@ def test_a_fixed_count_far_above_its_target_is_shared_by_length():
     dec = decompose(face, spacing=spacing, fixed={"c0": 70})
     arcs = [p.count for b in dec.blocks for s in b.sides for p in s if p.kind == "edge"]
     assert sum(arcs) == 70 and len(arcs) == 4 and max(arcs) - min(arcs) <= 1, arcs
+
+
+def test_run_outs_jittered_are_cut_or_refused_with_a_face_error():
+    """Forty run-outs moved at random: the tongue's tip and the step along the strip
+    (up to 2.5, each step's two ends together), the vertices across it (up to 0.04
+    each, the steps no longer square to it). Each is cut into blocks that cover it,
+    with its seam's sides the same points, or refused with a FaceError; never
+    another exception."""
+    rng = np.random.default_rng(7)
+    made = 0
+    for _ in range(40):
+        verts = np.array(RUNOUT, dtype=float)
+        verts[[2, 3], 0] += rng.uniform(-2.5, 2.5)
+        verts[[4, 5], 0] += rng.uniform(-2.5, 2.5)
+        verts[1:6, 1] += rng.uniform(-0.04, 0.04, 5)
+        face = FaceLoops((polygon_loop(verts, "e"),), "jittered run-out")
+        try:
+            dec = decompose(face, spacing=0.2, equal=[("e6", "e9")])
+        except FaceError:
+            continue
+        made += 1
+        assert dec.method == "runout" and len(dec.poles) == 1
+        a, b = dec.edge_params["e6"], dec.edge_params["e9"]
+        assert len(a) == len(b) and np.abs(a - (1.0 - b[::-1])).max() <= 1e-12
+        outline = np.asarray(face.loops[0].polyline())
+        area = 0.5 * float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1) - np.roll(outline[:, 0], -1) * outline[:, 1]))
+        assert all(_ring_area(dec, k) > 0 for k in range(len(dec.blocks)))
+        assert sum(_ring_area(dec, k) for k in range(len(dec.blocks))) == pytest.approx(area, rel=1e-12)
+    assert made >= 30  # measured: 37; the rest, a tongue past the step, meet the boundary first

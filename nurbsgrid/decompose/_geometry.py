@@ -89,9 +89,12 @@ def inside_face(face, pts: np.ndarray) -> np.ndarray:
 
 
 def tangent(poly: np.ndarray, *, at_end: bool = False) -> np.ndarray:
-    """The unit direction of a polyline leaving its start (or arriving at its end)."""
+    """The unit direction of a polyline leaving its start (or arriving at its end);
+    zero for a polyline of one point."""
     steps = np.diff(poly, axis=0)
     steps = steps[np.linalg.norm(steps, axis=1) > 0]
+    if not len(steps):
+        return np.zeros(2)
     t = steps[-1] if at_end else steps[0]
     return t / np.linalg.norm(t)
 

@@ -374,13 +374,15 @@ def cut_runout(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, clas
     if not np.isfinite(reach) or reach > first * (1 + 1e-9):
         raise FaceError(f"face {name!r}: the line on from its run-out's first step meets the boundary before "
                         "the helix")
-    f, _ = _nearest(e_tip, pr + reach * way)
     foot = pr + reach * way
+    f, _ = _nearest(e_tip, foot)
     ch = g.chains[run[tip][0]]
     if ch.count < 2:
         counts = np.array([c.count for c in g.chains])
         counts[run[tip][0]] = 2
         g.set_counts(counts)
+    if not min(ch.fa, ch.fb) < f < max(ch.fa, ch.fb):
+        raise FaceError(f"face {name!r}: the line on from its run-out's first step meets the helix at its end")
     i = int(round((f - ch.fa) / (ch.fb - ch.fa) * ch.count))
     i = min(max(i, 1), ch.count - 1)
     foot_node, head, tail = g.split_piece(run[tip], i, f)
@@ -415,8 +417,8 @@ def cut_runout(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, clas
         at_top += [_share(g, run, tip, angles, pw, keep_first=False)]
     regions = []
     for loop, at in [*_split_across(g, top, np.array(at_top), density), (left, np.array(at_left))]:
-        cls = closed_classes(at, 4)
-        if cls is None or np.any(cls == 4) or not np.all(np.isfinite(at)):
+        cls = closed_classes(at, 4) if np.all(np.isfinite(at)) else None
+        if cls is None or np.any(cls == 4):
             raise FaceError(f"face {name!r}: with its run-out's steps cut off, a loop left (angles "
                             f"{np.round(np.degrees(at), 1)} degrees) is not submappable")
         regions.append((g.track(loop), cls))
