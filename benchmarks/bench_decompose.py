@@ -32,7 +32,7 @@ from nurbsgrid.metrics import quality
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 NAMES = ["disc_cap", "plate_1_hole", "plate_2_holes", "plate_5_holes", "l_outline", "t_outline", "u_outline",
-         "fillet_pentagon", "fuselage_wing_root", "tube_seam_slot", "half_disc", "spike_plate", "slot_plate"]
+         "fillet_pentagon", "fuselage_wing_root", "tube_seam_slot", "half_disc", "spike_plate", "slot_plate", "notch_step_plate"]
 
 
 def quad_skewness(quads: np.ndarray) -> np.ndarray:

@@ -20,7 +20,10 @@ Each file holds one face (millimetres), decomposed into 4-sided blocks by
   beside a vertex of 338;
 - ``slot_plate.step``: a flat 60 x 20 plate with a slot 6 wide up from its edge, its
   end a half circle whose ends are smooth (the loop turns there along one edge, not
-  at a vertex: a wing root's rounded notch in a fuselage panel).
+  at a vertex: a wing root's rounded notch in a fuselage panel);
+- ``notch_step_plate.step``: a flat 90 x 40 plate with a step in its bottom edge right
+  below the reflex corner of a notch in its top (a thread's run-out on a cone, face 3
+  of build123d's M6 screw, unrolled): one cut joins the two.
 
 Deterministic: the same bytes on every run.
 
@@ -39,11 +42,14 @@ import cadquery as cq
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from make_models import MODELS, write_step  # noqa: E402
 
-__all__ = ["MODELS", "SPIKE_PLATE", "models", "main"]
+__all__ = ["MODELS", "NOTCH_STEP_PLATE", "SPIKE_PLATE", "models", "main"]
 
 
 # the notch rises from (30, 0) to (42, 1) and falls back to the edge at (40, 0)
 SPIKE_PLATE = [(0, 0), (30, 0), (42, 1), (40, 0), (60, 0), (60, 20), (0, 20)]
+# the step at x = 64 below the notch's reflex corner (64, 20), whose other side slants
+NOTCH_STEP_PLATE = [(0, 0), (64, 0), (64, -10), (90, -10), (90, 40), (62, 40), (64, 20), (30, 20), (30, 40),
+                    (0, 40)]
 
 
 def _plane_face(outline: list[tuple[float, float]], holes=()) -> cq.Face:
@@ -121,6 +127,7 @@ def models() -> dict[str, cq.Face]:
         "half_disc.step": _half_disc(),
         "spike_plate.step": _plane_face(SPIKE_PLATE),
         "slot_plate.step": _slot_plate(),
+        "notch_step_plate.step": _plane_face(NOTCH_STEP_PLATE),
     }
 
 

@@ -44,6 +44,10 @@ CASES = {
     "spike_plate.step": ("spike", 3, 0.1),  # 0.035 (the pole block's collapsed cell aside)
     # two corners where the slot's rounded end turns, cuts from them to the far edge
     "slot_plate.step": ("bends", 3, 0.45),
+    # one cut from the step's reflex corner to the notch's right above it (four blocks,
+    # one a sliver 2 wide, when the counts put the two an interval apart): 0.085, the
+    # notch's slanted side
+    "notch_step_plate.step": ("submap", 3, 0.1),
 }
 
 
