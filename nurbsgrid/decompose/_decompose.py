@@ -343,8 +343,7 @@ def _topology(face, method, *, t, fixed, ids, equal, ring, classes, angles, corn
         terms = [({i: 1.0}, t[e] * scale, (_CUT_WEIGHT if face.edges[e].collapsed else 1.0) / (t[e] * scale))
                  for i, e in enumerate(order)]
         polys = [face.edges[e].points if fwd else face.edges[e].points[::-1] for e, fwd in outer]
-        walls = [np.concatenate([(face.edges[e].points if fwd else face.edges[e].points[::-1])[:-1]
-                                 for e, fwd in ori]) for ori, _ in holes]
+        walls = [geo.loop_polygon(face.edges, ori) for ori, _ in holes]
         terms += [(row, 0.0, _ALIGN_WEIGHT) for row in lattice_alignments(polys, classes, walls)]
         x = solve_counts(len(order), terms, eqs, name=name)
         for i, e in enumerate(order):

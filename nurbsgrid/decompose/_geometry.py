@@ -51,6 +51,12 @@ def resample_index(points: np.ndarray, count: int) -> np.ndarray:
     return np.column_stack([np.interp(t, np.arange(n + 1), points[:, k]) for k in range(2)])
 
 
+def loop_polygon(edges, oriented) -> np.ndarray:
+    """The polygon of a loop of edges, ``oriented`` as (edge index, forward) pairs:
+    each edge's polyline in the loop's direction, its last point left to the next."""
+    return np.concatenate([(edges[e].points if fwd else edges[e].points[::-1])[:-1] for e, fwd in oriented])
+
+
 def signed_area(poly: np.ndarray) -> float:
     """Signed area of a closed polygon (n, 2) (first point not repeated): > 0 counter-clockwise."""
     x, y = poly[:, 0], poly[:, 1]

@@ -35,11 +35,7 @@ class _Hole:
         self.index = index
         self.oriented = oriented
         self.angles = angles
-        parts = []
-        for e, fwd in oriented:
-            p = g.edges[e].points
-            parts.append((p if fwd else p[::-1])[:-1])
-        self.poly = np.concatenate(parts)
+        self.poly = geo.loop_polygon(g.edges, oriented)
         self.centre = geo.centroid(self.poly)
 
 

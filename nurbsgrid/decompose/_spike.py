@@ -96,7 +96,7 @@ def cut_spikes(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, dens
         raise FaceError(f"face {name!r}: its outer loop has no spike (a tip beside a near-reversal)")
     # per slot (a vertex of the rest): its piece, angle and vertex; None once removed
     slots: list[list | None] = [[run[j], float(angles[j]), j] for j in range(m)]
-    polygon = np.concatenate([(g.edges[e].points if fwd else g.edges[e].points[::-1])[:-1] for e, fwd in outer])
+    polygon = geo.loop_polygon(g.edges, outer)
     for t, r in pairs:
         ahead = r == (t + 1) % m  # the loop runs tip -> reflex along the edge between them
         before, after = (t - 1) % m, (t + 1) % m
@@ -329,7 +329,7 @@ def cut_runout(g: Graph, outer: list[tuple[int, bool]], angles: np.ndarray, clas
     step_dir, steps = found
     dirs = lattice_directions(classes)
     sides = {k for pair in seams for k in pair}
-    polygon = np.concatenate([(g.edges[e].points if fwd else g.edges[e].points[::-1])[:-1] for e, fwd in outer])
+    polygon = geo.loop_polygon(g.edges, outer)
     options = []
     for k in sorted(sides):
         for back in (True, False):  # the steps before the seam side's start, or after its end
